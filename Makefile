@@ -1,0 +1,45 @@
+# Two entry points: `make demo` and `make test`. Both create .venv if missing,
+# install the system libraries the stack needs, install the project, then run.
+SHELL := /bin/bash
+VENV ?= .venv
+PY := $(VENV)/bin/python
+SGPG := $(VENV)/bin/sgpg
+DEMO_OUT ?= runs/demo
+# System libraries: open3d needs libusb-1.0; pybullet's EGL renderer needs Mesa's EGL/GL.
+SYS_LIBS := libusb-1.0.so.0 libEGL.so.1 libGL.so.1
+SYS_PKGS := libusb-1.0-0 libegl1 libgl1 libgl1-mesa-dri libgomp1
+
+.PHONY: demo test bench setup sysdeps clean
+
+demo: setup
+	$(SGPG) demo --out $(DEMO_OUT)
+
+test: setup
+	@set +e; $(PY) -m pytest -q; rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "pytest collected no tests"; rc=0; fi; exit $$rc
+
+bench: setup
+	@set -e; for s in bench/bench_*.py; do echo "== $$s"; $(PY) $$s; done
+
+setup: sysdeps $(VENV)/.installed
+
+sysdeps:
+	@missing=""; for l in $(SYS_LIBS); do ldconfig -p | grep -q "$$l" || missing="$$missing $$l"; done; \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = "0" ] && command -v apt-get >/dev/null; then \
+	    echo "installing system packages for:$$missing"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $(SYS_PKGS) >/dev/null; \
+	  else \
+	    echo "missing system libraries:$$missing"; \
+	    echo "run: sudo apt-get install -y $(SYS_PKGS)"; exit 1; \
+	  fi; \
+	fi
+
+$(VENV)/.installed: pyproject.toml
+	@test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[test]'
+	@touch $@
+
+clean:
+	rm -rf $(VENV) runs build *.egg-info

@@ -1,0 +1,82 @@
+"""Write a scene folder (the `RUN/scene/` contract): textured GT, three proxies, scene.json."""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from scenes.atlas import write_textured
+from scenes.model import SceneSpec, ground_pieces
+from scenes.proxies import PROXY_KINDS, build_proxies
+from scenes.texture import MATERIALS, Material
+from sgpg.files import atomic_dir, write_json
+
+log = logging.getLogger(__name__)
+
+SCENE_FORMAT = 1
+
+
+@dataclass(frozen=True)
+class SceneResult:
+    path: Path
+    n_gt_faces: int
+    proxy_faces: dict
+    texture_px: list
+    seconds: dict
+
+
+def _material(name: str, scale: float) -> Material:
+    m = MATERIALS[name]
+    return m if scale == 1.0 else replace(m, texel_m=m.texel_m * scale)
+
+
+def gt_meshes(spec: SceneSpec) -> list[tuple[trimesh.Trimesh, Material]]:
+    """Every GT mesh of the scene (objects and ground) with its material."""
+    meshes = [(m, _material(mat, spec.texture_scale)) for o in spec.objects for m, mat in o.parts]
+    meshes += [(m, _material(mat, spec.texture_scale)) for m, mat in ground_pieces(spec)]
+    return meshes
+
+
+def write_scene(spec: SceneSpec, out: Path, overwrite: bool = False, progress=None,
+                atlas_px: int = 2048) -> SceneResult:
+    """Generate `spec` into folder `out` atomically (nothing is left behind on failure)."""
+    out = Path(out)
+    times = {}
+    with atomic_dir(out, overwrite) as tmp:
+        t0 = time.perf_counter()
+        textured = write_textured(gt_meshes(spec), tmp, spec.seed, atlas_px, progress)
+        times["gt_textured_s"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        proxies = build_proxies(spec)
+        for kind in PROXY_KINDS:
+            proxies[kind].export(tmp / f"proxy_{kind}.obj", include_normals=False)
+        times["proxies_s"] = time.perf_counter() - t0
+        write_json(tmp / "scene.json", scene_json(spec, textured, proxies))
+    log.info("scene %s written to %s (%d GT faces)", spec.name, out, textured.n_faces)
+    return SceneResult(out, textured.n_faces, {k: len(m.faces) for k, m in proxies.items()},
+                       textured.texture_px, times)
+
+
+def scene_json(spec: SceneSpec, textured, proxies: dict) -> dict:
+    lat, lon, h = spec.origin
+    zmax = max([o.z_max for o in spec.objects] + [0.0])
+    xmin, ymin, xmax, ymax = spec.bounds
+    return {
+        "format": SCENE_FORMAT,
+        "name": spec.name,
+        "seed": spec.seed,
+        "units": "m",
+        "frame": "local ENU (x east, y north, z up); origin at the geodetic point below",
+        "origin": {"lat_deg": lat, "lon_deg": lon, "h_m": h},
+        "bounds": {"min": [xmin, ymin, 0.0], "max": [xmax, ymax, zmax]},
+        "ground_z": 0.0,
+        "gt": {"mesh": "gt_mesh.obj", "parts": textured.parts, "textures": textured.textures,
+               "texture_px": textured.texture_px, "n_faces": textured.n_faces, "n_charts": textured.n_charts},
+        "proxies": {k: {"mesh": f"proxy_{k}.obj", "n_faces": int(len(m.faces))} for k, m in proxies.items()},
+        "objects": [o.describe() for o in spec.objects],
+    }

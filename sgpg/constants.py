@@ -1,0 +1,21 @@
+"""Tolerances and physical constants, in one place, used as defaults elsewhere (SI units)."""
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    merge_m: float = 1e-6          # vertices closer than this are merged
+    area_m2: float = 1e-10         # faces with less area are degenerate
+    angle_rad: float = 1e-9        # numerical slack for angle comparisons
+    roll_rad: float = 1e-6         # |roll| above this means yaw/pitch were decomposed wrongly
+
+
+TOL = Tolerances()
+
+GRAVITY = 9.80665                  # m/s^2, standard gravity
+AIR_DENSITY = 1.225                # kg/m^3, ISA sea level, 15 C (the paper assumes it constant below 300 m)
+
+# Plausible extent of a site in metres. A proxy outside this range probably uses other units.
+MIN_SCENE_EXTENT_M = 1.0
+MAX_SCENE_EXTENT_M = 20_000.0

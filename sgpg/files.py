@@ -1,0 +1,70 @@
+"""Run-directory file helpers: atomic output folders and deterministic JSON."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Iterator
+
+from sgpg.errors import InputError
+
+
+@contextlib.contextmanager
+def atomic_dir(target: Path, overwrite: bool = False) -> Iterator[Path]:
+    """Yield a temporary folder beside `target`; it becomes `target` only if the block succeeds.
+
+    On any exception the temporary folder is removed, so no partial output is ever left behind.
+    """
+    target = Path(target)
+    if target.exists() and any(target.iterdir()) and not overwrite:
+        raise InputError(f"output folder {target} exists and is not empty (pass --overwrite to replace it)")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=target.parent))
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    if target.exists():
+        shutil.rmtree(target)
+    os.replace(tmp, target)
+
+
+def _clean_floats(obj, ndigits: int):
+    if isinstance(obj, float):
+        if not math.isfinite(obj):
+            return None
+        return round(obj, ndigits)
+    if isinstance(obj, dict):
+        return {str(k): _clean_floats(v, ndigits) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean_floats(v, ndigits) for v in obj]
+    if hasattr(obj, "tolist"):
+        return _clean_floats(obj.tolist(), ndigits)
+    if hasattr(obj, "item"):
+        return _clean_floats(obj.item(), ndigits)
+    return obj
+
+
+def dumps(obj, ndigits: int = 6) -> str:
+    """Deterministic JSON text: floats rounded to `ndigits`, non-finite floats as null, stable order."""
+    return json.dumps(_clean_floats(obj, ndigits), indent=1, sort_keys=False) + "\n"
+
+
+def write_json(path: Path, obj, ndigits: int = 6) -> None:
+    Path(path).write_text(dumps(obj, ndigits))
+
+
+def read_json(path: Path):
+    path = Path(path)
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path} does not exist") from None
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path} is not valid JSON: {exc}") from None
