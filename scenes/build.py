@@ -75,6 +75,7 @@ def scene_json(spec: SceneSpec, textured, proxies: dict) -> dict:
         "origin": {"lat_deg": lat, "lon_deg": lon, "h_m": h},
         "bounds": {"min": [xmin, ymin, 0.0], "max": [xmax, ymax, zmax]},
         "ground_z": 0.0,
+        "import_offset_m": list(spec.offset),
         "gt": {"mesh": "gt_mesh.obj", "parts": textured.parts, "textures": textured.textures,
                "texture_px": textured.texture_px, "n_faces": textured.n_faces, "n_charts": textured.n_charts},
         "proxies": {k: {"mesh": f"proxy_{k}.obj", "n_faces": int(len(m.faces))} for k, m in proxies.items()},

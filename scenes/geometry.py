@@ -32,9 +32,13 @@ def triangulate(polygon: Polygon) -> tuple[np.ndarray, np.ndarray]:
     return verts, faces[np.abs(cross) > 1e-12]
 
 
-def _rings(polygon: Polygon) -> list[np.ndarray]:
-    polygon = orient(polygon, 1.0)  # exterior CCW, holes CW
-    return [np.asarray(polygon.exterior.coords)[:-1]] + [np.asarray(r.coords)[:-1] for r in polygon.interiors]
+def _rings(polygon) -> list[np.ndarray]:
+    """Every ring of a Polygon or MultiPolygon, exteriors CCW and holes CW."""
+    rings = []
+    for part in getattr(polygon, "geoms", [polygon]):
+        part = orient(part, 1.0)
+        rings += [np.asarray(part.exterior.coords)[:-1]] + [np.asarray(r.coords)[:-1] for r in part.interiors]
+    return rings
 
 
 def walls(polygon: Polygon, z0: float, z1: float) -> trimesh.Trimesh:

@@ -41,6 +41,8 @@ class SceneSpec:
     ground_material: str = "grass"
     tile_m: float = 40.0                    # ground is cut in tiles so each fits one texture chart
     texture_scale: float = 1.0              # >1 for planning-only scenes: coarser texels
+    has_ground: bool = True                 # False for imported meshes, which carry their own ground
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)   # added to imported coordinates to get these
 
     @property
     def ground_polygon(self) -> Polygon:
@@ -53,6 +55,8 @@ class SceneSpec:
 
 def ground_pieces(spec: SceneSpec) -> list[tuple[trimesh.Trimesh, str]]:
     """The visible ground as flat tiles at z=0, one mesh per tile and material zone."""
+    if not spec.has_ground:
+        return []
     xmin, ymin, xmax, ymax = spec.bounds
     cuts = spec.ground_cuts()
     pieces = []

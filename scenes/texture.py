@@ -23,9 +23,9 @@ class Material:
 
 
 MATERIALS: dict[str, Material] = {
-    "grass": Material((86, 118, 58), 0.04, 0.60),
-    "asphalt": Material((92, 92, 98), 0.04, 0.55),
-    "paving": Material((158, 146, 128), 0.04, 0.55),
+    "grass": Material((86, 118, 58), 0.03, 0.65),
+    "asphalt": Material((92, 92, 98), 0.03, 0.60),
+    "paving": Material((158, 146, 128), 0.03, 0.55),
     "court": Material((170, 92, 70), 0.04, 0.35, "court"),
     "facade_brick": Material((160, 96, 72), 0.03, 0.50, "facade"),
     "facade_plaster": Material((196, 186, 164), 0.03, 0.45, "facade"),

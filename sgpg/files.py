@@ -32,6 +32,7 @@ def atomic_dir(target: Path, overwrite: bool = False) -> Iterator[Path]:
         raise
     if target.exists():
         shutil.rmtree(target)
+    os.chmod(tmp, 0o755)
     os.replace(tmp, target)
 
 

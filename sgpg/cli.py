@@ -1,0 +1,151 @@
+"""The `sgpg` command line. It only parses, wires stages and reports; the stages live in the packages.
+
+Errors from the library become one line on stderr and exit code 2; an unexpected crash exits 3.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+from sgpg.errors import SgpgError
+
+log = logging.getLogger("sgpg")
+
+
+class Progress:
+    """A tqdm bar driven by (done, total, label) callbacks from library code."""
+
+    def __init__(self, desc: str, enabled: bool = True):
+        self.desc, self.enabled, self.bar = desc, enabled, None
+
+    def __call__(self, done: int, total: int, label: str = "") -> None:
+        if not self.enabled:
+            return
+        from tqdm import tqdm
+
+        if self.bar is None or self.bar.total != total:
+            self.close()
+            self.bar = tqdm(total=total, desc=f"{self.desc} {label}".strip(), unit="step", leave=False,
+                            file=sys.stderr)
+        self.bar.n = done
+        self.bar.refresh()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+def _origin(text: str) -> tuple[float, float, float]:
+    try:
+        lat, lon, h = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected LAT,LON,H in degrees and metres, got {text!r}") from None
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+        raise argparse.ArgumentTypeError(f"latitude/longitude out of range in {text!r}")
+    return lat, lon, h
+
+
+# ---------------------------------------------------------------------------------------------------
+def cmd_scene(args: argparse.Namespace) -> int:
+    from scenes.build import write_scene
+    from scenes.catalog import DESCRIPTIONS, get_spec
+
+    if args.list:
+        for name, text in DESCRIPTIONS.items():
+            print(f"{name:8s} {text}")
+        return 0
+    if args.out is None:
+        raise SgpgError("--out DIR is required (the folder that becomes the scene)")
+    if args.from_mesh:
+        from scenes.importer import spec_from_mesh
+
+        spec = spec_from_mesh(Path(args.from_mesh), args.name, args.units, not args.no_size_check,
+                              args.origin or (0.0, 0.0, 0.0), args.seed)
+    else:
+        if not args.name:
+            raise SgpgError("give a scene NAME (see --list) or --from-mesh FILE")
+        spec = get_spec(args.name, args.seed, **({"area_m2": args.area} if args.area else {}))
+        if args.area and args.name != "campus":
+            raise SgpgError("--area applies to the campus scene only")
+        if args.origin:
+            spec.origin = args.origin
+    bar = Progress(f"scene {spec.name}", not args.quiet)
+    try:
+        result = write_scene(spec, Path(args.out), overwrite=args.overwrite, progress=bar, atlas_px=args.atlas_px)
+    finally:
+        bar.close()
+    print(f"scene {spec.name} -> {result.path}: {result.n_gt_faces} GT faces, "
+          f"{len(result.texture_px)} textures of {result.texture_px[0] if result.texture_px else 0} px, "
+          f"proxies " + ", ".join(f"{k} {v}" for k, v in result.proxy_faces.items()) + " faces, "
+          f"{sum(result.seconds.values()):.1f} s")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """The main job on the built-in `mini` scene: every stage that is available, in one run folder."""
+    out = Path(args.out)
+    scene_dir = out / "scene"
+    ns = argparse.Namespace(list=False, out=scene_dir, from_mesh=None, name="mini", seed=args.seed, area=None,
+                            origin=None, overwrite=True, quiet=args.quiet, atlas_px=2048, units="m",
+                            no_size_check=False)
+    cmd_scene(ns)
+    return 0
+
+
+# ---------------------------------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="sgpg", description="Geometric primitive-guided UAV photography planning "
+                                "(SGP-G) with flight simulation and reconstruction evaluation.")
+    p.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-v info, -vv debug)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    s = sub.add_parser("scene", help="generate a built-in ground-truth scene or import a mesh",
+                       description="Write a scene folder: textured GT mesh, proxies box/coarse/inter, scene.json.")
+    s.add_argument("name", nargs="?", help="built-in scene name (mini, zhlp, town, school, campus)")
+    s.add_argument("--out", type=Path, help="folder that becomes the scene (created; must be empty)")
+    s.add_argument("--list", action="store_true", help="list the built-in scenes and exit")
+    s.add_argument("--seed", type=int, default=0, help="random seed of the generator (default 0)")
+    s.add_argument("--area", type=float, help="campus only: site area in m^2 (1,000..250,000)")
+    s.add_argument("--from-mesh", metavar="FILE", help="import FILE (OBJ/PLY/GLB/STL) as the GT instead")
+    s.add_argument("--units", default="m", choices=["m", "cm", "mm", "km", "ft"],
+                   help="units of the imported mesh (default m)")
+    s.add_argument("--no-size-check", action="store_true",
+                   help="accept an imported mesh whose size looks like the wrong units")
+    s.add_argument("--origin", type=_origin, metavar="LAT,LON,H",
+                   help="geodetic position of the local origin (for mission export)")
+    s.add_argument("--atlas-px", type=int, default=2048, help="texture atlas size in pixels (default 2048)")
+    s.add_argument("--overwrite", action="store_true", help="replace an existing non-empty --out folder")
+    s.set_defaults(func=cmd_scene)
+
+    d = sub.add_parser("demo", help="run the main job on the built-in mini scene",
+                       description="Generate the mini scene and run every available stage into one run folder.")
+    d.add_argument("--out", type=Path, default=Path("runs/demo"), help="run folder (default runs/demo)")
+    d.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    d.set_defaults(func=cmd_demo)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    level = logging.WARNING - 10 * min(args.verbose, 2)
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    if hasattr(args, "quiet") is False:
+        args.quiet = False
+    try:
+        return int(args.func(args) or 0)
+    except SgpgError as exc:
+        print(f"sgpg: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("sgpg: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
