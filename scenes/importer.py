@@ -22,26 +22,16 @@ from shapely.geometry import Polygon, box
 from scenes.model import SceneObject, SceneSpec
 from sgpg.errors import InputError
 from sgpg.proxy import load_proxy
+from sgpg.raycast import Raycaster
 
 log = logging.getLogger(__name__)
 
 
 def height_map(mesh: trimesh.Trimesh, cell: float) -> tuple[np.ndarray, tuple[float, float]]:
-    """(rows, cols) highest surface z per cell centre by ray casting down (NaN where nothing is hit)."""
-    import open3d as o3d
-
+    """(rows, cols) highest surface z per cell centre (NaN where nothing is hit), and the grid origin."""
     lo, hi = mesh.bounds
-    xs = np.arange(lo[0] + cell / 2, hi[0], cell)
-    ys = np.arange(lo[1] + cell / 2, hi[1], cell)
-    gx, gy = np.meshgrid(xs, ys)
-    scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(o3d.core.Tensor(mesh.vertices.astype(np.float32)),
-                        o3d.core.Tensor(mesh.faces.astype(np.uint32)))
-    rays = np.zeros((gx.size, 6), np.float32)
-    rays[:, 0], rays[:, 1], rays[:, 2], rays[:, 5] = gx.ravel(), gy.ravel(), hi[2] + 1.0, -1.0
-    t = scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy()
-    z = np.where(np.isfinite(t), hi[2] + 1.0 - t, np.nan).reshape(gx.shape)
-    return z, (lo[0], lo[1])
+    gx, gy = np.meshgrid(np.arange(lo[0] + cell / 2, hi[0], cell), np.arange(lo[1] + cell / 2, hi[1], cell))
+    return Raycaster(mesh).heights(gx, gy), (lo[0], lo[1])
 
 
 def detect_objects(mesh: trimesh.Trimesh, cell: float = 0.5, min_height: float = 2.0,

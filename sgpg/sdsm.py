@@ -1,0 +1,120 @@
+"""SDSM: the Shaped Digital Surface Model of section 3.1.2, a simplified occupancy map for safety.
+
+An m x n grid on XY (1 m by default). The proxy's highest surface is sampled at the grid corners by
+ray casting; each cell takes the maximum of its four corners (the paper's rule). Because a thin
+object between corners would be missed, the highest proxy vertex inside each cell is also taken
+(`conservative=True`, our addition; it only ever raises cells). The safety surface adds a
+margin: heights dilated horizontally by a disc of radius `margin_m`, plus `margin_m` vertically.
+
+A point is inside the obstacle when its z is below the safety surface at its XY. Outside the grid
+the ground (z = ground_z) is assumed. Being 2.5D, the space under overhangs and bridges counts as
+obstacle: conservative for flight, and the reason sight lines are checked against the proxy mesh
+itself (sgpg.raycast), not the SDSM.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.ndimage
+import trimesh
+
+from sgpg.errors import InputError
+from sgpg.raycast import Raycaster
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class SDSMConfig:
+    cell_m: float = 1.0
+    margin_m: float = 2.0
+    conservative: bool = True
+    pad_m: float = 0.0        # extra grid around the proxy's bounds
+
+
+@dataclass(frozen=True)
+class SDSM:
+    origin: np.ndarray        # (2,) float, XY of cell (0, 0)'s lower-left corner
+    cell_m: float
+    height: np.ndarray        # (rows=ny, cols=nx) float, cell elevation (max of 4 corners)
+    safe: np.ndarray          # (ny, nx) float, height dilated by the margin plus the margin
+    ground_z: float
+    margin_m: float
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.height.shape
+
+    def _cells(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        ij = np.floor((xy[:, :2] - self.origin) / self.cell_m).astype(np.int64)
+        ny, nx = self.height.shape
+        ok = (ij[:, 0] >= 0) & (ij[:, 0] < nx) & (ij[:, 1] >= 0) & (ij[:, 1] < ny)
+        return np.clip(ij[:, 1], 0, ny - 1), np.clip(ij[:, 0], 0, nx - 1), ok
+
+    def surface(self, xy: np.ndarray, safe: bool = True) -> np.ndarray:
+        """(n,) float elevation (safety surface if `safe`) at points xy (n, >=2)."""
+        r, c, ok = self._cells(np.asarray(xy, float).reshape(-1, np.shape(xy)[-1]))
+        grid = self.safe if safe else self.height
+        outside = self.ground_z + (self.margin_m if safe else 0.0)
+        return np.where(ok, grid[r, c], outside)
+
+    def inside(self, points: np.ndarray, margin: bool = True) -> np.ndarray:
+        """(n,) bool: points (n, 3) world ENU lie inside the obstacle (with the safety margin)."""
+        points = np.atleast_2d(points)
+        return points[:, 2] < self.surface(points, safe=margin)
+
+    def segments_clear(self, a: np.ndarray, b: np.ndarray, margin: bool = True,
+                       step: float | None = None) -> np.ndarray:
+        """(n,) bool: every sample of segment a->b (n, 3) lies outside the obstacle.
+
+        Sampled at a step no longer than half a cell (so no cell is skipped), both ends included.
+        """
+        a, b = np.atleast_2d(a), np.atleast_2d(b)
+        step = min(step or self.cell_m / 2, self.cell_m / 2)
+        length = np.linalg.norm(b - a, axis=1)
+        k = int(max(1, np.ceil(length.max(initial=0.0) / step)))
+        t = np.linspace(0.0, 1.0, k + 1)
+        pts = a[:, None, :] + (b - a)[:, None, :] * t[None, :, None]      # (n, k+1, 3)
+        blocked = self.inside(pts.reshape(-1, 3), margin).reshape(len(a), k + 1)
+        return ~blocked.any(axis=1)
+
+
+def cell_max_of_corners(corners: np.ndarray) -> np.ndarray:
+    """(ny, nx) cell elevations from (ny+1, nx+1) corner elevations: the max of each cell's 4 corners."""
+    return np.maximum.reduce([corners[:-1, :-1], corners[:-1, 1:], corners[1:, :-1], corners[1:, 1:]])
+
+
+def build_sdsm(mesh: trimesh.Trimesh, config: SDSMConfig = SDSMConfig(), ground_z: float | None = None,
+               raycaster: Raycaster | None = None) -> SDSM:
+    """The SDSM of a proxy mesh (world ENU metres)."""
+    if config.cell_m <= 0 or config.margin_m < 0:
+        raise InputError(f"SDSM cell must be > 0 and margin >= 0 (got {config.cell_m}, {config.margin_m})")
+    lo, hi = mesh.bounds
+    ground = float(lo[2]) if ground_z is None else float(ground_z)
+    origin = np.floor((lo[:2] - config.pad_m) / config.cell_m) * config.cell_m
+    nx = int(np.ceil((hi[0] + config.pad_m - origin[0]) / config.cell_m))
+    ny = int(np.ceil((hi[1] + config.pad_m - origin[1]) / config.cell_m))
+    rc = raycaster or Raycaster(mesh)
+    xs = origin[0] + config.cell_m * np.arange(nx + 1)
+    ys = origin[1] + config.cell_m * np.arange(ny + 1)
+    gx, gy = np.meshgrid(xs, ys)
+    corners = np.nan_to_num(rc.heights(gx, gy, z_top=float(hi[2]) + 1.0), nan=ground)
+    height = cell_max_of_corners(corners)
+    if config.conservative:
+        v = mesh.vertices
+        ij = np.floor((v[:, :2] - origin) / config.cell_m).astype(np.int64)
+        ij[:, 0] = np.clip(ij[:, 0], 0, nx - 1)
+        ij[:, 1] = np.clip(ij[:, 1], 0, ny - 1)
+        np.maximum.at(height, (ij[:, 1], ij[:, 0]), v[:, 2])
+    r = int(np.ceil(config.margin_m / config.cell_m))
+    if r > 0:
+        yy, xx = np.mgrid[-r:r + 1, -r:r + 1]
+        disc = (xx ** 2 + yy ** 2) * config.cell_m ** 2 <= (config.margin_m + 0.5 * config.cell_m) ** 2
+        dilated = scipy.ndimage.grey_dilation(height, footprint=disc, mode="nearest")
+    else:
+        dilated = height
+    log.info("SDSM %d x %d cells of %.2f m, max %.1f m", nx, ny, config.cell_m, height.max())
+    return SDSM(origin, config.cell_m, height, dilated + config.margin_m, ground, config.margin_m)
