@@ -103,8 +103,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-v info, -vv debug)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    # the same two options after the subcommand (SUPPRESS keeps a value given before it)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS, help="more log output")
+    common.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="no progress bars")
 
-    s = sub.add_parser("scene", help="generate a built-in ground-truth scene or import a mesh",
+    s = sub.add_parser("scene", parents=[common], help="generate a built-in ground-truth scene or import a mesh",
                        description="Write a scene folder: textured GT mesh, proxies box/coarse/inter, scene.json.")
     s.add_argument("name", nargs="?", help="built-in scene name (mini, zhlp, town, school, campus)")
     s.add_argument("--out", type=Path, help="folder that becomes the scene (created; must be empty)")
@@ -122,7 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--overwrite", action="store_true", help="replace an existing non-empty --out folder")
     s.set_defaults(func=cmd_scene)
 
-    d = sub.add_parser("demo", help="run the main job on the built-in mini scene",
+    d = sub.add_parser("demo", parents=[common], help="run the main job on the built-in mini scene",
                        description="Generate the mini scene and run every available stage into one run folder.")
     d.add_argument("--out", type=Path, default=Path("runs/demo"), help="run folder (default runs/demo)")
     d.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
@@ -135,8 +139,6 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
-    if hasattr(args, "quiet") is False:
-        args.quiet = False
     try:
         return int(args.func(args) or 0)
     except SgpgError as exc:

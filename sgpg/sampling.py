@@ -1,0 +1,122 @@
+"""Target and sample points on primitives (section 3.2.1).
+
+Polygons: a grid in the polygon's 2D enveloping rectangle with forward spacing (1 - B) w GSD along
+u (the image width runs along u: horizontal on walls, east on flat roofs) and side spacing
+(1 - A) h GSD along v, centred on the rectangle; only points inside the polygon are kept, and a
+polygon too small for any grid point gets one point at its representative point. Lines: points
+every forward spacing along the line, centred; a line shorter than one spacing gives its centre.
+Points: the primitive itself. Targets and samples coincide on polygons and lines (the paper turns
+targets into sample points); each carries its normal and the area it stands for (A_s in Eq. 5):
+a polygon's area shared among its points, a line's length share times `line_width_m`, a point
+primitive's region area.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from sgpg.camera import Camera
+from sgpg.errors import InputError
+from sgpg.primitives import Primitives
+
+POLYGON, LINE, POINT = 0, 1, 2
+KIND_NAMES = {POLYGON: "polygon", LINE: "line", POINT: "point"}
+
+
+@dataclass(frozen=True)
+class SamplingConfig:
+    gsd_m: float
+    forward: float = 0.53          # B, along the image width
+    side: float = 0.53             # A, along the image height
+    line_width_m: float = 0.5      # the strip along an edge that a line sample stands for
+
+    def __post_init__(self):
+        if not (np.isfinite(self.gsd_m) and self.gsd_m > 0):
+            raise InputError(f"GSD must be > 0 m/px, got {self.gsd_m}")
+        for name in ("forward", "side"):
+            v = getattr(self, name)
+            if not 0.0 < v < 1.0:
+                raise InputError(f"{name} overlap must be inside (0, 1), got {v}")
+
+    def spacing(self, camera: Camera) -> tuple[float, float]:
+        """(forward, side) spacing in metres between neighbouring targets."""
+        return ((1 - self.forward) * camera.width * self.gsd_m, (1 - self.side) * camera.height * self.gsd_m)
+
+
+@dataclass(frozen=True)
+class Samples:
+    position: np.ndarray       # (n, 3) float, world ENU
+    normal: np.ndarray         # (n, 3) float, unit
+    area: np.ndarray           # (n,) float, m^2 each stands for
+    kind: np.ndarray           # (n,) int: POLYGON | LINE | POINT
+    primitive: np.ndarray      # (n,) int, primitive id within its kind
+    u_axis: np.ndarray         # (n, 3) float, the direction the image width should follow
+
+    def __len__(self) -> int:
+        return len(self.area)
+
+    def subset(self, mask: np.ndarray) -> "Samples":
+        return Samples(*(getattr(self, f)[mask] for f in self.__dataclass_fields__))
+
+    def counts(self) -> dict:
+        return {KIND_NAMES[k]: int((self.kind == k).sum()) for k in KIND_NAMES}
+
+
+def _grid(lo: float, hi: float, step: float) -> np.ndarray:
+    n = max(1, int(np.ceil((hi - lo) / step - 1e-9)))
+    return (lo + hi) / 2 + (np.arange(n) - (n - 1) / 2) * step
+
+
+def sample_primitives(prims: Primitives, camera: Camera, config: SamplingConfig) -> Samples:
+    """Targets/samples on every primitive, in the order polygons, lines, points."""
+    su, sv = config.spacing(camera)
+    pos, nor, area, kind, pid, uax = [], [], [], [], [], []
+    for p in prims.polygons:
+        xmin, ymin, xmax, ymax = p.polygon.bounds
+        gu, gv = np.meshgrid(_grid(xmin, xmax, su), _grid(ymin, ymax, sv))
+        uv = np.c_[gu.ravel(), gv.ravel()]
+        uv = uv[shapely.contains_xy(p.polygon, uv[:, 0], uv[:, 1])]
+        if len(uv) == 0:
+            rp = p.polygon.representative_point()
+            uv = np.array([[rp.x, rp.y]])
+        k = len(uv)
+        pos.append(p.to_world(uv))
+        nor.append(np.tile(p.normal, (k, 1)))
+        area.append(np.full(k, p.area / k))
+        kind.append(np.full(k, POLYGON))
+        pid.append(np.full(k, p.id))
+        uax.append(np.tile(p.u, (k, 1)))
+    for ln in prims.lines:
+        L = ln.length
+        t = _grid(0.0, L, su) if L > su else np.array([L / 2])
+        d = (ln.p1 - ln.p0) / max(L, 1e-12)
+        k = len(t)
+        pos.append(ln.p0 + t[:, None] * d)
+        nor.append(np.tile(ln.normal, (k, 1)))
+        area.append(np.full(k, L / k * config.line_width_m))
+        kind.append(np.full(k, LINE))
+        pid.append(np.full(k, ln.id))
+        # the image width runs along the edge when it is not vertical, else horizontally
+        u = d if abs(d[2]) < 0.9 else np.cross([0.0, 0.0, 1.0], ln.normal)
+        uax.append(np.tile(u / max(np.linalg.norm(u), 1e-12), (k, 1)))
+    for pt in prims.points:
+        pos.append(pt.position[None])
+        nor.append(pt.normal[None])
+        area.append(np.array([pt.area]))
+        kind.append(np.array([POINT]))
+        pid.append(np.array([pt.id]))
+        uax.append(np.array([[1.0, 0.0, 0.0]]))
+    if not pos:
+        raise InputError("no primitives to sample: the proxy gave no polygons, lines or points")
+    return Samples(np.concatenate(pos), np.concatenate(nor), np.concatenate(area), np.concatenate(kind),
+                   np.concatenate(pid), np.concatenate(uax))
+
+
+def drop_hidden(samples: Samples, raycaster) -> tuple[Samples, int]:
+    """Remove samples enclosed in a closed solid of the proxy (e.g. on a large ground face that
+    runs under a building, which face-level hiding cannot split). Returns (kept, number dropped)."""
+    hidden = raycaster.inside_solid(samples.position + samples.normal * 1e-3, samples.normal)
+    return samples.subset(~hidden), int(hidden.sum())
