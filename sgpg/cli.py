@@ -85,6 +85,69 @@ def cmd_scene(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_plan(args: argparse.Namespace) -> int:
+    from sgpg.camera import get_camera
+    from sgpg.geometry_stage import GeometryConfig, load_scene_proxy, run_geometry
+
+    camera = get_camera(args.camera)
+    mesh, ground_z = load_scene_proxy(Path(args.scene), args.proxy)
+    forward, side = args.overlap
+    gcfg = GeometryConfig(args.gsd, forward, side, max_altitude_m=args.max_altitude)
+    if args.stage == "primitives":
+        bar = Progress("geometry", not args.quiet)
+        try:
+            geo = run_geometry(mesh, camera, gcfg, ground_z, progress=bar)
+        finally:
+            bar.close()
+        _report_geometry(geo, args)
+        return 0
+    from sgpg.planner import PlanConfig, plan_to_dir
+
+    cfg = PlanConfig(geometry=gcfg, camera=args.camera, proxy=args.proxy, planner=args.planner, seed=args.seed)
+    bar = Progress("plan", not args.quiet)
+    try:
+        result = plan_to_dir(Path(args.scene), cfg, Path(args.out), progress=bar, overwrite=args.overwrite,
+                             rerun_path=args.rerun)
+    finally:
+        bar.close()
+    m = result.metrics
+    print(f"plan -> {args.out}/plan.json: {m['n_viewpoints']} viewpoints, {m['path_length_m']:.0f} m, "
+          f"{m['flight_time_s']:.0f} s, {m['energy_j'] / 1000:.1f} kJ, reconstructable "
+          f"{100 * m['reconstructable_fraction']:.1f}%, planned in {m['planning_time_s']:.1f} s")
+    return 0
+
+
+def _report_geometry(geo, args) -> None:
+    from sgpg.viz import overview_png, save_geometry_recording
+
+    c = geo.counts()
+    print("geometry: " + ", ".join(f"{k} {v}" for k, v in c.items()))
+    print("seconds: " + ", ".join(f"{k[:-2]} {v:.3f}" for k, v in geo.seconds.items()))
+    if args.rerun:
+        save_geometry_recording(Path(args.rerun), geo)
+        print(f"rerun recording -> {args.rerun}")
+    if args.out:
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        png = Path(args.out) / "primitives.png"
+        overview_png(png, geo)
+        print(f"overview -> {png}")
+
+
+def _overlap(text: str) -> tuple[float, float]:
+    """F (both), or FORWARD,SIDE, or FORWARD-SIDE in percent or fractions: 0.53, 53, 66-33, 0.66,0.33."""
+    parts = text.replace("-", ",").split(",")
+    try:
+        vals = [float(p) for p in parts]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"overlap must be F or FORWARD,SIDE, got {text!r}") from None
+    vals = [v / 100 if v > 1 else v for v in vals]
+    if len(vals) == 1:
+        vals = vals * 2
+    if len(vals) != 2 or not all(0 < v < 1 for v in vals):
+        raise argparse.ArgumentTypeError(f"overlap must lie inside (0, 1) (or 0-100 %), got {text!r}")
+    return vals[0], vals[1]
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     """The main job on the built-in `mini` scene: every stage that is available, in one run folder."""
     out = Path(args.out)
@@ -125,6 +188,25 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--atlas-px", type=int, default=2048, help="texture atlas size in pixels (default 2048)")
     s.add_argument("--overwrite", action="store_true", help="replace an existing non-empty --out folder")
     s.set_defaults(func=cmd_scene)
+
+    pl = sub.add_parser("plan", parents=[common], help="plan a photographic mission on a scene's proxy",
+                        description="SGP-G planning: SDSM, primitives, viewpoints, optimisation, route, "
+                                    "mission files. Writes OUT/plan.json and OUT/mission/.")
+    pl.add_argument("--scene", required=True, help="scene folder (with scene.json)")
+    pl.add_argument("--proxy", default="inter", choices=["box", "coarse", "inter"], help="proxy to plan on (default inter)")
+    pl.add_argument("--gsd", type=float, default=0.02, help="ground sample distance in m/px (default 0.02)")
+    pl.add_argument("--overlap", type=_overlap, default=(0.53, 0.53),
+                    help="forward and side overlap: F, or FORWARD,SIDE, fractions or percent (default 0.53)")
+    pl.add_argument("--camera", default="p4rtk_sim", help="camera preset (default p4rtk_sim)")
+    pl.add_argument("--planner", default="sgpg", choices=["sgpg", "oblique", "nadir"], help="planner (default sgpg)")
+    pl.add_argument("--seed", type=int, default=0, help="random seed for the route search (default 0)")
+    pl.add_argument("--max-altitude", type=float, default=120.0, help="altitude limit above ground, m (default 120)")
+    pl.add_argument("--stage", default="all", choices=["all", "primitives"],
+                    help="'primitives' stops after viewpoint placement and only writes pictures")
+    pl.add_argument("--rerun", type=Path, help="also write a rerun recording (.rrd) of the planner's geometry")
+    pl.add_argument("--out", type=Path, help="run folder for plan.json and mission/ (pictures with --stage primitives)")
+    pl.add_argument("--overwrite", action="store_true", help="replace an existing plan in --out")
+    pl.set_defaults(func=cmd_plan)
 
     d = sub.add_parser("demo", parents=[common], help="run the main job on the built-in mini scene",
                        description="Generate the mini scene and run every available stage into one run folder.")

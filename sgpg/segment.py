@@ -60,7 +60,14 @@ def visible_faces(mesh: trimesh.Trimesh, ground_z: float, tol: float) -> np.ndar
     n = mesh.face_normals
     c = mesh.triangles_center
     bottom = (n[:, 2] < -0.9) & (c[:, 2] < ground_z + tol)
-    enclosed = Raycaster(mesh).inside_solid(c + n * 1e-3, n)
+    # enclosed: the centroid and the three corners (pulled 10% towards the centroid) are all inside a
+    # solid; a face only partly covered (a roof under a rooftop tank) stays, and the sampling drops
+    # the samples that fall in the covered part (sgpg.sampling.drop_hidden)
+    tri = mesh.vertices[mesh.faces]
+    probes = np.concatenate([c[:, None, :], 0.9 * tri + 0.1 * c[:, None, :]], axis=1)     # (n, 4, 3)
+    dirs = np.repeat(n[:, None, :], 4, axis=1)
+    inside = Raycaster(mesh).inside_solid((probes + dirs * 1e-3).reshape(-1, 3), dirs.reshape(-1, 3))
+    enclosed = inside.reshape(-1, 4).all(axis=1)
     return ~(bottom | enclosed)
 
 
