@@ -1,0 +1,51 @@
+"""Planner geometry speed: segmentation + primitives on a ~100k-face proxy, SDSM of 225,000 m^2 at 1 m.
+
+Targets (issue 3): each under 5 s on 2 cores. The 100k-face proxy is the campus GT geometry
+(buildings plus icosphere trees), i.e. as detailed as an oblique-photogrammetry mesh.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import trimesh  # noqa: E402
+from common import repeat, write  # noqa: E402
+
+from scenes.build import gt_meshes  # noqa: E402
+from scenes.catalog import get_spec  # noqa: E402
+from sgpg.primitives import extract_primitives  # noqa: E402
+from sgpg.raycast import Raycaster  # noqa: E402
+from sgpg.sdsm import build_sdsm  # noqa: E402
+from sgpg.segment import segment  # noqa: E402
+
+
+def campus_mesh(area: float) -> trimesh.Trimesh:
+    spec = get_spec("campus", 0, area_m2=area)
+    m = trimesh.util.concatenate([mesh for mesh, _ in gt_meshes(spec)])
+    m.merge_vertices()
+    return m
+
+
+def main() -> None:
+    mesh = campus_mesh(225_000.0)
+    seg_time, seg = repeat(lambda: segment(mesh, ground_z=0.0))
+    prim_time, prims = repeat(lambda: extract_primitives(seg))
+    rc = Raycaster(mesh)
+    sdsm_time, sdsm = repeat(lambda: build_sdsm(mesh, ground_z=0.0, raycaster=rc))
+    total = seg_time["median_s"] + prim_time["median_s"]
+    write("geometry", {
+        "proxy_faces": len(mesh.faces),
+        "regions": seg.n_regions, "primitives": prims.counts(),
+        "segment": seg_time, "primitives_time": prim_time,
+        "segment_plus_primitives_median_s": total, "target_segment_plus_primitives_s": 5.0,
+        "sdsm_cells": int(sdsm.height.size), "sdsm_area_m2": float(sdsm.height.size * sdsm.cell_m ** 2),
+        "sdsm": sdsm_time, "target_sdsm_s": 5.0,
+        "met": {"segment_plus_primitives": total < 5.0, "sdsm": sdsm_time["median_s"] < 5.0},
+    })
+
+
+if __name__ == "__main__":
+    main()
