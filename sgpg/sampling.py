@@ -2,9 +2,14 @@
 
 Polygons: a grid in the polygon's 2D enveloping rectangle with forward spacing (1 - B) w GSD along
 u (the image width runs along u: horizontal on walls, east on flat roofs) and side spacing
-(1 - A) h GSD along v, centred on the rectangle; only points inside the polygon are kept, and a
-polygon too small for any grid point gets one point at its representative point. Lines: points
-every forward spacing along the line, centred; a line shorter than one spacing gives its centre.
+(1 - A) h GSD along v. The grid runs edge to edge: its first and last rows lie on the rectangle's
+borders and its spacing is the nominal one or slightly less (never more, so the overlap is never
+below the preset). Points inside the polygon or on its boundary are kept; a polygon too small for
+any grid point gets one point at its representative point. Edge rows matter: the line model
+(sgpg.overlap) shows that with them the edge strips of polygons are reconstructable for dihedral
+angles of 90-330 deg at 50% overlap, against 175-240 deg with a grid centred half a spacing in.
+Lines: points every forward spacing or less along the line, end to end; a line shorter than one
+spacing gives its centre.
 Points: the primitive itself. Targets and samples coincide on polygons and lines (the paper turns
 targets into sample points); each carries its normal and the area it stands for (A_s in Eq. 5):
 a polygon's area shared among its points, a line's length share times `line_width_m`, a point
@@ -66,8 +71,11 @@ class Samples:
 
 
 def _grid(lo: float, hi: float, step: float) -> np.ndarray:
-    n = max(1, int(np.ceil((hi - lo) / step - 1e-9)))
-    return (lo + hi) / 2 + (np.arange(n) - (n - 1) / 2) * step
+    """Points from lo to hi inclusive at a spacing of at most `step` (one centre point if hi - lo < step)."""
+    if hi - lo < step:
+        return np.array([(lo + hi) / 2])
+    n = int(np.ceil((hi - lo) / step - 1e-9)) + 1
+    return np.linspace(lo, hi, n)
 
 
 def sample_primitives(prims: Primitives, camera: Camera, config: SamplingConfig) -> Samples:
@@ -78,7 +86,7 @@ def sample_primitives(prims: Primitives, camera: Camera, config: SamplingConfig)
         xmin, ymin, xmax, ymax = p.polygon.bounds
         gu, gv = np.meshgrid(_grid(xmin, xmax, su), _grid(ymin, ymax, sv))
         uv = np.c_[gu.ravel(), gv.ravel()]
-        uv = uv[shapely.contains_xy(p.polygon, uv[:, 0], uv[:, 1])]
+        uv = uv[shapely.intersects_xy(p.polygon.buffer(1e-6), uv[:, 0], uv[:, 1])]
         if len(uv) == 0:
             rp = p.polygon.representative_point()
             uv = np.array([[rp.x, rp.y]])
@@ -91,7 +99,7 @@ def sample_primitives(prims: Primitives, camera: Camera, config: SamplingConfig)
         uax.append(np.tile(p.u, (k, 1)))
     for ln in prims.lines:
         L = ln.length
-        t = _grid(0.0, L, su) if L > su else np.array([L / 2])
+        t = _grid(0.0, L, su)
         d = (ln.p1 - ln.p0) / max(L, 1e-12)
         k = len(t)
         pos.append(ln.p0 + t[:, None] * d)

@@ -1,0 +1,154 @@
+"""The reconstructability heuristic H of Smith et al. 2018 that SGP-G adopts (Eq. 2).
+
+    H(s, V) = sum over view pairs (i < j) that both see s of  w1(a) * w3(a) * w2(d) * cos(theta_m)
+
+- a: the parallax angle between the rays s->v_i and s->v_j;
+- w1(a) = logistic(k1 (a - a1)), triangulation, k1 = 32, a1 = pi/16;
+- w3(a) = 1 - logistic(k3 (a - a3)), matchability, k3 = 8, a3 = pi/4;
+- w2(d) = 1 - min(d / dmax, 1), d the larger of the two view distances;
+- theta_m: the larger of the two view angles to the surface normal.
+
+Parameter choice: dmax = 2 d_gsd, twice the distance that gives the plan's GSD (as in Smith et al.'s
+setup). Then w2 = 0.5 at the nominal distance and three views with 15 deg pairwise parallax give
+H = 3 * 0.877 * 0.5 * cos(8.7 deg) = 1.30, the paper's threshold HT (statement 1, tested).
+
+Visibility v(s, v): the sample projects inside the image, its view angle to the normal is at most
+85 deg, it is closer than dmax, and the sight line is not blocked by the proxy (batched ray casts).
+Views are gathered per sample as a padded (n, K) table, so H and its update when one view is added
+are plain array expressions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from sgpg.camera import Camera
+
+
+@dataclass(frozen=True)
+class HeuristicConfig:
+    k1: float = 32.0
+    alpha1: float = np.pi / 16
+    k3: float = 8.0
+    alpha3: float = np.pi / 4
+    dmax_factor: float = 2.0            # dmax = dmax_factor * d_gsd
+    max_view_angle_deg: float = 85.0
+    ht: float = 1.3                     # reconstructable threshold (3 rays at 15 deg)
+    h_redundant: float = 5.0            # above this a sample's views are redundant
+    max_views_per_sample: int = 64      # nearest visible views kept per sample
+
+
+def _logistic(x, k, x0):
+    return 1.0 / (1.0 + np.exp(-k * (x - x0)))
+
+
+def pair_terms(cos_parallax: np.ndarray, d_max_pair: np.ndarray, cos_view_min: np.ndarray, dmax: float,
+               cfg: HeuristicConfig) -> np.ndarray:
+    """c(s, v_i, v_j) from the cosine of the parallax, the larger distance and the smaller view-angle cosine."""
+    a = np.arccos(np.clip(cos_parallax, -1.0, 1.0))
+    w1 = _logistic(a, cfg.k1, cfg.alpha1)
+    w3 = 1.0 - _logistic(a, cfg.k3, cfg.alpha3)
+    w2 = 1.0 - np.minimum(d_max_pair / dmax, 1.0)
+    return w1 * w3 * w2 * np.clip(cos_view_min, 0.0, 1.0)
+
+
+@dataclass
+class ViewTable:
+    """Per sample, the views that see it: padded (n, K) arrays (view = -1 where empty)."""
+
+    view: np.ndarray       # (n, K) int view index or -1
+    dirs: np.ndarray       # (n, K, 3) unit rays sample -> view
+    dist: np.ndarray       # (n, K) distances
+    cosn: np.ndarray       # (n, K) cos of the view angle to the normal
+
+    @property
+    def valid(self) -> np.ndarray:
+        return self.view >= 0
+
+    def counts(self) -> np.ndarray:
+        return self.valid.sum(axis=1)
+
+
+def visibility(points: np.ndarray, normals: np.ndarray, positions: np.ndarray, cam_R: np.ndarray,
+               camera: Camera, dmax: float, cfg: HeuristicConfig, raycaster=None) -> ViewTable:
+    """Which views see which samples.
+
+    points, normals: (n, 3) samples, world ENU; positions: (m, 3) view centres; cam_R: (m, 3, 3)
+    cam_from_world rotations. Returns a ViewTable with at most `max_views_per_sample` nearest views.
+    """
+    n, m = len(points), len(positions)
+    K = cfg.max_views_per_sample
+    empty = ViewTable(np.full((n, 0), -1), np.zeros((n, 0, 3)), np.zeros((n, 0)), np.zeros((n, 0)))
+    if n == 0 or m == 0:
+        return empty
+    tree = cKDTree(positions)
+    k = min(m, 4 * K)
+    dist, idx = tree.query(points, k=k, distance_upper_bound=dmax)
+    dist, idx = np.atleast_2d(dist).reshape(n, k), np.atleast_2d(idx).reshape(n, k)
+    ok = idx < m
+    idx = np.where(ok, idx, 0)
+    rays = positions[idx] - points[:, None, :]                             # (n, k, 3)
+    rn = np.linalg.norm(rays, axis=2)
+    dirs = rays / np.maximum(rn, 1e-12)[:, :, None]
+    cosn = np.einsum("nkd,nd->nk", dirs, normals)
+    ok &= cosn >= np.cos(np.radians(cfg.max_view_angle_deg))
+    # inside the image: project s into each camera (cam_from_world R, centre C): x_c = R (s - C)
+    pc = np.einsum("nkij,nkj->nki", cam_R[idx], -rays)
+    z = pc[:, :, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = camera.fx * pc[:, :, 0] / z + camera.cx
+        v = camera.fy * pc[:, :, 1] / z + camera.cy
+    ok &= (z > 1e-6) & (u >= 0) & (u <= camera.width) & (v >= 0) & (v <= camera.height)
+    if raycaster is not None and ok.any():
+        si, ki = np.nonzero(ok)
+        start = points[si] + normals[si] * 1e-3
+        clear = raycaster.segments_clear(start, positions[idx[si, ki]], skip_start=0.05)
+        ok[si[~clear], ki[~clear]] = False
+    # keep the K nearest visible views per sample (query results are sorted by distance)
+    order = np.argsort(~ok, axis=1, kind="stable")[:, :K]
+    rows = np.arange(n)[:, None]
+    okk = ok[rows, order]
+    view = np.where(okk, idx[rows, order], -1)
+    return ViewTable(view, np.where(okk[:, :, None], dirs[rows, order], 0.0), np.where(okk, dist[rows, order], 0.0),
+                     np.where(okk, cosn[rows, order], 0.0))
+
+
+def h_values(table: ViewTable, dmax: float, cfg: HeuristicConfig, block: int = 4096) -> np.ndarray:
+    """(n,) H of every sample from all its views."""
+    n = len(table.view)
+    H = np.zeros(n)
+    if table.view.shape[1] < 2:
+        return H
+    for b0 in range(0, n, block):
+        sl = slice(b0, b0 + block)
+        valid = table.valid[sl]
+        d = table.dirs[sl]
+        cos_par = np.einsum("nkd,nld->nkl", d, d)
+        dpair = np.maximum(table.dist[sl][:, :, None], table.dist[sl][:, None, :])
+        cmin = np.minimum(table.cosn[sl][:, :, None], table.cosn[sl][:, None, :])
+        c = pair_terms(cos_par, dpair, cmin, dmax, cfg)
+        K = valid.shape[1]
+        upper = np.triu(np.ones((K, K), bool), 1)
+        mask = valid[:, :, None] & valid[:, None, :] & upper[None]
+        H[sl] = (c * mask).sum(axis=(1, 2))
+    return H
+
+
+def h_gain_of_view(table: ViewTable, rows: np.ndarray, new_dirs: np.ndarray, new_dist: np.ndarray,
+                   new_cosn: np.ndarray, dmax: float, cfg: HeuristicConfig) -> np.ndarray:
+    """(len(rows),) increase of H when one more view (ray new_dirs (r, 3) etc.) sees samples `rows`."""
+    valid = table.valid[rows]
+    cos_par = np.einsum("rkd,rd->rk", table.dirs[rows], new_dirs)
+    dpair = np.maximum(table.dist[rows], new_dist[:, None])
+    cmin = np.minimum(table.cosn[rows], new_cosn[:, None])
+    return (pair_terms(cos_par, dpair, cmin, dmax, cfg) * valid).sum(axis=1)
+
+
+def reconstructable_fraction(H: np.ndarray, cfg: HeuristicConfig, weights: np.ndarray | None = None) -> float:
+    if len(H) == 0:
+        return 0.0
+    w = np.ones(len(H)) if weights is None else weights
+    return float((w * (H >= cfg.ht)).sum() / max(w.sum(), 1e-12))
