@@ -27,8 +27,8 @@ from sgpg.camera import Camera
 from sgpg.errors import InputError
 from sgpg.primitives import Primitives
 
-POLYGON, LINE, POINT = 0, 1, 2
-KIND_NAMES = {POLYGON: "polygon", LINE: "line", POINT: "point"}
+POLYGON, LINE, POINT, GRID = 0, 1, 2, 3
+KIND_NAMES = {POLYGON: "polygon", LINE: "line", POINT: "point", GRID: "grid"}   # grid: baseline planners
 
 
 @dataclass(frozen=True)

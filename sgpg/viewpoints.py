@@ -110,7 +110,7 @@ def place_viewpoints(samples: Samples, camera: Camera, sdsm: SDSM, rc: Raycaster
     ok = valid_views(s, views, sdsm, rc, cfg, n)
     adjusted = np.zeros(len(idx), bool)
     bad = np.flatnonzero(~ok)
-    if len(bad):
+    if len(bad) and cfg.max_angle_deg >= cfg.ring_step_deg:
         cand = cone_directions(n[bad], cfg)                     # (b, k, 3)
         k = cand.shape[1]
         cpos = s[bad, None, :] + d * cand

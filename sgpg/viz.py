@@ -12,7 +12,7 @@ import numpy as np
 from sgpg.geometry_stage import Geometry, region_colours
 from sgpg.sampling import KIND_NAMES
 
-KIND_COLOURS = {0: (40, 120, 255), 1: (255, 60, 60), 2: (255, 200, 0)}
+KIND_COLOURS = {0: (40, 120, 255), 1: (255, 60, 60), 2: (255, 200, 0), 3: (0, 170, 90)}
 
 
 def log_geometry(rr, geo: Geometry, prefix: str = "plan") -> None:
@@ -106,3 +106,15 @@ def overview_png(path: Path, geo: Geometry, route: np.ndarray | None = None, tit
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def save_plan_recording(path: Path, geo: Geometry, route_points: np.ndarray) -> None:
+    """The geometry recording plus the planned route as a line strip."""
+    import rerun as rr
+
+    rr.init("sgpg_plan", spawn=False)
+    rr.save(str(path))
+    rr.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    log_geometry(rr, geo)
+    rr.log("plan/route", rr.LineStrips3D([route_points], colors=[20, 20, 20], radii=0.1), static=True)
+    rr.disconnect()

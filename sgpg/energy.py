@@ -1,0 +1,110 @@
+"""UAV energy and time model (Eq. 6, section 3.3).
+
+    P_drag = 1/2 C_D A D v^3,         Q_drag = P_drag T_drag   (T_drag: time moving)
+    P_lift = W^(3/2) / sqrt(2 D B),   Q_lift = P_lift T_lift   (T_lift: take-off to landing)
+
+with the paper's assumptions: constant air density, constant cruise speed (no acceleration
+phases), climbing work returned on descent (gravity is conservative), and heading/gimbal changes
+made while hovering, their time counted in T_lift. A leg from viewpoint a to b costs
+(P_lift + P_drag) |b - a| / v + P_lift t_turn(a, b), with t_turn the hover time for the heading and
+gimbal changes plus a fixed settle-and-shoot time at b.
+
+Default parameters: a DJI M300 RTK class vehicle (`M300`):
+- mass 6.3 kg with two TB60 batteries, no payload (DJI M300 RTK specifications); 9.0 kg is its
+  maximum take-off mass. We use 6.3 + 0.8 kg (a Zenmuse P1 with lens) = 7.1 kg;
+- rotor disc B: four 21-inch (0.533 m) propellers, 4 pi 0.2667^2 = 0.894 m^2 (specifications);
+- frontal area A = 0.20 m^2: the body is 0.81 x 0.67 x 0.43 m unfolded, without propellers; the
+  area of its side profile minus the open frame is our estimate;
+- drag coefficient C_D = 1.0: a bluff body at low Reynolds numbers (assumption);
+- air density D = 1.225 kg/m^3 (ISA sea level);
+- cruise speed 5 m/s: a common photogrammetry speed that keeps waypoint stops short (assumption);
+- heading rate 30 deg/s and gimbal rate 60 deg/s, turned at the same time: the paper takes its
+  hover-angle-time relation from [30] without numbers; these are conservative rates for an M300
+  in a waypoint mission (assumption);
+- settle and shoot 2.0 s per viewpoint: decelerate, settle, trigger (assumption; the simulator
+  measures the real figure).
+P_lift here is the ideal induced power of momentum theory, so absolute energies are lower than a
+real battery would deliver (no figure of merit, no avionics); the simulator reports both.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sgpg.constants import AIR_DENSITY, GRAVITY
+
+
+@dataclass(frozen=True)
+class UAVParams:
+    mass_kg: float = 7.1
+    rotor_area_m2: float = 0.894
+    frontal_area_m2: float = 0.20
+    drag_coefficient: float = 1.0
+    air_density: float = AIR_DENSITY
+    cruise_speed_ms: float = 5.0
+    yaw_rate_dps: float = 30.0
+    gimbal_rate_dps: float = 60.0
+    settle_shoot_s: float = 2.0
+
+    @property
+    def weight_n(self) -> float:
+        return self.mass_kg * GRAVITY
+
+    @property
+    def p_lift_w(self) -> float:
+        return self.weight_n ** 1.5 / np.sqrt(2.0 * self.air_density * self.rotor_area_m2)
+
+    @property
+    def p_drag_w(self) -> float:
+        return 0.5 * self.drag_coefficient * self.frontal_area_m2 * self.air_density * self.cruise_speed_ms ** 3
+
+
+M300 = UAVParams()
+
+
+def angle_diff_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Smallest absolute difference of angles in degrees (wrapping at 360)."""
+    d = np.abs(np.asarray(a, float) - np.asarray(b, float)) % 360.0
+    return np.minimum(d, 360.0 - d)
+
+
+def turn_time(dyaw_deg: np.ndarray, dpitch_deg: np.ndarray, uav: UAVParams = M300) -> np.ndarray:
+    """Hover time (s) to turn heading by dyaw and gimbal by dpitch at once, plus settle-and-shoot."""
+    return np.maximum(np.abs(dyaw_deg) / uav.yaw_rate_dps, np.abs(dpitch_deg) / uav.gimbal_rate_dps) + uav.settle_shoot_s
+
+
+def leg_cost(length_m: np.ndarray, dyaw_deg: np.ndarray, dpitch_deg: np.ndarray,
+             uav: UAVParams = M300) -> tuple[np.ndarray, np.ndarray]:
+    """(energy J, time s) of legs of the given length followed by a turn and a shot."""
+    t_move = np.asarray(length_m, float) / uav.cruise_speed_ms
+    t_hover = turn_time(dyaw_deg, dpitch_deg, uav)
+    energy = (uav.p_lift_w + uav.p_drag_w) * t_move + uav.p_lift_w * t_hover
+    return energy, t_move + t_hover
+
+
+@dataclass(frozen=True)
+class PathCost:
+    length_m: float
+    time_s: float
+    energy_j: float
+    moving_s: float
+    hover_s: float
+
+
+def path_cost(points: np.ndarray, yaw_deg: np.ndarray, pitch_deg: np.ndarray, shots: np.ndarray,
+              uav: UAVParams = M300) -> PathCost:
+    """Totals along a polyline of points (n, 3) with headings/pitches; shots (n,) bool marks photo stops
+    (intermediate detour points only pass through: no turn, no settle)."""
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    moving = float(seg.sum() / uav.cruise_speed_ms)
+    stops = np.flatnonzero(shots)
+    hover = 0.0
+    if len(stops):
+        dy = angle_diff_deg(yaw_deg[stops][1:], yaw_deg[stops][:-1])
+        dp = np.abs(np.diff(pitch_deg[stops]))
+        hover = float(turn_time(np.r_[0.0, dy], np.r_[0.0, dp], uav).sum())
+    t_lift = moving + hover
+    energy = uav.p_lift_w * t_lift + uav.p_drag_w * moving
+    return PathCost(float(seg.sum()), t_lift, energy, moving, hover)

@@ -1,0 +1,305 @@
+"""A collision-free photographic route (section 3.3): TSP over the viewpoints with energy costs.
+
+Nodes are the take-off point (node 0) and the viewpoints; the tour starts and ends at take-off.
+The cost of a leg is its Eq. 6 energy (sgpg.energy). A leg that the SDSM finds blocked is replaced
+by a climb-over connection: straight up, across at the lowest safe altitude over the line, straight
+down (always clear in a 2.5D SDSM, since the column above a free point is free); if that exceeds the
+altitude limit the leg costs infinity. Only the 20 nearest nodes of each node get exact costs (the
+paper's k-proximity); other pairs are costed when a tour needs them.
+
+Solvers: "aco", the paper's choice, an ant colony system (Dorigo & Gambardella 1997) with candidate
+lists, all ants stepping at once as array operations, and 2-opt on the best tour (we write our own
+because no maintained Python ACO package handles candidate lists and lazy costs; OR-Tools is the
+well-kept reference and is offered as "ortools"); "nn", nearest neighbour + 2-opt, a baseline.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from sgpg.energy import M300, UAVParams, angle_diff_deg, leg_cost
+from sgpg.errors import PlanningError
+from sgpg.sdsm import SDSM
+
+log = logging.getLogger(__name__)
+
+INF = float("inf")
+
+
+@dataclass(frozen=True)
+class RouteConfig:
+    solver: str = "aco"              # aco | ortools | nn
+    n_neighbours: int = 20
+    n_ants: int = 10
+    iterations: int = 40
+    alpha: float = 1.0
+    beta: float = 3.0
+    rho: float = 0.1                 # global evaporation
+    xi: float = 0.1                  # local evaporation
+    q0: float = 0.9                  # exploitation probability
+    seed: int = 0
+    ortools_seconds: float = 10.0
+    max_altitude_m: float = 120.0
+
+
+class LegCosts:
+    """Exact leg costs (energy J) between nodes, with climb-over detours for blocked legs, cached."""
+
+    def __init__(self, pos: np.ndarray, yaw_deg: np.ndarray, pitch_deg: np.ndarray, sdsm: SDSM | None,
+                 uav: UAVParams = M300, max_altitude_m: float = 120.0):
+        self.pos, self.yaw, self.pitch, self.sdsm, self.uav = pos, yaw_deg, pitch_deg, sdsm, uav
+        self.max_alt = max_altitude_m
+        self.cache: dict[tuple[int, int], float] = {}
+        self.detours: dict[tuple[int, int], np.ndarray] = {}
+
+    def direct(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        length = np.linalg.norm(self.pos[i] - self.pos[j], axis=-1)
+        e, _ = leg_cost(length, angle_diff_deg(self.yaw[i], self.yaw[j]), np.abs(self.pitch[i] - self.pitch[j]), self.uav)
+        return e
+
+    def climb_over(self, a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+        """Intermediate points [(a_xy, z), (b_xy, z)] of a climb-over connection, or None."""
+        n = max(2, int(np.ceil(np.linalg.norm(b[:2] - a[:2]) / (self.sdsm.cell_m / 2))) + 1)
+        line = a[None, :2] + (b - a)[None, :2] * np.linspace(0, 1, n)[:, None]
+        z = max(a[2], b[2], float(self.sdsm.surface(line).max()) + 0.5)
+        if z - self.sdsm.ground_z > self.max_alt:
+            return None
+        return np.array([[a[0], a[1], z], [b[0], b[1], z]])
+
+    def exact(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """(k,) exact costs of the pairs (i, j); blocked pairs get a detour or inf."""
+        i, j = np.atleast_1d(i), np.atleast_1d(j)
+        out = self.direct(i, j)
+        if self.sdsm is None or len(i) == 0:
+            return out
+        clear = self.sdsm.segments_clear(self.pos[i], self.pos[j])
+        for k in np.flatnonzero(~clear).tolist():
+            a, b = int(i[k]), int(j[k])
+            key = (min(a, b), max(a, b))
+            mid = self.climb_over(self.pos[key[0]], self.pos[key[1]])
+            if mid is None:
+                out[k] = INF
+                continue
+            self.detours[key] = mid
+            pts = np.vstack([self.pos[key[0]], mid, self.pos[key[1]]])
+            length = np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()
+            e, _ = leg_cost(length, angle_diff_deg(self.yaw[a], self.yaw[b]), abs(self.pitch[a] - self.pitch[b]), self.uav)
+            out[k] = e
+        return out
+
+    def __call__(self, a: int, b: int) -> float:
+        key = (a, b) if a < b else (b, a)
+        c = self.cache.get(key)
+        if c is None:
+            c = float(self.exact(np.array([a]), np.array([b]))[0])
+            self.cache[key] = c
+        return c
+
+    def via(self, a: int, b: int) -> np.ndarray:
+        """Intermediate points of the leg a -> b in flight order ((0, 3) when direct)."""
+        key = (a, b) if a < b else (b, a)
+        self(a, b)
+        mid = self.detours.get(key)
+        if mid is None:
+            return np.zeros((0, 3))
+        return mid if a < b else mid[::-1]
+
+
+def candidate_lists(costs: LegCosts, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """(n, k) nearest neighbours by distance and their exact costs, sorted by cost."""
+    n = len(costs.pos)
+    k = min(k, n - 1)
+    _, nbr = cKDTree(costs.pos).query(costs.pos, k=k + 1)
+    nbr = nbr[:, 1:]
+    rows = np.repeat(np.arange(n), k)
+    c = costs.exact(rows, nbr.ravel()).reshape(n, k)
+    for a, b, v in zip(rows.tolist(), nbr.ravel().tolist(), c.ravel().tolist()):
+        costs.cache[(min(a, b), max(a, b))] = v
+    order = np.argsort(c, axis=1, kind="stable")
+    return np.take_along_axis(nbr, order, 1), np.take_along_axis(c, order, 1)
+
+
+def tour_cost(tour: list[int], costs: LegCosts) -> float:
+    return float(sum(costs(a, b) for a, b in zip(tour, tour[1:] + tour[:1])))
+
+
+def two_opt(tour: list[int], costs: LegCosts, nbr: np.ndarray) -> list[int]:
+    """2-opt with neighbour lists on a closed tour, passes repeated until no move improves it."""
+    n = len(tour)
+    if n < 5:
+        return list(tour)
+    t = list(tour)
+    nb = nbr.tolist()
+    pos = [0] * n
+    for k, v in enumerate(t):
+        pos[v] = k
+    improved = True
+    while improved:
+        improved = False
+        for i in range(n):
+            a, b = t[i], t[(i + 1) % n]
+            d_ab = costs(a, b)
+            for c in nb[a]:
+                j = pos[c]
+                d = t[(j + 1) % n]
+                if c == b or d == a:
+                    continue
+                delta = costs(a, c) + costs(b, d) - d_ab - costs(c, d)
+                if delta < -1e-9 * max(d_ab, 1.0):
+                    lo, hi = (i + 1, j) if i < j else (j + 1, i)
+                    t[lo:hi + 1] = t[lo:hi + 1][::-1]
+                    for k in range(lo, hi + 1):
+                        pos[t[k]] = k
+                    improved = True
+                    break
+    return t
+
+
+def nearest_neighbour(costs: LegCosts, nbr: np.ndarray, start: int = 0) -> list[int]:
+    n = len(costs.pos)
+    seen = np.zeros(n, bool)
+    tour, cur = [start], start
+    seen[start] = True
+    for _ in range(n - 1):
+        cand = [c for c in nbr[cur].tolist() if not seen[c]]
+        if cand:
+            nxt = min(cand, key=lambda c: costs(cur, c))
+        else:
+            free = np.flatnonzero(~seen)
+            nxt = int(free[np.argmin(np.linalg.norm(costs.pos[free] - costs.pos[cur], axis=1))])
+        tour.append(nxt)
+        seen[nxt] = True
+        cur = nxt
+    return tour
+
+
+def aco(costs: LegCosts, nbr: np.ndarray, ncost: np.ndarray, cfg: RouteConfig) -> list[int]:
+    """Ant colony system over candidate lists; returns the best closed tour (starting at node 0)."""
+    n = len(costs.pos)
+    rng = np.random.default_rng(cfg.seed)
+    best = two_opt(nearest_neighbour(costs, nbr), costs, nbr)
+    best_cost = tour_cost(best, costs)
+    tau0 = 1.0 / (n * best_cost)
+    tau = np.full((n, n), tau0)
+    eta = np.where(np.isfinite(ncost), 1.0 / np.maximum(ncost, 1e-9), 0.0) ** cfg.beta
+    m = cfg.n_ants
+    ants = np.arange(m)
+    for it in range(cfg.iterations):
+        cur = rng.integers(0, n, m)
+        visited = np.zeros((m, n), bool)
+        visited[ants, cur] = True
+        tours = np.empty((m, n), np.int64)
+        tours[:, 0] = cur
+        for step in range(1, n):
+            cand = nbr[cur]                                       # (m, k)
+            free = ~visited[ants[:, None], cand]
+            score = (tau[cur[:, None], cand] ** cfg.alpha) * eta[cur] * free
+            has = score.sum(axis=1) > 0
+            greedy = rng.random(m) < cfg.q0
+            pick = np.where(greedy, score.argmax(axis=1), 0)
+            rw = ~greedy & has
+            if rw.any():
+                p = score[rw] / score[rw].sum(axis=1, keepdims=True)
+                pick[rw] = (p.cumsum(axis=1) < rng.random((rw.sum(), 1))).sum(axis=1).clip(0, cand.shape[1] - 1)
+            nxt = cand[ants, pick]
+            for a in np.flatnonzero(~has).tolist():                # candidate list exhausted
+                freev = np.flatnonzero(~visited[a])
+                nxt[a] = freev[np.argmin(np.linalg.norm(costs.pos[freev] - costs.pos[cur[a]], axis=1))]
+            tau[cur, nxt] = tau[nxt, cur] = (1 - cfg.xi) * tau[cur, nxt] + cfg.xi * tau0
+            visited[ants, nxt] = True
+            tours[:, step] = nxt
+            cur = nxt
+        lengths = [tour_cost(t.tolist(), costs) for t in tours]
+        k = int(np.argmin(lengths))
+        cand_tour = tours[k].tolist()
+        if lengths[k] < best_cost * 1.05:
+            cand_tour = two_opt(cand_tour, costs, nbr)
+        c = tour_cost(cand_tour, costs)
+        if c < best_cost:
+            best, best_cost = cand_tour, c
+        arr = np.array(best)
+        nxt = np.roll(arr, -1)
+        tau *= (1 - cfg.rho)
+        tau[arr, nxt] += cfg.rho / best_cost
+        tau[nxt, arr] = tau[arr, nxt]
+    i0 = best.index(0)
+    return best[i0:] + best[:i0]
+
+
+def ortools_tour(costs: LegCosts, nbr: np.ndarray, seconds: float) -> list[int]:
+    """OR-Tools routing (cheapest arc + guided local search) on the full cost matrix."""
+    from ortools.constraint_solver import pywrapcp, routing_enums_pb2
+
+    n = len(costs.pos)
+    ii, jj = np.triu_indices(n, 1)
+    mat = np.zeros((n, n))
+    mat[ii, jj] = costs.direct(ii, jj)
+    mat += mat.T
+    for (a, b), v in costs.cache.items():         # exact costs known for candidate pairs
+        mat[a, b] = mat[b, a] = v
+    finite = mat[np.isfinite(mat)]
+    big = float(finite.max() * n if len(finite) else 1e9)
+    scale = 1e6 / max(float(np.median(finite)), 1e-9)   # integer costs keep about six digits
+    imat = np.round(np.where(np.isfinite(mat), mat, big) * scale).astype(np.int64)
+    manager = pywrapcp.RoutingIndexManager(n, 1, 0)
+    routing = pywrapcp.RoutingModel(manager)
+    cb = routing.RegisterTransitMatrix(imat.tolist())
+    routing.SetArcCostEvaluatorOfAllVehicles(cb)
+    params = pywrapcp.DefaultRoutingSearchParameters()
+    params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
+    params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
+    params.time_limit.FromMilliseconds(int(seconds * 1000))
+    sol = routing.SolveWithParameters(params)
+    if sol is None:
+        raise PlanningError("OR-Tools found no tour")
+    idx, tour = routing.Start(0), []
+    while not routing.IsEnd(idx):
+        tour.append(manager.IndexToNode(idx))
+        idx = sol.Value(routing.NextVar(idx))
+    return tour
+
+
+@dataclass
+class Route:
+    order: list[int]                     # node ids in flight order, starting with 0 (take-off)
+    legs: list[np.ndarray] = field(default_factory=list)   # intermediate points per leg (closing leg last)
+    cost_j: float = 0.0
+    solver: str = "aco"
+    seconds: float = 0.0
+
+
+def solve_route(pos: np.ndarray, yaw_deg: np.ndarray, pitch_deg: np.ndarray, sdsm: SDSM | None,
+                cfg: RouteConfig = RouteConfig(), uav: UAVParams = M300, solver: str | None = None,
+                costs: LegCosts | None = None) -> Route:
+    """A closed tour over nodes pos (n, 3) (node 0 = take-off) and the detour points of its legs."""
+    solver = solver or cfg.solver
+    t0 = time.perf_counter()
+    n = len(pos)
+    costs = costs or LegCosts(pos, yaw_deg, pitch_deg, sdsm, uav, cfg.max_altitude_m)
+    if n == 1:
+        return Route([0], [np.zeros((0, 3))], 0.0, solver)
+    nbr, ncost = candidate_lists(costs, cfg.n_neighbours)
+    if solver == "aco":
+        tour = aco(costs, nbr, ncost, cfg)
+    elif solver == "ortools":
+        tour = ortools_tour(costs, nbr, cfg.ortools_seconds)
+    elif solver == "nn":
+        tour = two_opt(nearest_neighbour(costs, nbr), costs, nbr)
+    else:
+        raise PlanningError(f"unknown route solver {solver!r} (aco, ortools, nn)")
+    pairs = list(zip(tour, tour[1:] + tour[:1]))
+    total = tour_cost(tour, costs)
+    if not np.isfinite(total):
+        bad = [(a, b) for a, b in pairs if not np.isfinite(costs(a, b))]
+        raise PlanningError(f"no collision-free connection for {len(bad)} legs (e.g. nodes {bad[0]}); "
+                            f"raise the altitude limit")
+    legs = [costs.via(a, b) for a, b in pairs]
+    dt = time.perf_counter() - t0
+    log.info("route %s over %d nodes: %.0f J in %.2f s (%d detours)", solver, n, total, dt,
+             sum(len(l) > 0 for l in legs))
+    return Route(tour, legs, total, solver, dt)

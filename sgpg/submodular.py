@@ -1,0 +1,128 @@
+"""Submodular selection of viewpoints for point primitives (section 3.2.4, Eq. 5).
+
+The printed Eq. 5, EH(v) = sum over unreconstructable samples seen by v of exp(HT - H(s)) A_s,
+can never be negative, yet Table 3 reports negative EH and the stopping rule "until EH < 0" needs
+it. Our form sums over every sample v sees, with a per-sample gain that is
+    g(H) = exp(HT - H) - 1        for H < HT          (positive: still unreconstructable)
+    g(H) = 0                      for HT <= H <= H_r  (reconstructable, not redundant)
+    g(H) = exp(H_r - H) - 1       for H > H_r = 5.0    (negative: redundant, Smith et al.'s bound)
+so EH(v) = sum_s g(H(s)) A_s. g decreases as H grows, so EH of every candidate can only fall as views
+are added (the diminishing returns the paper relies on), it equals the paper's ranking for views
+that see only unreconstructable samples (exp(HT - H) shifted by a constant per sample), and it goes
+negative when a view would mostly add redundancy. Selection: take the max-EH candidate, update H
+only for the samples it sees (incremental pair terms), repeat until the best EH < 0, the
+reconstructable share of S_unrecon reaches lambda, or candidates run out. Each iteration records EH
+and the actual Delta H over the samples that were unreconstructable (Fig. 10, Table 3).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sgpg.heuristic import HeuristicConfig, ViewTable, h_gain_of_view
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class SubmodularConfig:
+    lam: float = 0.90                 # stop when this share of S_unrecon is reconstructable (85-95%)
+    max_views: int = 100_000
+
+
+def gain(H: np.ndarray, cfg: HeuristicConfig) -> np.ndarray:
+    """Per-sample expected gain g(H) of one more view (see the module text)."""
+    return np.where(H < cfg.ht, np.exp(cfg.ht - H) - 1.0,
+                    np.where(H > cfg.h_redundant, np.exp(cfg.h_redundant - H) - 1.0, 0.0))
+
+
+@dataclass
+class SelectionLog:
+    selected: list[int] = field(default_factory=list)     # candidate indices in order
+    eh: list[float] = field(default_factory=list)
+    delta_h: list[float] = field(default_factory=list)
+    recon_share: list[float] = field(default_factory=list)
+    stop_reason: str = ""
+
+
+class GrowingTable:
+    """The views selected so far per sample, with room to append (padded, grows by 8 columns)."""
+
+    def __init__(self, table: ViewTable):
+        self.view, self.dirs, self.dist, self.cosn = table.view.copy(), table.dirs.copy(), table.dist.copy(), table.cosn.copy()
+
+    def table(self) -> ViewTable:
+        return ViewTable(self.view, self.dirs, self.dist, self.cosn)
+
+    def append(self, rows: np.ndarray, view_id: int, dirs: np.ndarray, dist: np.ndarray, cosn: np.ndarray) -> None:
+        free = self.view[rows] < 0
+        if (~free.any(axis=1)).any() or self.view.shape[1] == 0:
+            pad = 8
+            n = len(self.view)
+            self.view = np.concatenate([self.view, np.full((n, pad), -1)], axis=1)
+            self.dirs = np.concatenate([self.dirs, np.zeros((n, pad, 3))], axis=1)
+            self.dist = np.concatenate([self.dist, np.zeros((n, pad))], axis=1)
+            self.cosn = np.concatenate([self.cosn, np.zeros((n, pad))], axis=1)
+            free = self.view[rows] < 0
+        col = free.argmax(axis=1)
+        self.view[rows, col] = view_id
+        self.dirs[rows, col] = dirs
+        self.dist[rows, col] = dist
+        self.cosn[rows, col] = cosn
+
+
+def select(H0: np.ndarray, areas: np.ndarray, selected: ViewTable, candidates: ViewTable, n_candidates: int,
+           dmax: float, hcfg: HeuristicConfig, cfg: SubmodularConfig = SubmodularConfig()) -> tuple[SelectionLog, np.ndarray]:
+    """Greedy max-EH selection. H0 (n,): H from the initial set; selected: its ViewTable;
+    candidates: which candidates see which samples. Returns the log and the final H."""
+    H = H0.copy()
+    unrecon0 = H0 < hcfg.ht
+    n_un = int(unrecon0.sum())
+    out = SelectionLog()
+    grow = GrowingTable(selected)
+    cv = candidates.view
+    rows_of = {}
+    valid = cv >= 0
+    r_idx, k_idx = np.nonzero(valid)
+    order = np.argsort(cv[r_idx, k_idx], kind="stable")
+    r_idx, k_idx = r_idx[order], k_idx[order]
+    ids = cv[r_idx, k_idx]
+    starts = np.searchsorted(ids, np.arange(n_candidates + 1))
+    for c in range(n_candidates):
+        rows_of[c] = (r_idx[starts[c]:starts[c + 1]], k_idx[starts[c]:starts[c + 1]])
+    taken = np.zeros(n_candidates, bool)
+    if n_un == 0:
+        out.stop_reason = "nothing unreconstructable"
+        return out, H
+    while True:
+        share = float((H[unrecon0] >= hcfg.ht).mean())
+        if share >= cfg.lam:
+            out.stop_reason = f"reconstructable share of S_unrecon reached {cfg.lam:.0%}"
+            break
+        if taken.all() or len(out.selected) >= cfg.max_views:
+            out.stop_reason = "no candidates left"
+            break
+        w = gain(H, hcfg) * areas
+        eh = np.bincount(ids, weights=w[r_idx], minlength=n_candidates)
+        eh[taken] = -np.inf
+        best = int(np.argmax(eh))
+        if not np.isfinite(eh[best]) or eh[best] < 0:
+            out.stop_reason = "best expected gain EH < 0"
+            break
+        rows, ks = rows_of[best]
+        dH = h_gain_of_view(grow.table(), rows, candidates.dirs[rows, ks], candidates.dist[rows, ks],
+                            candidates.cosn[rows, ks], dmax, hcfg)
+        before = H[rows].copy()
+        H[rows] += dH
+        grow.append(rows, 10_000_000 + best, candidates.dirs[rows, ks], candidates.dist[rows, ks],
+                    candidates.cosn[rows, ks])
+        taken[best] = True
+        out.selected.append(best)
+        out.eh.append(float(eh[best]))
+        out.delta_h.append(float((H[rows] - before)[unrecon0[rows]].sum()))
+        out.recon_share.append(float((H[unrecon0] >= hcfg.ht).mean()))
+    log.info("submodular: %d views added, %s (S_unrecon %d samples)", len(out.selected), out.stop_reason, n_un)
+    return out, H
