@@ -38,7 +38,7 @@ class HeuristicConfig:
     max_view_angle_deg: float = 85.0
     ht: float = 1.3                     # reconstructable threshold (3 rays at 15 deg)
     h_redundant: float = 5.0            # above this a sample's views are redundant
-    max_views_per_sample: int = 64      # nearest visible views kept per sample
+    max_views_per_sample: int = 48      # nearest visible views kept per sample
 
 
 def _logistic(x, k, x0):
@@ -85,7 +85,7 @@ def visibility(points: np.ndarray, normals: np.ndarray, positions: np.ndarray, c
     if n == 0 or m == 0:
         return empty
     tree = cKDTree(positions)
-    k = min(m, 4 * K)
+    k = min(m, 3 * K)
     dist, idx = tree.query(points, k=k, distance_upper_bound=dmax)
     dist, idx = np.atleast_2d(dist).reshape(n, k), np.atleast_2d(idx).reshape(n, k)
     ok = idx < m

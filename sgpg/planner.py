@@ -212,7 +212,7 @@ def plan(scene_dir: Path, cfg: PlanConfig, progress=None) -> PlanResult:
     nodes = np.vstack([home, vp.position])
     yaw_d = np.r_[0.0, np.degrees(vp.yaw)]
     pitch_d = np.r_[0.0, np.degrees(vp.pitch)]
-    rcfg = replace(cfg.route, seed=cfg.seed, max_altitude_m=cfg.geometry.max_altitude_m)
+    rcfg = replace(cfg.route, seed=cfg.seed, max_altitude_m=cfg.geometry.max_altitude_m, ortools_seconds=5.0)
     t0 = time.perf_counter()
     route = solve_route(nodes, yaw_d, pitch_d, geo.sdsm, rcfg, cfg.uav)
     seconds["route_s"] = time.perf_counter() - t0

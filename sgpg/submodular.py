@@ -1,18 +1,20 @@
 """Submodular selection of viewpoints for point primitives (section 3.2.4, Eq. 5).
 
-The printed Eq. 5, EH(v) = sum over unreconstructable samples seen by v of exp(HT - H(s)) A_s,
+The printed Eq. 5, EH(v) = sum over unreconstructable samples s seen by v of exp(HT - H(s)) A_s,
 can never be negative, yet Table 3 reports negative EH and the stopping rule "until EH < 0" needs
-it. Our form sums over every sample v sees, with a per-sample gain that is
-    g(H) = exp(HT - H) - 1        for H < HT          (positive: still unreconstructable)
-    g(H) = 0                      for HT <= H <= H_r  (reconstructable, not redundant)
-    g(H) = exp(H_r - H) - 1       for H > H_r = 5.0    (negative: redundant, Smith et al.'s bound)
-so EH(v) = sum_s g(H(s)) A_s. g decreases as H grows, so EH of every candidate can only fall as views
-are added (the diminishing returns the paper relies on), it equals the paper's ranking for views
-that see only unreconstructable samples (exp(HT - H) shifted by a constant per sample), and it goes
-negative when a view would mostly add redundancy. Selection: take the max-EH candidate, update H
-only for the samples it sees (incremental pair terms), repeat until the best EH < 0, the
-reconstructable share of S_unrecon reaches lambda, or candidates run out. Each iteration records EH
-and the actual Delta H over the samples that were unreconstructable (Fig. 10, Table 3).
+it. Our reading: S_unrecon is fixed once, as the samples left unreconstructable by V1 (the paper's
+definition, Eq. 3), and EH sums over the members of S_unrecon that v sees, with the per-sample gain
+    g(H) = exp(HT - H) - 1,
+which is positive while a sample is below HT, zero at HT and negative (down to -1) above it. So
+EH(v) = sum_{s in S_unrecon, v sees s} g(H(s)) A_s falls for every candidate as views are added
+(diminishing returns), ranks views that see only unreconstructable samples exactly as the printed
+form does (each term shifted by A_s), and turns negative once a view would mostly add views to
+samples already reconstructed: the convergence the paper stops at. Samples outside S_unrecon (the
+large, well covered polygons) do not enter EH, so a view of a tree is not penalised for the
+ground behind it. Selection: take the max-EH candidate, update H only for the samples it sees
+(incremental pair terms), repeat until the best EH < 0, the reconstructable share of S_unrecon
+reaches lambda, or candidates run out. Each iteration records EH and the actual Delta H over
+S_unrecon (Fig. 10, Table 3).
 """
 
 from __future__ import annotations
@@ -34,9 +36,8 @@ class SubmodularConfig:
 
 
 def gain(H: np.ndarray, cfg: HeuristicConfig) -> np.ndarray:
-    """Per-sample expected gain g(H) of one more view (see the module text)."""
-    return np.where(H < cfg.ht, np.exp(cfg.ht - H) - 1.0,
-                    np.where(H > cfg.h_redundant, np.exp(cfg.h_redundant - H) - 1.0, 0.0))
+    """Per-sample expected gain g(H) = exp(HT - H) - 1 of one more view (see the module text)."""
+    return np.exp(cfg.ht - H) - 1.0
 
 
 @dataclass
@@ -105,7 +106,7 @@ def select(H0: np.ndarray, areas: np.ndarray, selected: ViewTable, candidates: V
         if taken.all() or len(out.selected) >= cfg.max_views:
             out.stop_reason = "no candidates left"
             break
-        w = gain(H, hcfg) * areas
+        w = gain(H, hcfg) * areas * unrecon0
         eh = np.bincount(ids, weights=w[r_idx], minlength=n_candidates)
         eh[taken] = -np.inf
         best = int(np.argmax(eh))
