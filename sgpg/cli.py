@@ -10,6 +10,8 @@ import logging
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from sgpg.errors import SgpgError
 
 log = logging.getLogger("sgpg")
@@ -103,7 +105,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         return 0
     from sgpg.planner import PlanConfig, plan_to_dir
 
-    cfg = PlanConfig(geometry=gcfg, camera=args.camera, proxy=args.proxy, planner=args.planner, seed=args.seed)
+    cfg = PlanConfig(geometry=gcfg, camera=args.camera, proxy=args.proxy, planner=args.planner, seed=args.seed,
+                     timings=not args.no_timings, compare_solver=None if args.no_compare else "ortools")
     bar = Progress("plan", not args.quiet)
     try:
         result = plan_to_dir(Path(args.scene), cfg, Path(args.out), progress=bar, overwrite=args.overwrite,
@@ -148,6 +151,30 @@ def _overlap(text: str) -> tuple[float, float]:
     return vals[0], vals[1]
 
 
+def cmd_overlap(args: argparse.Namespace) -> int:
+    from sgpg.camera import Camera, get_camera
+    from sgpg.overlap import line_reconstructable_range, optimal_overlap
+
+    custom = [args.width, args.height, args.focal_mm, args.pixel_um]
+    if any(v is not None for v in custom):
+        if not all(v is not None for v in custom):
+            raise SgpgError("give all of --width --height --focal-mm --pixel-um, or --camera PRESET")
+        camera = Camera.from_sensor(args.width, args.height, args.focal_mm, args.pixel_um)
+    else:
+        camera = get_camera(args.camera)
+    r = optimal_overlap(camera)
+    if not r.feasible:
+        print(f"no overlap in 0.66..0.33 keeps H >= HT over S for {camera.name} (min H {r.h_min:.3f} at 0.66)")
+        return 1
+    lo, hi = line_reconstructable_range(camera, r.forward, r.side)
+    print(f"camera {camera.name}: {camera.width}x{camera.height} px, f {camera.fx:.1f} px, "
+          f"HFOV {np.degrees(camera.hfov):.1f} deg")
+    print(f"optimal overlap: forward {r.forward:.2f}, side {r.side:.2f}")
+    print(f"H over S: min {r.h_min:.3f}, mean {r.h_mean:.3f} (HT 1.30)")
+    print(f"line primitives reconstructable for dihedral angles {lo:.0f}..{hi:.0f} deg at this overlap")
+    return 0
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     """The main job on the built-in `mini` scene: every stage that is available, in one run folder."""
     out = Path(args.out)
@@ -156,6 +183,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
                             origin=None, overwrite=True, quiet=args.quiet, atlas_px=2048, units="m",
                             no_size_check=False)
     cmd_scene(ns)
+    plan_ns = argparse.Namespace(scene=scene_dir, proxy="inter", gsd=0.03, overlap=(0.53, 0.53), camera="p4rtk_sim",
+                                 planner="sgpg", seed=args.seed, max_altitude=120.0, stage="all", rerun=out / "plan.rrd",
+                                 out=out, overwrite=True, no_timings=False, no_compare=False, quiet=args.quiet)
+    cmd_plan(plan_ns)
     return 0
 
 
@@ -206,7 +237,20 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--rerun", type=Path, help="also write a rerun recording (.rrd) of the planner's geometry")
     pl.add_argument("--out", type=Path, help="run folder for plan.json and mission/ (pictures with --stage primitives)")
     pl.add_argument("--overwrite", action="store_true", help="replace an existing plan in --out")
+    pl.add_argument("--no-timings", action="store_true",
+                    help="write 0 for wall-clock times, so that the same inputs give a byte-identical plan.json")
+    pl.add_argument("--no-compare", action="store_true", help="skip the OR-Tools comparison tour (saves ~5 s)")
     pl.set_defaults(func=cmd_plan)
+
+    ov = sub.add_parser("overlap", parents=[common], help="optimal forward/side overlap of a camera (Eq. 4)",
+                        description="Solve the paper's 9-view overlap model for a camera; prints the overlap "
+                                    "as fractions and the min/mean H over the central region.")
+    ov.add_argument("--camera", default="p4rtk", help="camera preset (default p4rtk)")
+    ov.add_argument("--width", type=int, help="image width in pixels (custom camera)")
+    ov.add_argument("--height", type=int, help="image height in pixels (custom camera)")
+    ov.add_argument("--focal-mm", type=float, help="focal length in mm (custom camera)")
+    ov.add_argument("--pixel-um", type=float, help="pixel size in micrometres (custom camera)")
+    ov.set_defaults(func=cmd_overlap)
 
     d = sub.add_parser("demo", parents=[common], help="run the main job on the built-in mini scene",
                        description="Generate the mini scene and run every available stage into one run folder.")

@@ -216,10 +216,11 @@ def plan(scene_dir: Path, cfg: PlanConfig, progress=None) -> PlanResult:
     t0 = time.perf_counter()
     route = solve_route(nodes, yaw_d, pitch_d, geo.sdsm, rcfg, cfg.uav)
     seconds["route_s"] = time.perf_counter() - t0
-    diag["route"] = {"solver": route.solver, "energy_j": route.cost_j, "seconds": route.seconds}
+    clock = (lambda v: v) if cfg.timings else (lambda v: 0.0)
+    diag["route"] = {"solver": route.solver, "energy_j": route.cost_j, "seconds": clock(route.seconds)}
     if cfg.compare_solver and cfg.compare_solver != route.solver:
         other = solve_route(nodes, yaw_d, pitch_d, geo.sdsm, rcfg, cfg.uav, solver=cfg.compare_solver)
-        diag["route_compare"] = {"solver": other.solver, "energy_j": other.cost_j, "seconds": other.seconds,
+        diag["route_compare"] = {"solver": other.solver, "energy_j": other.cost_j, "seconds": clock(other.seconds),
                                  "ratio_to_primary": other.cost_j / max(route.cost_j, 1e-9)}
     if progress:
         progress(7, 8, "metrics")
@@ -236,12 +237,12 @@ def plan(scene_dir: Path, cfg: PlanConfig, progress=None) -> PlanResult:
         "path_length_m": cost.length_m,
         "flight_time_s": cost.time_s,
         "energy_j": cost.energy_j,
-        "planning_time_s": total if cfg.timings else 0.0,
+        "planning_time_s": clock(total),
         "reconstructable_fraction": reconstructable_fraction(Hu, cfg.heuristic),
     }
     diag["uniform_samples"] = int(len(upts))
     diag["h_uniform"] = {"mean": float(Hu.mean()), "median": float(np.median(Hu))}
-    diag["stage_seconds"] = {k: (v if cfg.timings else 0.0) for k, v in seconds.items()}
+    diag["stage_seconds"] = {k: clock(v) for k, v in seconds.items()}
     diag["n_by_primitive"] = {KIND_NAMES[k]: int((vp.kind == k).sum()) for k in KIND_NAMES}
     plan_dict = plan_json(scene_dir, cfg, camera, vp, route, home, metrics, diag)
     if progress:

@@ -114,8 +114,11 @@ def candidate_lists(costs: LegCosts, k: int) -> tuple[np.ndarray, np.ndarray]:
     """(n, k) nearest neighbours by distance and their exact costs, sorted by cost."""
     n = len(costs.pos)
     k = min(k, n - 1)
-    _, nbr = cKDTree(costs.pos).query(costs.pos, k=k + 1)
-    nbr = nbr[:, 1:]
+    _, q = cKDTree(costs.pos).query(costs.pos, k=k + 1)
+    # drop each node from its own list; with coincident nodes it need not come first
+    not_self = q != np.arange(n)[:, None]
+    not_self[not_self.sum(axis=1) > k, -1] = False
+    nbr = q[not_self].reshape(n, k)
     rows = np.repeat(np.arange(n), k)
     c = costs.exact(rows, nbr.ravel()).reshape(n, k)
     for a, b, v in zip(rows.tolist(), nbr.ravel().tolist(), c.ravel().tolist()):
@@ -147,7 +150,7 @@ def two_opt(tour: list[int], costs: LegCosts, nbr: np.ndarray) -> list[int]:
             for c in nb[a]:
                 j = pos[c]
                 d = t[(j + 1) % n]
-                if c == b or d == a:
+                if c == a or c == b or d == a:
                     continue
                 delta = costs(a, c) + costs(b, d) - d_ab - costs(c, d)
                 if delta < -1e-9 * max(d_ab, 1.0):

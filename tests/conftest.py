@@ -10,3 +10,15 @@ def mini_scene(tmp_path_factory):
     out = tmp_path_factory.mktemp("scenes") / "mini"
     write_scene(get_spec("mini", 0), out)
     return out
+
+
+@pytest.fixture(scope="session")
+def mini_plan(mini_scene):
+    """An SGP-G plan of the mini scene (no solver comparison, no wall-clock timings)."""
+    from sgpg.geometry_stage import GeometryConfig
+    from sgpg.planner import PlanConfig, plan
+    from sgpg.route import RouteConfig
+
+    cfg = PlanConfig(GeometryConfig(0.03), proxy="inter", compare_solver=None, timings=False,
+                     route=RouteConfig(iterations=15))
+    return plan(mini_scene, cfg), cfg

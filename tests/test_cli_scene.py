@@ -55,3 +55,25 @@ def test_from_mesh_import(tmp_path):
     box = trimesh.load(out / "proxy_box.obj", force="mesh")
     assert abs(box.vertices[:, 2].max() - 6.0) < 0.01
     assert (out / "gt_parts" / "part_00.png").is_file()
+
+
+def test_plan_cli_errors_are_one_line(mini_scene, tmp_path, capsys):
+    rc = main(["-q", "plan", "--scene", str(mini_scene), "--camera", "nope", "--out", str(tmp_path / "r")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "unknown camera preset" in err[0]
+    rc = main(["-q", "plan", "--scene", str(tmp_path / "missing"), "--out", str(tmp_path / "r")])
+    assert rc == 2 and "does not exist" in capsys.readouterr().err
+
+
+def test_plan_cli_byte_identical(mini_scene, tmp_path):
+    args = ["-q", "plan", "--scene", str(mini_scene), "--proxy", "box", "--gsd", "0.04", "--no-timings", "--no-compare"]
+    assert main(args + ["--out", str(tmp_path / "a")]) == 0
+    assert main(args + ["--out", str(tmp_path / "b")]) == 0
+    assert (tmp_path / "a" / "plan.json").read_bytes() == (tmp_path / "b" / "plan.json").read_bytes()
+
+
+def test_overlap_cli(capsys):
+    assert main(["overlap", "--camera", "p4rtk"]) == 0
+    out = capsys.readouterr().out
+    assert "forward 0.50, side 0.50" in out
+    assert main(["overlap", "--width", "100"]) == 2

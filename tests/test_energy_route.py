@@ -1,0 +1,74 @@
+import numpy as np
+import pytest
+import trimesh
+from shapely.geometry import box as sbox
+
+from scenes import geometry as geo
+from sgpg.constants import AIR_DENSITY, GRAVITY
+from sgpg.energy import M300, UAVParams, leg_cost, path_cost
+from sgpg.route import RouteConfig, solve_route
+from sgpg.sdsm import build_sdsm
+
+
+def test_straight_leg_by_hand():
+    uav = UAVParams(mass_kg=7.1, rotor_area_m2=0.894, frontal_area_m2=0.2, drag_coefficient=1.0,
+                    cruise_speed_ms=5.0, settle_shoot_s=2.0)
+    W = 7.1 * GRAVITY
+    p_lift = W ** 1.5 / np.sqrt(2 * AIR_DENSITY * 0.894)      # ideal induced power
+    p_drag = 0.5 * 1.0 * 0.2 * AIR_DENSITY * 5.0 ** 3
+    assert p_lift == pytest.approx(392.6, abs=0.1)      # 69.63 N ** 1.5 / 1.480
+    assert p_drag == pytest.approx(15.31, abs=0.01)
+    # 100 m at 5 m/s = 20 s moving, then a 90 deg turn (3 s at 30 deg/s) plus 2 s settle-and-shoot
+    e, t = leg_cost(100.0, 90.0, 0.0, uav)
+    assert t == pytest.approx(20 + 3 + 2)
+    assert e == pytest.approx((p_lift + p_drag) * 20 + p_lift * 5)
+    pc = path_cost(np.array([[0, 0, 10.0], [100, 0, 10.0]]), np.array([0.0, 90.0]), np.array([0.0, 0.0]),
+                   np.array([True, True]), uav)
+    assert pc.length_m == pytest.approx(100.0)
+    assert pc.energy_j == pytest.approx(p_lift * (20 + 2 + 5) + p_drag * 20)
+
+
+def _wall_world():
+    wall = geo.prism(sbox(-2, -30, 2, 30), 0, 25.0, bottom=True)
+    ground = geo.cap(sbox(-60, -60, 60, 60).difference(sbox(-2, -30, 2, 30)), 0.0)
+    return build_sdsm(trimesh.util.concatenate([wall, ground]), ground_z=0.0)
+
+
+def test_route_never_passes_a_blocked_leg():
+    sdsm = _wall_world()
+    rng = np.random.default_rng(1)
+    xs = np.r_[rng.uniform(-50, -8, 20), rng.uniform(8, 50, 20)]
+    pos = np.c_[xs, rng.uniform(-25, 25, 40), rng.uniform(5, 15, 40)]
+    pos = np.vstack([[-50.0, -50.0, 4.0], pos])
+    n = len(pos)
+    r = solve_route(pos, np.zeros(n), np.full(n, -30.0), sdsm, RouteConfig(iterations=10))
+    assert sorted(r.order) == list(range(n))
+    order = r.order + [r.order[0]]
+    crossings = 0
+    for k, (a, b) in enumerate(zip(order, order[1:])):
+        pts = np.vstack([pos[a], r.legs[k], pos[b]])
+        assert sdsm.segments_clear(pts[:-1], pts[1:]).all()
+        crossings += len(r.legs[k]) > 0
+    assert crossings >= 2            # the tour must cross the wall there and back, by climbing over
+
+
+def test_unreachable_leg_is_an_error():
+    from sgpg.errors import PlanningError
+
+    sdsm = _wall_world()
+    pos = np.array([[-20.0, 0, 10], [20.0, 0, 10]])
+    with pytest.raises(PlanningError, match="collision-free"):
+        solve_route(pos, np.zeros(2), np.zeros(2), sdsm, RouteConfig(iterations=2, max_altitude_m=20.0))
+
+
+def test_aco_within_5_percent_of_ortools_on_200_nodes():
+    rng = np.random.default_rng(7)
+    pos = np.c_[rng.uniform(0, 400, (200, 2)), np.full(200, 30.0)]
+    yaw = rng.choice([0.0, 90.0, 180.0, -90.0], 200)
+    pitch = np.full(200, -45.0)
+    cfg = RouteConfig(seed=3, ortools_seconds=8.0)
+    aco = solve_route(pos, yaw, pitch, None, cfg, solver="aco")
+    ort = solve_route(pos, yaw, pitch, None, cfg, solver="ortools")
+    assert aco.cost_j <= 1.05 * ort.cost_j
+    # and the ACO is deterministic for a seed
+    assert solve_route(pos, yaw, pitch, None, cfg, solver="aco").order == aco.order

@@ -1,0 +1,100 @@
+import numpy as np
+import pytest
+
+from sgpg.camera import Camera, get_camera
+from sgpg.heuristic import HeuristicConfig, h_gain_of_view, h_values, pair_terms, visibility
+from sgpg.orientation import world_from_cam
+from sgpg.overlap import line_model_h, line_reconstructable_range, optimal_overlap, polygon_model_h
+
+CFG = HeuristicConfig()
+
+
+def _views_around(s, dirs, d):
+    pos = s + d * dirs
+    yaw = np.arctan2(-dirs[:, 0], -dirs[:, 1])
+    pitch = np.arctan2(-dirs[:, 2], np.hypot(dirs[:, 0], dirs[:, 1]))
+    return pos, np.transpose(world_from_cam(yaw, pitch), (0, 2, 1))
+
+
+def test_statement_1_three_rays_at_15_degrees_give_ht():
+    # three rays with 15 deg between every pair, at the nominal distance (dmax = 2 d)
+    beta = np.arcsin(np.sin(np.radians(7.5)) / np.sin(np.radians(60)))
+    az = np.array([0, 2 * np.pi / 3, 4 * np.pi / 3])
+    dirs = np.c_[np.sin(beta) * np.cos(az), np.sin(beta) * np.sin(az), np.full(3, np.cos(beta))]
+    cam = get_camera("p4rtk_sim")
+    d = cam.distance_for_gsd(0.02)
+    pos, R = _views_around(np.zeros(3), dirs, d)
+    table = visibility(np.zeros((1, 3)), np.array([[0, 0, 1.0]]), pos, R, cam, 2 * d, CFG)
+    assert table.counts()[0] == 3
+    H = h_values(table, 2 * d, CFG)[0]
+    assert H == pytest.approx(1.30, abs=0.01)
+    # pairwise parallax is 15 deg
+    assert np.degrees(np.arccos(dirs[0] @ dirs[1])) == pytest.approx(15.0)
+
+
+def test_pair_terms_shape_of_the_heuristic():
+    # triangulation grows, matchability falls with parallax; the distance term halves at d = dmax / 2
+    small, mid, large = (pair_terms(np.cos(np.radians(a)), 50.0, 1.0, 100.0, CFG) for a in (3, 20, 70))
+    assert small < mid and large < mid
+    assert pair_terms(np.cos(np.radians(20)), 100.0, 1.0, 100.0, CFG) == 0.0
+
+
+def test_statement_2_p4rtk_optimal_overlap_is_50_percent():
+    r = optimal_overlap(get_camera("p4rtk"))
+    assert r.feasible and (r.forward, r.side) == (0.50, 0.50)
+    assert r.h_min >= CFG.ht
+    # one percent less and the centre of S loses coverage
+    assert polygon_model_h(get_camera("p4rtk"), 0.49, 0.49).min() < CFG.ht
+
+
+@pytest.mark.parametrize("fov", [30, 35, 40, 45, 50, 55])
+@pytest.mark.parametrize("aspect", [4 / 3, 3 / 2])
+def test_statement_3_fig7_h_above_2_for_fov_30_to_55(fov, aspect):
+    w = 1000
+    fx = w / 2 / np.tan(np.radians(fov) / 2)
+    h = round(w / aspect)
+    H = polygon_model_h(Camera(w, h, fx, fx, w / 2, h / 2), 0.5, 0.5)
+    assert H.mean() > 2.0
+    assert H.min() >= CFG.ht
+
+
+def test_wider_fov_needs_more_than_50_percent():
+    # the paper: for wider FOV 50% may not guarantee reconstructability ([20]'s 79 deg camera)
+    r = optimal_overlap(get_camera("smith2018"))
+    assert r.feasible and max(r.forward, r.side) > 0.50
+
+
+def test_overlap_model_monotone():
+    cam = get_camera("p4rtk_sim")
+    mins = [polygon_model_h(cam, o, o, n_grid=32).min() for o in (0.45, 0.5, 0.56, 0.6, 0.66)]
+    means = [polygon_model_h(cam, o, o, n_grid=32).mean() for o in (0.45, 0.5, 0.56, 0.6, 0.66)]
+    assert all(a <= b + 1e-9 for a, b in zip(mins, mins[1:]))
+    assert all(a < b for a, b in zip(means, means[1:]))
+
+
+def test_line_model_range():
+    cam = get_camera("p4rtk")
+    lo, hi = line_reconstructable_range(cam, 0.5, 0.5)
+    # consistent with the paper's (75, 270) on [90, 270]; see sgpg.overlap for the differences
+    assert 75 <= lo <= 95 and hi >= 270
+    assert line_model_h(cam, 180, 0.5, 0.5).min() >= CFG.ht
+    assert line_model_h(cam, 60, 0.5, 0.5).min() < CFG.ht
+
+
+def test_incremental_update_matches_full_recompute():
+    rng = np.random.default_rng(0)
+    cam = get_camera("p4rtk_sim")
+    d = cam.distance_for_gsd(0.02)
+    pts = np.c_[rng.uniform(-5, 5, (50, 2)), np.zeros(50)]
+    nor = np.tile([0, 0, 1.0], (50, 1))
+    dirs = rng.normal(size=(8, 3)) * [0.3, 0.3, 0] + [0, 0, 1]
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    pos, R = _views_around(np.zeros(3), dirs, d)
+    full = visibility(pts, nor, pos, R, cam, 2 * d, CFG)
+    first = visibility(pts, nor, pos[:7], R[:7], cam, 2 * d, CFG)
+    last = visibility(pts, nor, pos[7:], R[7:], cam, 2 * d, CFG)
+    rows = np.flatnonzero(last.valid[:, 0])
+    gain = h_gain_of_view(first, rows, last.dirs[rows, 0], last.dist[rows, 0], last.cosn[rows, 0], 2 * d, CFG)
+    H = h_values(first, 2 * d, CFG)
+    H[rows] += gain
+    np.testing.assert_allclose(H, h_values(full, 2 * d, CFG), atol=1e-9)

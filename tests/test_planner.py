@@ -1,0 +1,225 @@
+import json
+import zipfile
+
+import numpy as np
+import pytest
+import trimesh
+from lxml import etree
+from shapely.geometry import box as sbox
+
+from scenes import geometry as geo
+from sgpg.errors import InputError, PlanningError
+from sgpg.export import export_plan
+from sgpg.export.geodesy import enu_to_geodetic, geodetic_to_enu
+from sgpg.files import dumps
+from sgpg.geometry_stage import GeometryConfig
+from sgpg.planner import PlanConfig, plan, plan_to_dir
+from sgpg.route import RouteConfig
+
+CONTRACT_VIEW_KEYS = {"id", "position", "yaw_deg", "pitch_deg", "target", "normal", "primitive"}
+CONTRACT_METRICS = {"n_viewpoints", "path_length_m", "flight_time_s", "energy_j", "planning_time_s",
+                    "reconstructable_fraction"}
+
+
+def test_plan_contract(mini_plan):
+    result, _ = mini_plan
+    p = json.loads(dumps(result.plan))
+    for key in ("scene", "proxy", "planner", "camera", "gsd_m", "overlap", "viewpoints", "route", "legs", "metrics"):
+        assert key in p
+    assert set(p["camera"]) >= {"width", "height", "fx", "fy", "cx", "cy"}
+    assert set(p["overlap"]) == {"forward", "side"}
+    assert all(CONTRACT_VIEW_KEYS <= set(v) for v in p["viewpoints"])
+    assert {v["primitive"] for v in p["viewpoints"]} <= {"polygon", "line", "point"}
+    assert CONTRACT_METRICS <= set(p["metrics"])
+    assert sorted(p["route"]) == list(range(len(p["viewpoints"])))
+    assert len(p["legs"]) == len(p["route"]) + 1
+    assert p["metrics"]["n_viewpoints"] == len(p["viewpoints"])
+    assert p["metrics"]["reconstructable_fraction"] >= 0.95
+
+
+def test_plan_is_safe(mini_plan):
+    result, _ = mini_plan
+    sdsm = result.geometry.sdsm
+    vp = result.viewpoints
+    assert not sdsm.inside(vp.position).any()
+    assert result.geometry.raycaster.segments_clear(vp.target + vp.normal * 1e-3, vp.position, skip_start=0.05).all()
+    nodes = np.vstack([result.home, vp.position])
+    order = result.route.order + [0]
+    for k, (a, b) in enumerate(zip(order, order[1:])):
+        pts = np.vstack([nodes[a], result.route.legs[k], nodes[b]])
+        assert sdsm.segments_clear(pts[:-1], pts[1:]).all()
+    # heading and pitch point at the target, gimbal within range
+    d = vp.directions
+    to_target = (vp.target - vp.position) / np.linalg.norm(vp.target - vp.position, axis=1, keepdims=True)
+    np.testing.assert_allclose(d, to_target, atol=1e-6)
+    assert (np.degrees(vp.pitch) >= -90 - 1e-9).all() and (np.degrees(vp.pitch) <= 30 + 1e-9).all()
+
+
+def test_submodular_log(mini_plan):
+    result, _ = mini_plan
+    s = result.plan["diagnostics"]["submodular"]
+    eh = np.array(s["eh"])
+    assert len(eh) == s["selected"] >= 1
+    assert (np.diff(eh) <= 1e-6).all()          # expected gain of the chosen view never rises
+    assert s["stop_reason"]
+    assert len(s["delta_h"]) == len(eh) and (np.array(s["delta_h"]) >= 0).all()
+    shares = np.array(s["recon_share"])
+    assert (np.diff(shares) >= -1e-12).all()
+
+
+def test_plan_is_deterministic(mini_scene, mini_plan):
+    result, cfg = mini_plan
+    again = plan(mini_scene, cfg)
+    assert dumps(again.plan) == dumps(result.plan)
+
+
+@pytest.mark.parametrize("kind", ["oblique", "nadir"])
+def test_baselines_make_plans(mini_scene, kind):
+    cfg = PlanConfig(GeometryConfig(0.03), planner=kind, proxy="box", compare_solver=None, timings=False,
+                     route=RouteConfig(iterations=5))
+    r = plan(mini_scene, cfg)
+    vp = r.viewpoints
+    assert len(vp) > 0 and not r.geometry.sdsm.inside(vp.position).any()
+    pitches = np.round(np.degrees(vp.pitch))
+    if kind == "nadir":
+        assert set(pitches) == {-90}
+    else:
+        assert set(pitches) == {-90, -45}
+        assert abs((pitches == -45).sum() - 4 * (pitches == -90).sum()) <= 4 * 4
+    z = vp.position[:, 2]
+    assert np.ptp(z) < 1e-9                       # one fixed altitude
+    assert {v["primitive"] for v in r.plan["viewpoints"]} == {"grid"}
+
+
+def test_nothing_placeable_is_one_clear_error(tmp_path):
+    ceiling = geo.cap(sbox(-10, -10, 10, 10), 3.0, up=False)   # only a downward face, 3 m up
+    from scenes.model import SceneSpec
+    import json as _json
+
+    scene = tmp_path / "scene"
+    scene.mkdir()
+    ceiling.export(scene / "proxy_inter.obj")
+    (scene / "scene.json").write_text(_json.dumps({"ground_z": 0.0, "origin": {"lat_deg": 0, "lon_deg": 0, "h_m": 0},
+                                                    "proxies": {"inter": {"mesh": "proxy_inter.obj"}}}))
+    with pytest.raises(PlanningError, match="no viewpoint could be placed"):
+        plan(scene, PlanConfig(GeometryConfig(0.03), compare_solver=None))
+
+
+def test_bad_plan_inputs(mini_scene):
+    with pytest.raises(InputError, match="GSD"):
+        plan(mini_scene, PlanConfig(GeometryConfig(-0.01)))
+    with pytest.raises(InputError, match="overlap"):
+        plan(mini_scene, PlanConfig(GeometryConfig(0.02, forward=1.2)))
+    with pytest.raises(InputError, match="unknown camera preset"):
+        plan(mini_scene, PlanConfig(GeometryConfig(0.02), camera="hasselblad"))
+    with pytest.raises(InputError, match="unknown planner"):
+        PlanConfig(GeometryConfig(0.02), planner="magic")
+
+
+def test_geodesy_roundtrip():
+    origin = (47.3769, 8.5417, 410.0)
+    enu = np.array([[0, 0, 0], [100.0, -50.0, 30.0], [-2000.0, 1500.0, 120.0]])
+    llh = enu_to_geodetic(enu, origin)
+    np.testing.assert_allclose(llh[0], origin, atol=1e-9)
+    np.testing.assert_allclose(geodetic_to_enu(llh, origin), enu, atol=1e-6)
+    # 100 m east at 47.38 N is 100 / (111320 cos(lat)) degrees of longitude
+    assert llh[1, 1] - origin[1] == pytest.approx(100 / (111320 * np.cos(np.radians(origin[0]))), rel=3e-3)
+
+
+@pytest.fixture(scope="module")
+def exported(mini_plan, mini_scene, tmp_path_factory):
+    result, _ = mini_plan
+    meta = json.loads((mini_scene / "scene.json").read_text())
+    out = tmp_path_factory.mktemp("mission")
+    files = export_plan(json.loads(dumps(result.plan)), meta, out)
+    o = meta["origin"]
+    origin = (o["lat_deg"], o["lon_deg"], o["h_m"])
+    vps = [result.plan["viewpoints"][i] for i in result.plan["route"]]
+    return out, files, origin, vps
+
+
+def _to_enu(lat, lon, rel, origin):
+    xy = geodetic_to_enu(np.c_[lat, lon, np.full(len(lat), origin[2]) + rel], origin)
+    return np.c_[xy[:, :2], rel]
+
+
+def _check(positions, yaws, pitches, vps):
+    exp = np.array([v["position"] for v in vps])
+    np.testing.assert_allclose(positions, exp, atol=0.01)
+    dy = (np.asarray(yaws) - [v["yaw_deg"] for v in vps] + 180) % 360 - 180
+    assert np.abs(dy).max() < 0.1
+    np.testing.assert_allclose(pitches, [v["pitch_deg"] for v in vps], atol=0.1)
+
+
+def test_qgc_roundtrip(exported):
+    out, files, origin, vps = exported
+    doc = json.loads((out / files["qgc"]).read_text())
+    items = doc["mission"]["items"]
+    assert items[0]["command"] == 22 and items[-1]["command"] == 20
+    lat, lon, alt, yaw, pitch = [], [], [], [], []
+    for k, it in enumerate(items):
+        if it["command"] == 2000:
+            wp, gimbal = items[k - 2], items[k - 1]
+            assert wp["command"] == 16 and gimbal["command"] == 1000 and wp["frame"] == 3
+            lat.append(wp["params"][4]), lon.append(wp["params"][5]), alt.append(wp["params"][6])
+            yaw.append(wp["params"][3]), pitch.append(gimbal["params"][0])
+    _check(_to_enu(np.array(lat), np.array(lon), np.array(alt), origin), yaw, pitch, vps)
+
+
+def test_wpml_roundtrip(exported):
+    out, files, origin, vps = exported
+    ns = {"k": "http://www.opengis.net/kml/2.2", "wpml": "http://www.dji.com/wpmz/1.0.2"}
+    with zipfile.ZipFile(out / files["wpml"]) as z:
+        assert set(z.namelist()) == {"wpmz/template.kml", "wpmz/waylines.wpml"}
+        root = etree.fromstring(z.read("wpmz/waylines.wpml"))
+    lat, lon, alt, yaw, pitch = [], [], [], [], []
+    for pm in root.iterfind(".//k:Placemark", ns):
+        funcs = [a.findtext("wpml:actionActuatorFunc", namespaces=ns) for a in pm.iterfind(".//wpml:action", ns)]
+        if "takePhoto" not in funcs:
+            continue
+        assert funcs == ["rotateYaw", "gimbalRotate", "takePhoto"]
+        x, y = map(float, pm.findtext("k:Point/k:coordinates", namespaces=ns).split(","))
+        lon.append(x), lat.append(y), alt.append(float(pm.findtext("wpml:executeHeight", namespaces=ns)))
+        yaw.append(float(pm.findtext(".//wpml:aircraftHeading", namespaces=ns)))
+        pitch.append(float(pm.findtext(".//wpml:gimbalPitchRotateAngle", namespaces=ns)))
+    _check(_to_enu(np.array(lat), np.array(lon), np.array(alt), origin), yaw, pitch, vps)
+
+
+def test_litchi_roundtrip(exported):
+    import csv
+
+    out, files, origin, vps = exported
+    rows = []
+    for name in files["litchi"]:
+        with open(out / name) as f:
+            chunk = list(csv.DictReader(f))
+        assert len(chunk) <= 99
+        rows += chunk
+    photo = [r for r in rows if r["actiontype1"] == "1"]
+    lat = np.array([float(r["latitude"]) for r in photo])
+    lon = np.array([float(r["longitude"]) for r in photo])
+    alt = np.array([float(r["altitude(m)"]) for r in photo])
+    _check(_to_enu(lat, lon, alt, origin), [float(r["heading(deg)"]) for r in photo],
+           [float(r["gimbalpitchangle"]) for r in photo], vps)
+
+
+def test_geojson_roundtrip(exported):
+    out, files, origin, vps = exported
+    fc = json.loads((out / files["geojson"]).read_text())
+    pts = [f for f in fc["features"] if f["geometry"]["type"] == "Point"]
+    assert [f["properties"]["viewpoint_id"] for f in pts] == [v["id"] for v in vps]
+    llh = np.array([[f["geometry"]["coordinates"][1], f["geometry"]["coordinates"][0], f["geometry"]["coordinates"][2]]
+                    for f in pts])
+    np.testing.assert_allclose(geodetic_to_enu(llh, origin), [v["position"] for v in vps], atol=0.01)
+    assert any(f["geometry"]["type"] == "LineString" for f in fc["features"])
+
+
+def test_plan_to_dir_writes_run_folder(mini_scene, tmp_path):
+    cfg = PlanConfig(GeometryConfig(0.04), proxy="box", compare_solver=None, route=RouteConfig(iterations=3))
+    plan_to_dir(mini_scene, cfg, tmp_path / "run")
+    run = tmp_path / "run"
+    assert (run / "plan.json").is_file() and (run / "plan.png").is_file()
+    assert (run / "scene" / "scene.json").is_file()          # linked scene
+    assert {"mission.plan", "mission.kmz", "mission.geojson", "mission_001.csv"} <= {p.name for p in (run / "mission").iterdir()}
+    with pytest.raises(InputError, match="--overwrite"):
+        plan_to_dir(mini_scene, cfg, run)
