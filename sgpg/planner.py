@@ -228,7 +228,12 @@ def plan(scene_dir: Path, cfg: PlanConfig, progress=None) -> PlanResult:
     pts, yw, pt, shot = _route_polyline(home, vp, route)
     cost = path_cost(pts, yw, pt, shot, cfg.uav)
     upts, unor = sample_visible_surface(geo.segmentation.mesh, cfg.uniform_per_m2, cfg.max_uniform, cfg.seed)
-    dmax = cfg.heuristic.dmax_factor * camera.distance_for_gsd(cfg.geometry.gsd_m)
+    d_ref = camera.distance_for_gsd(cfg.geometry.gsd_m)
+    if cfg.planner != "sgpg":
+        # a baseline may have had to fly higher than the GSD asks (obstacles): judge it at its own distance
+        d_ref = max(d_ref, float(np.median(np.linalg.norm(vp.target - vp.position, axis=1))))
+    diag["effective_gsd_m"] = d_ref / camera.fx
+    dmax = cfg.heuristic.dmax_factor * d_ref
     Hu = evaluate_views(upts, unor, vp, camera, dmax, cfg.heuristic, geo.raycaster)
     seconds["metrics_s"] = time.perf_counter() - t0
     total = time.perf_counter() - t_start

@@ -1,0 +1,76 @@
+"""Cascaded flight control in SI units: position -> velocity -> attitude -> body rates -> rotor speeds.
+
+- position: P gain to a velocity command plus the reference velocity, limited horizontally and
+  vertically;
+- velocity: PI (the integral takes out steady wind) plus the reference acceleration, giving a
+  desired thrust vector m (a + g z); its tilt is limited;
+- attitude: the geometric controller of Lee, Leok and McClamroch (2010) on SO(3): the desired
+  body z axis is the thrust direction, the desired heading fixes x; the attitude error gives a
+  body-rate command (limited);
+- body rates: P on the rate error with gyroscopic compensation gives torques; the mixer turns
+  collective thrust and torques into rotor speeds (sim.vehicle).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sgpg.constants import GRAVITY
+
+
+@dataclass(frozen=True)
+class ControlGains:
+    kp_pos: float = 1.2
+    kp_vel: float = 3.0
+    ki_vel: float = 0.6
+    k_att: float = 8.0
+    k_rate: float = 18.0
+    max_speed_h: float = 6.0
+    max_speed_v: float = 3.0
+    max_tilt_deg: float = 30.0
+    max_rate: float = 3.0
+    i_limit: float = 3.0
+
+
+def _vee(M: np.ndarray) -> np.ndarray:
+    return np.array([M[2, 1], M[0, 2], M[1, 0]])
+
+
+class Controller:
+    def __init__(self, mass: float, inertia: np.ndarray, gains: ControlGains = ControlGains()):
+        self.m, self.J, self.g = mass, np.diag(inertia), gains
+        self.i_vel = np.zeros(3)
+
+    def reset(self) -> None:
+        self.i_vel[:] = 0.0
+
+    def __call__(self, pos, vel, R, omega, p_ref, v_ref, a_ref, heading_enu: float, dt: float):
+        """(collective thrust N, body torques (3,)) for the state and the reference."""
+        g = self.g
+        v_cmd = g.kp_pos * (p_ref - pos) + v_ref
+        h = np.linalg.norm(v_cmd[:2])
+        if h > g.max_speed_h:
+            v_cmd[:2] *= g.max_speed_h / h
+        v_cmd[2] = np.clip(v_cmd[2], -g.max_speed_v, g.max_speed_v)
+        e_v = v_cmd - vel
+        self.i_vel = np.clip(self.i_vel + e_v * dt, -g.i_limit, g.i_limit)
+        a_cmd = g.kp_vel * e_v + g.ki_vel * self.i_vel + a_ref
+        f = self.m * (a_cmd + np.array([0.0, 0.0, GRAVITY]))
+        f[2] = max(f[2], 0.2 * self.m * GRAVITY)
+        tmax = np.tan(np.radians(g.max_tilt_deg)) * f[2]
+        fh = np.linalg.norm(f[:2])
+        if fh > tmax:
+            f[:2] *= tmax / fh
+        zb = f / np.linalg.norm(f)
+        xc = np.array([np.cos(heading_enu), np.sin(heading_enu), 0.0])
+        yb = np.cross(zb, xc)
+        yb /= np.linalg.norm(yb)
+        xb = np.cross(yb, zb)
+        Rd = np.stack([xb, yb, zb], axis=1)
+        thrust = float(f @ R[:, 2])
+        e_R = 0.5 * _vee(Rd.T @ R - R.T @ Rd)
+        w_cmd = np.clip(-g.k_att * e_R, -g.max_rate, g.max_rate)
+        torque = self.J @ (g.k_rate * (w_cmd - omega)) + np.cross(omega, self.J @ omega)
+        return thrust, torque

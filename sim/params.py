@@ -1,0 +1,88 @@
+"""Physical parameters of the simulated vehicle and its sensors (SI units), with their sources.
+
+M300 RTK class quadrotor:
+- mass 6.3 kg with two TB60 batteries (DJI specifications) + 0.8 kg gimbal camera (Zenmuse P1
+  with lens) = 7.1 kg, as in the planner's energy model;
+- arm length 0.4475 m: half the 895 mm diagonal wheelbase (specifications);
+- rotor disc: 21-inch (0.533 m) propellers (specifications);
+- inertia Ixx = Iyy = 0.30, Izz = 0.52 kg m^2: estimated as four 0.55 kg motor+propeller+arm
+  masses at the arm tips plus a 4.9 kg central box of 0.4 x 0.3 x 0.25 m (our estimate);
+- thrust constant kf = 1.8e-4 N/(rad/s)^2: hover at 3 x 10^2 rad/s (about 2,900 rpm), typical for
+  21-inch propellers (assumption); drag-torque constant km = 0.016 kf m (a common ratio for
+  propellers of this size, assumption); rotor speed 0..480 rad/s (thrust/weight 2.4, assumption);
+- linear aerodynamic drag: quadratic, C_D A = 0.20 m^2 (as the planner's C_D = 1.0, A = 0.20 m^2);
+- ground effect (optional): Cheeseman-Bennett T / (1 - (R / 4z)^2) for z > R/2.
+Energy: electrical power = sum of rotor induced powers T^1.5 / sqrt(2 rho A_disc) / FM + avionics,
+with figure of merit FM = 0.65 (typical for small multirotor propellers) and 70 W of avionics,
+payload and gimbal (assumption).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sgpg.constants import AIR_DENSITY, GRAVITY
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    mass_kg: float = 7.1
+    arm_m: float = 0.4475
+    inertia: tuple[float, float, float] = (0.30, 0.30, 0.52)
+    rotor_radius_m: float = 0.2667
+    kf: float = 1.8e-4
+    km_over_kf_m: float = 0.016
+    w_min: float = 0.0
+    w_max: float = 480.0
+    drag_cda_m2: float = 0.20
+    ground_effect: bool = False
+    figure_of_merit: float = 0.65
+    avionics_w: float = 70.0
+    gimbal_rate_dps: float = 60.0
+    pitch_min_deg: float = -90.0
+    pitch_max_deg: float = 30.0
+    air_density: float = AIR_DENSITY
+
+    @property
+    def weight_n(self) -> float:
+        return self.mass_kg * GRAVITY
+
+    @property
+    def disc_area_m2(self) -> float:
+        return float(np.pi * self.rotor_radius_m ** 2)
+
+    @property
+    def km(self) -> float:
+        return self.kf * self.km_over_kf_m
+
+    @property
+    def hover_w(self) -> float:
+        return float(np.sqrt(self.weight_n / 4 / self.kf))
+
+    def electrical_power(self, thrusts: np.ndarray) -> float:
+        """Electrical power (W) for rotor thrusts (4,) N, by momentum theory."""
+        t = np.maximum(np.asarray(thrusts, float), 0.0)
+        induced = (t ** 1.5).sum() / np.sqrt(2 * self.air_density * self.disc_area_m2)
+        return float(induced / self.figure_of_merit + self.avionics_w)
+
+    def hover_power(self) -> float:
+        return self.electrical_power(np.full(4, self.weight_n / 4))
+
+
+@dataclass(frozen=True)
+class Realism:
+    """Faults and realism, on by default so that a clean simulation does not flatter the plan."""
+    wind_ms: tuple[float, float, float] = (2.0, 1.0, 0.0)      # steady wind, ENU m/s
+    gust_sigma_ms: float = 1.0                                  # Ornstein-Uhlenbeck gust strength
+    gust_tau_s: float = 3.0                                     # gust correlation time
+    rtk_sigma_m: tuple[float, float, float] = (0.02, 0.02, 0.03)   # noise on positions for reconstruction
+    image_noise_sigma: float = 2.0                              # sensor noise, DN (0..255)
+    exposure_jitter: float = 0.06                               # relative exposure gain jitter (1 sigma)
+    vignetting: float = 0.25                                    # corner darkening fraction
+    light_gradient: float = 0.15                                # amplitude of a per-image illumination gradient
+
+    @staticmethod
+    def clean() -> "Realism":
+        return Realism((0.0, 0.0, 0.0), 0.0, 0.0, (0.0, 0.0, 0.0), 0.0, 0.0, 0.0, 0.0)

@@ -1,0 +1,75 @@
+"""The simulated world: one pybullet client (DIRECT) with the ground-truth scene and EGL rendering.
+
+Every pybullet call passes this world's `physicsClientId`. The scene's GT parts (one OBJ per
+texture, DESIGN.md) are loaded as static bodies with their textures (visual) and as concave
+triangle meshes (collision).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import logging
+from pathlib import Path
+
+log = logging.getLogger(__name__)
+
+
+class SimError(RuntimeError):
+    pass
+
+
+class World:
+    def __init__(self, scene_dir: Path, timestep: float = 1 / 200, egl: bool = True, collision: bool = True):
+        import pybullet as p
+
+        self.p = p
+        self.scene_dir = Path(scene_dir)
+        meta_path = self.scene_dir / "scene.json"
+        if not meta_path.is_file():
+            raise SimError(f"{meta_path} does not exist; run `sgpg scene` first")
+        self.meta = json.loads(meta_path.read_text())
+        self.cid = p.connect(p.DIRECT)
+        if self.cid < 0:
+            raise SimError("cannot start a pybullet physics client")
+        self.timestep = timestep
+        p.setTimeStep(timestep, physicsClientId=self.cid)
+        p.setGravity(0, 0, -9.80665, physicsClientId=self.cid)
+        self.egl_plugin = -1
+        if egl:
+            self._load_egl()
+        self.bodies = []
+        for part in self.meta["gt"]["parts"]:
+            path = str(self.scene_dir / part)
+            vis = p.createVisualShape(p.GEOM_MESH, fileName=path, physicsClientId=self.cid)
+            col = -1
+            if collision:
+                col = p.createCollisionShape(p.GEOM_MESH, fileName=path, flags=p.GEOM_FORCE_CONCAVE_TRIMESH,
+                                             physicsClientId=self.cid)
+            self.bodies.append(p.createMultiBody(0, col, vis, physicsClientId=self.cid))
+        log.info("world: %d GT parts loaded, EGL %s", len(self.bodies), "on" if self.egl_plugin >= 0 else "off")
+
+    def _load_egl(self) -> None:
+        spec = importlib.util.find_spec("eglRenderer")
+        if spec is None or spec.origin is None:
+            raise SimError("pybullet's eglRenderer plugin is not installed; reinstall pybullet")
+        self.egl_plugin = self.p.loadPlugin(spec.origin, "_eglRendererPlugin", physicsClientId=self.cid)
+        if self.egl_plugin < 0:
+            raise SimError("the EGL renderer could not load: install Mesa's EGL (apt-get install libegl1 "
+                           "libgl1-mesa-dri) or run with a GPU driver")
+
+    def step(self) -> None:
+        self.p.stepSimulation(physicsClientId=self.cid)
+
+    def close(self) -> None:
+        if self.cid >= 0:
+            if self.egl_plugin >= 0:
+                self.p.unloadPlugin(self.egl_plugin, physicsClientId=self.cid)
+            self.p.disconnect(physicsClientId=self.cid)
+            self.cid = -1
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
