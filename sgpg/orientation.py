@@ -81,14 +81,18 @@ def rodrigues(a: np.ndarray, b: np.ndarray, half_turn_axis: np.ndarray | None = 
 
 
 def decompose(world_from_cam_R: np.ndarray) -> tuple[float, float, float]:
-    """(yaw, pitch, roll) in radians of a world_from_cam rotation (camera axes as columns)."""
+    """(yaw, pitch, roll) in radians of a world_from_cam rotation (camera axes as columns).
+
+    Heading comes from the camera's x axis (level when roll is 0), so it stays defined for nadir
+    views, where the optical axis has no horizontal direction.
+    """
     x, z = world_from_cam_R[:, 0], world_from_cam_R[:, 2]
-    # looking straight up or down, heading and roll are one freedom: take it all as heading (roll 0)
-    yaw, pitch = yaw_pitch_of(z[None], nadir_yaw=float(np.arctan2(-x[1], x[0])))
-    # roll: the angle of the camera x axis out of the horizontal, signed about the optical axis
-    level = np.array([np.cos(yaw[0]), -np.sin(yaw[0]), 0.0])
-    roll = np.arctan2(np.cross(level, x) @ z, level @ x)
-    return float(yaw[0]), float(pitch[0]), float(roll)
+    yaw = float(np.arctan2(-x[1], x[0]))
+    if yaw <= -np.pi:
+        yaw += 2 * np.pi
+    pitch = float(np.arctan2(z[2], np.hypot(z[0], z[1])))
+    roll = float(np.arcsin(np.clip(x[2], -1.0, 1.0)))
+    return yaw, pitch, roll
 
 
 def eq1_yaw_pitch(normal: np.ndarray, nadir_yaw: float = 0.0) -> tuple[float, float]:

@@ -35,14 +35,14 @@ class Vehicle:
         self.body = p.loadURDF(str(URDF), basePosition=list(position), baseOrientation=quat,
                                flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=self.cid)
         p.changeDynamics(self.body, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=self.cid)
-        p.changeDynamics(self.body, 0, linearDamping=0.0, angularDamping=0.0, physicsClientId=self.cid)
+        for link in (0, 1):
+            p.changeDynamics(self.body, link, linearDamping=0.0, angularDamping=0.0, physicsClientId=self.cid)
         self.mix = mixer_matrix(params)
         self.mix_inv = np.linalg.inv(self.mix)
         self.w = np.full(4, params.hover_w)
-        self.gimbal_q = 0.0            # joint angle = -gimbal pitch
-        self.gimbal_target = 0.0
-        self._gimbal_set = False
-        self.mass = sum(p.getDynamicsInfo(self.body, k, physicsClientId=self.cid)[0] for k in (-1, 0))
+        self.pitch_cmd = 0.0           # commanded camera pitch in the world (rad, positive up)
+        self.pitch_servo = 0.0         # the rate-limited setpoint that follows pitch_cmd
+        self.mass = sum(p.getDynamicsInfo(self.body, k, physicsClientId=self.cid)[0] for k in (-1, 0, 1))
 
     # -- state ----------------------------------------------------------------------------
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -53,9 +53,16 @@ class Vehicle:
         R = np.array(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
         return np.array(pos), np.array(vel), R, R.T @ np.array(omega)
 
+    def camera_offset(self, heading_enu_rad: float) -> np.ndarray:
+        """(3,) world offset from the body's centre of mass to the camera centre when level at a heading."""
+        st = self.p.getJointInfo(self.body, 0, physicsClientId=self.cid)
+        off = np.asarray(st[14])         # joint frame position in the parent (base) frame
+        c, s = np.cos(heading_enu_rad), np.sin(heading_enu_rad)
+        return np.array([c * off[0] - s * off[1], s * off[0] + c * off[1], off[2]])
+
     def camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """(centre (3,), world_from_cam (3, 3) with OpenCV axes) of the gimbal's camera."""
-        st = self.p.getLinkState(self.body, 0, computeForwardKinematics=True, physicsClientId=self.cid)
+        st = self.p.getLinkState(self.body, 1, computeForwardKinematics=True, physicsClientId=self.cid)
         R_link = np.array(self.p.getMatrixFromQuaternion(st[5])).reshape(3, 3)
         # link x = optical axis (forward), link y = left, link z = up  ->  cv x = -y, cv y = -z, cv z = x
         R_cv = np.stack([-R_link[:, 1], -R_link[:, 2], R_link[:, 0]], axis=1)
@@ -85,23 +92,25 @@ class Vehicle:
         force = R[:, 2] * thrusts.sum() + drag
         p.applyExternalForce(self.body, -1, force.tolist(), pos.tolist(), p.WORLD_FRAME, physicsClientId=self.cid)
         p.applyExternalTorque(self.body, -1, (R @ tau_body).tolist(), p.WORLD_FRAME, physicsClientId=self.cid)
-        # gimbal: rate-limited servo towards the target angle (position control of the joint)
+        # gimbal: the commanded pitch follows the target at the gimbal's rate limit; the joints cancel the
+        # body's attitude exactly: with R = Rz(yaw) Ry(theta) Rx(phi), roll joint -phi, pitch joint -pitch - theta
         step = np.radians(par.gimbal_rate_dps) * dt
-        q = self.gimbal_q + float(np.clip(self.gimbal_target - self.gimbal_q, -step, step))
-        if q != self.gimbal_q or not self._gimbal_set:
-            self.gimbal_q = q
-            p.setJointMotorControl2(self.body, 0, p.POSITION_CONTROL, targetPosition=q, force=50.0,
-                                    positionGain=0.5, velocityGain=1.0, physicsClientId=self.cid)
-            self._gimbal_set = True
+        self.pitch_servo += float(np.clip(self.pitch_cmd - self.pitch_servo, -step, step))
+        phi, theta, _ = p.getEulerFromQuaternion(p.getBasePositionAndOrientation(self.body, physicsClientId=self.cid)[1])
+        p.setJointMotorControlArray(self.body, [0, 1], p.POSITION_CONTROL,
+                                    targetPositions=[-phi, -self.pitch_servo - theta], forces=[50.0, 50.0],
+                                    positionGains=[0.8, 0.8], velocityGains=[1.0, 1.0], physicsClientId=self.cid)
         return thrusts
 
     def set_gimbal_pitch(self, pitch_rad: float) -> None:
         lo, hi = np.radians(self.params.pitch_min_deg), np.radians(self.params.pitch_max_deg)
-        self.gimbal_target = -float(np.clip(pitch_rad, lo, hi))
+        self.pitch_cmd = float(np.clip(pitch_rad, lo, hi))
 
     def gimbal_pitch(self) -> float:
-        q = self.p.getJointState(self.body, 0, physicsClientId=self.cid)[0]
-        return -float(q)
+        """The camera's actual pitch in the world (rad)."""
+        _, R = self.camera_pose()
+        z = R[:, 2]
+        return float(np.arctan2(z[2], np.hypot(z[0], z[1])))
 
     def contacts(self) -> list:
         return self.p.getContactPoints(bodyA=self.body, physicsClientId=self.cid)
