@@ -175,6 +175,46 @@ def cmd_overlap(args: argparse.Namespace) -> int:
     return 0
 
 
+def _triple(text: str) -> tuple[float, float, float]:
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y,Z numbers, got {text!r}") from None
+    if len(vals) == 1:
+        vals = vals * 3
+    if len(vals) != 3:
+        raise argparse.ArgumentTypeError(f"expected one or three numbers, got {text!r}")
+    return vals
+
+
+def cmd_fly(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from sim.flight import FlightConfig, fly
+    from sim.params import Realism
+
+    realism = Realism.clean() if args.clean else Realism()
+    if args.wind is not None:
+        realism = replace(realism, wind_ms=args.wind)
+    if args.gusts is not None:
+        realism = replace(realism, gust_sigma_ms=args.gusts)
+    if args.rtk_noise is not None:
+        realism = replace(realism, rtk_sigma_m=args.rtk_noise)
+    cfg = FlightConfig(seed=args.seed, realism=realism, write_depth=args.debug_depth)
+    bar = Progress("fly", not args.quiet)
+    try:
+        s = fly(Path(args.run), cfg, progress=bar, overwrite=args.overwrite)
+    finally:
+        bar.close()
+    print(f"flight {s.status}: {s.captures}/{s.planned} captures, {s.flight_time_s:.0f} s, {s.energy_j / 1000:.1f} kJ, "
+          f"tracking error at the shutter mean {100 * s.mean_tracking_error_m:.1f} cm max "
+          f"{100 * s.max_tracking_error_m:.1f} cm, real-time x{s.real_time_factor:.0f}, render {s.render_fps:.1f} fps")
+    if s.status != "ok":
+        print(f"sgpg: error: flight {s.status} at {s.crash_location}", file=sys.stderr)
+        return 1
+    return 0
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     """The main job on the built-in `mini` scene: every stage that is available, in one run folder."""
     out = Path(args.out)
@@ -251,6 +291,20 @@ def build_parser() -> argparse.ArgumentParser:
     ov.add_argument("--focal-mm", type=float, help="focal length in mm (custom camera)")
     ov.add_argument("--pixel-um", type=float, help="pixel size in micrometres (custom camera)")
     ov.set_defaults(func=cmd_overlap)
+
+    fl = sub.add_parser("fly", parents=[common], help="fly RUN/plan.json in the simulator and take the pictures",
+                        description="pybullet quadrotor with a stabilised gimbal flies the plan in RUN/scene and "
+                                    "writes RUN/flight/ (images, captures.json, telemetry.csv).")
+    fl.add_argument("--run", required=True, help="run folder with plan.json and scene/")
+    fl.add_argument("--wind", type=_triple, metavar="E,N,U", help="steady wind in m/s (default 2,1,0)")
+    fl.add_argument("--gusts", type=float, help="gust strength, m/s 1-sigma (default 1.0)")
+    fl.add_argument("--rtk-noise", type=_triple, metavar="SX,SY,SZ",
+                    help="1-sigma noise in m on the positions given to reconstruction (default 0.02,0.02,0.03)")
+    fl.add_argument("--clean", action="store_true", help="no wind, noise or lighting effects (idealised)")
+    fl.add_argument("--seed", type=int, default=0, help="random seed of wind, noise and image effects")
+    fl.add_argument("--debug-depth", action="store_true", help="also save GT depth (debugging only)")
+    fl.add_argument("--overwrite", action="store_true", help="replace an existing RUN/flight/")
+    fl.set_defaults(func=cmd_fly)
 
     d = sub.add_parser("demo", parents=[common], help="run the main job on the built-in mini scene",
                        description="Generate the mini scene and run every available stage into one run folder.")

@@ -72,6 +72,10 @@ class FlightSummary:
     render_fps: float
     crash_location: list | None = None
     not_settled: int = 0
+    planned_flight_time_s: float | None = None     # the planner's Eq. 6 estimate
+    planned_energy_j: float | None = None
+    time_ratio_sim_to_plan: float | None = None
+    energy_ratio_sim_to_plan: float | None = None
 
 
 def heading_enu(yaw_deg: float) -> float:
@@ -303,11 +307,13 @@ class Flight:
 
     def summary(self) -> FlightSummary:
         n_render = max(len(self.captures), 1)
+        m = self.plan.get("metrics", {})
+        pt, pe = m.get("flight_time_s"), m.get("energy_j")
         return FlightSummary(
             self.status, len(self.captures), len(self.plan["route"]), self.t, self.energy,
             float(max(self.track_err, default=0.0)), float(np.mean(self.track_err)) if self.track_err else 0.0,
             self.physics_sim / max(self.physics_wall, 1e-9), n_render / max(self.render_time, 1e-9),
-            self.crash_at, self.not_settled)
+            self.crash_at, self.not_settled, pt, pe, self.t / pt if pt else None, self.energy / pe if pe else None)
 
     def _write(self) -> None:
         d = self.flight_dir

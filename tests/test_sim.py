@@ -1,0 +1,173 @@
+import json
+import os
+
+import numpy as np
+import pytest
+
+from sgpg.camera import get_camera
+from sgpg.orientation import cam_from_world
+from sim.control import Controller
+from sim.flight import Flight, FlightConfig, fly, heading_enu
+from sim.params import Realism, VehicleParams
+from sim.vehicle import Vehicle
+from sim.world import World
+
+CLEAN = FlightConfig(realism=Realism.clean())
+
+
+def _hold(world, vehicle, ctrl, ref, seconds, wind=np.zeros(3), step_at=None, step_ref=None):
+    dt = world.timestep
+    log = []
+    for k in range(int(seconds / dt)):
+        if step_at is not None and k * dt >= step_at:
+            ref = step_ref
+        st = vehicle.state()
+        T, tau = ctrl(*st, ref, np.zeros(3), np.zeros(3), 0.0, dt)
+        vehicle.apply(vehicle.rotor_speeds_for(T, tau), wind, dt, st)
+        world.step()
+        log.append(st[0])
+    return np.arange(len(log)) * dt, np.array(log)
+
+
+@pytest.fixture()
+def physics(mini_scene):
+    world = World(mini_scene, egl=False)
+    v = Vehicle(world, VehicleParams(), np.array([12.0, -12.0, 15.0]))
+    inertia = np.array(world.p.getDynamicsInfo(v.body, -1, physicsClientId=world.cid)[2])
+    yield world, v, Controller(v.mass, inertia)
+    world.close()
+
+
+@pytest.mark.parametrize("wind", [(0.0, 0.0, 0.0), (3.0, -2.0, 0.0)])
+def test_hover_holds_position(physics, wind):
+    world, v, ctrl = physics
+    ref = np.array([12.0, -12.0, 15.0])
+    t, pos = _hold(world, v, ctrl, ref, 25.0, wind=np.array(wind))
+    settled = pos[t > 15.0]
+    assert np.linalg.norm(settled - ref, axis=1).max() < 0.05
+
+
+def test_step_settles_without_overshoot(physics):
+    world, v, ctrl = physics
+    a, b = np.array([12.0, -12.0, 15.0]), np.array([2.0, -12.0, 15.0])
+    t, pos = _hold(world, v, ctrl, a, 30.0, step_at=5.0, step_ref=b)
+    x = pos[t > 5.0, 0]
+    overshoot = (b[0] - x.min()) / 10.0
+    assert overshoot < 0.10
+    assert np.linalg.norm(pos[-1] - b) < 0.05
+
+
+def test_hover_energy_matches_momentum_theory(mini_scene):
+    world = World(mini_scene, egl=False)
+    try:
+        par = VehicleParams()
+        v = Vehicle(world, par, np.array([12.0, -12.0, 15.0]))
+        ctrl = Controller(v.mass, np.array(world.p.getDynamicsInfo(v.body, -1, physicsClientId=world.cid)[2]))
+        _hold(world, v, ctrl, np.array([12.0, -12.0, 15.0]), 5.0)      # settle first
+        energy, dt = 0.0, world.timestep
+        for _ in range(int(60.0 / dt)):
+            st = v.state()
+            T, tau = ctrl(*st, np.array([12.0, -12.0, 15.0]), np.zeros(3), np.zeros(3), 0.0, dt)
+            thrusts = v.apply(v.rotor_speeds_for(T, tau), np.zeros(3), dt, st)
+            world.step()
+            energy += par.electrical_power(thrusts) * dt
+        # momentum theory: P = (W/4)^1.5 * 4 / sqrt(2 rho A) / FM + avionics
+        W = par.weight_n
+        expected = 60.0 * (4 * (W / 4) ** 1.5 / np.sqrt(2 * par.air_density * par.disc_area_m2) / par.figure_of_merit
+                           + par.avionics_w)
+        assert energy == pytest.approx(expected, rel=0.05)
+    finally:
+        world.close()
+
+
+def test_camera_projects_markers_within_one_pixel(mini_scene):
+    from sim.camera import render
+
+    world = World(mini_scene)
+    try:
+        p = world.p
+        cam = get_camera("p4rtk_sim")
+        C = np.array([14.0, -16.0, 12.0])
+        yaw, pitch = np.radians(30.0), np.radians(-40.0)
+        cfw = cam_from_world(C, yaw, pitch)
+        # markers in front of the camera at different image positions
+        pix = [(512, 384), (150, 120), (900, 650), (800, 150), (200, 600)]
+        R, t = cfw[:, :3], cfw[:, 3]
+        markers = []
+        for u, vv in pix:
+            ray = np.linalg.inv(cam.K) @ [u, vv, 1.0]
+            X = R.T @ (ray * 8.0 - t)          # 8 m in front along that pixel's ray
+            vis = p.createVisualShape(p.GEOM_SPHERE, radius=0.06, rgbaColor=[1, 0, 0, 1], physicsClientId=world.cid)
+            markers.append((p.createMultiBody(0, -1, vis, basePosition=X.tolist(), physicsClientId=world.cid), X))
+        rgb = render(world, cam, cfw)
+        for body, X in markers:
+            for other, _ in markers:
+                p.changeVisualShape(other, -1, rgbaColor=[1, 0, 0, 1 if other == body else 0], physicsClientId=world.cid)
+            img = render(world, cam, cfw).astype(int)
+            red = (img[:, :, 0] > 120) & (img[:, :, 1] < 40) & (img[:, :, 2] < 40)
+            assert red.sum() > 20
+            vs, us = np.nonzero(red)
+            measured = np.array([us.mean() + 0.5, vs.mean() + 0.5])     # pixel centres at +0.5
+            xc = R @ X + t
+            expected = (cam.K @ xc)[:2] / xc[2]
+            assert np.linalg.norm(measured - expected) < 1.0
+        assert rgb.shape == (cam.height, cam.width, 3)
+    finally:
+        world.close()
+
+
+def _hand_plan(run, scene, viewpoints, home, legs=None):
+    run.mkdir(parents=True, exist_ok=True)
+    if not (run / "scene").exists():
+        os.symlink(scene, run / "scene")
+    cam = get_camera("p4rtk_sim")
+    plan = {"camera": cam.to_dict(), "home": home, "gsd_m": 0.02,
+            "viewpoints": [{"id": i, "position": p, "yaw_deg": y, "pitch_deg": pt, "target": p, "normal": [0, 0, 1],
+                            "primitive": "polygon"} for i, (p, y, pt) in enumerate(viewpoints)],
+            "route": list(range(len(viewpoints))), "legs": legs or [[] for _ in range(len(viewpoints) + 1)],
+            "metrics": {"flight_time_s": 60.0, "energy_j": 30000.0}}
+    (run / "plan.json").write_text(json.dumps(plan))
+
+
+def test_pose_at_shutter_within_settle_thresholds(mini_scene, tmp_path):
+    run = tmp_path / "run"
+    vps = [([10.0, -14.0, 14.0], 45.0, -90.0), ([14.0, 10.0, 12.0], -120.0, -30.0), ([-15.0, -14.0, 10.0], 170.0, 0.0)]
+    _hand_plan(run, mini_scene, vps, [16.0, -16.0, 4.0])
+    s = fly(run, FlightConfig())                              # default realism: wind and gusts on
+    assert s.status == "ok" and s.captures == 3 and s.not_settled == 0
+    caps = json.loads((run / "flight" / "captures.json").read_text())
+    cfg = FlightConfig()
+    for c, (p, y, pt) in zip(caps, vps):
+        assert np.linalg.norm(np.array(c["position_actual"]) - p) < cfg.settle_pos_m + 0.02
+        assert abs((c["yaw_deg"] - y + 180) % 360 - 180) < cfg.settle_yaw_deg + 0.2
+        assert abs(c["pitch_deg"] - pt) < cfg.settle_gimbal_deg + 0.2
+        assert abs(c["roll_deg"]) < 0.5
+        assert (run / "flight" / c["image"]).is_file()
+        R = np.array(c["cam_from_world"])[:, :3]
+        np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-6)
+        # reported positions carry RTK noise; actual ones do not
+        assert np.linalg.norm(np.array(c["position_reported"]) - c["position_actual"]) < 0.2
+    assert s.energy_ratio_sim_to_plan is not None and s.energy_ratio_sim_to_plan > 0   # reported, not asserted equal
+    tel = (run / "flight" / "telemetry.csv").read_text().splitlines()
+    assert tel[0].startswith("t_s,x,y,z") and len(tel) > 100
+
+
+def test_route_through_a_building_crashes(mini_scene, tmp_path):
+    run = tmp_path / "run"
+    # the block building spans x -11..1, y -1..8, 8 m high: fly from its east side straight through it
+    vps = [([6.0, 3.5, 4.0], -90.0, 0.0), ([-16.0, 3.5, 4.0], -90.0, 0.0)]
+    _hand_plan(run, mini_scene, vps, [6.0, -2.0, 4.0])
+    s = fly(run, CLEAN)
+    assert s.status == "crashed"
+    assert s.captures == 1                      # the picture before the crash is kept
+    assert 0.0 < s.crash_location[0] < 2.5 and -1 < s.crash_location[1] < 8
+    caps = json.loads((run / "flight" / "captures.json").read_text())
+    assert len(caps) == 1 and (run / "flight" / caps[0]["image"]).is_file()
+
+
+def test_fly_refuses_missing_plan(tmp_path):
+    from sgpg.errors import InputError
+
+    (tmp_path / "scene").mkdir()
+    with pytest.raises(InputError, match="plan.json"):
+        Flight(tmp_path, CLEAN)
