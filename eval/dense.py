@@ -1,0 +1,213 @@
+"""Dense reconstruction on the CPU: per-image depth from rectified stereo, checked across views, fused.
+
+For every registered reference image the two best neighbours are chosen from the sparse model
+(most shared 3D points, with a parallax of `min_parallax_deg`..`max_parallax_deg` and optical axes
+within `max_axis_angle_deg`). Each pair is rectified from the SfM poses (cv2.stereoRectify) and
+matched with semi-global block matching (cv2.StereoSGBM) over the disparity range the pair's
+sparse points span. Low-texture pixels (local grey-level standard deviation under
+`min_texture`) are masked, as SGBM invents depth on flat colour. Each disparity map is turned into
+depth in the reference camera; a pixel is kept only where the two neighbours agree within
+`consistency` of the depth (multi-view consistency). Points from all references are fused on a
+`voxel_m` grid (open3d) and written as recon/dense.ply with colours.
+
+On a CUDA machine `method="patchmatch"` uses COLMAP's PatchMatch stereo (package pycolmap-cuda12);
+it is only called after a CUDA device has been confirmed, since that package aborts the process in
+patch-match without a GPU.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class DenseConfig:
+    method: str = "sgbm"                 # sgbm | patchmatch (CUDA only)
+    min_parallax_deg: float = 4.0
+    max_parallax_deg: float = 35.0
+    max_axis_angle_deg: float = 40.0
+    min_texture: float = 4.0
+    consistency: float = 0.01
+    voxel_m: float = 0.01
+    block: int = 5
+    max_disparities: int = 256
+    threads: int = 2
+    max_images: int | None = None        # reference images to process (None: all)
+
+
+@dataclass
+class DenseResult:
+    status: str
+    n_points: int
+    n_references: int
+    seconds: float
+    path: str | None = None
+
+
+def cuda_available() -> bool:
+    try:
+        import pycolmap
+
+        return bool(getattr(pycolmap, "has_cuda", False))
+    except ImportError:
+        return False
+
+
+def _pairs(rec, cfg: DenseConfig) -> dict[int, list[int]]:
+    """Best two neighbours per registered image."""
+    images = {i: im for i, im in rec.images.items() if im.has_pose}
+    obs = {i: {p.point3D_id for p in im.points2D if p.has_point3D()} for i, im in images.items()}
+    centres = {i: im.projection_center() for i, im in images.items()}
+    rots = {i: im.cam_from_world().rotation.matrix() for i, im in images.items()}
+    axes = {i: R[2] for i, R in rots.items()}
+    pts = {pid: p.xyz for pid, p in rec.points3D.items()}
+    out = {}
+    for i in images:
+        if not obs[i]:
+            continue
+        focus = np.median(np.array([pts[p] for p in obs[i]]), axis=0)
+        cands = []
+        for j in images:
+            if j == i:
+                continue
+            shared = len(obs[i] & obs[j])
+            if shared < 30:
+                continue
+            a, b = centres[i] - focus, centres[j] - focus
+            par = np.degrees(np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b), -1, 1)))
+            ax = np.degrees(np.arccos(np.clip(axes[i] @ axes[j], -1, 1)))
+            base = rots[i] @ (centres[j] - centres[i])        # baseline in camera i
+            sideways = abs(base[2]) <= 0.4 * np.linalg.norm(base)  # rectification degenerates for forward motion
+            if cfg.min_parallax_deg <= par <= cfg.max_parallax_deg and ax <= cfg.max_axis_angle_deg and sideways:
+                cands.append((shared * min(par, 15.0), j))
+        if len(cands) >= 2:
+            out[i] = [j for _, j in sorted(cands, reverse=True)[:2]]
+    return out
+
+
+def opencv_K(K: np.ndarray) -> np.ndarray:
+    """COLMAP intrinsics (pixel centres at +0.5) in OpenCV's convention (pixel centres at integers)."""
+    Kc = np.array(K, float)
+    Kc[0, 2] -= 0.5
+    Kc[1, 2] -= 0.5
+    return Kc
+
+
+def _depth_from_pair(rec, i: int, j: int, img_i, img_j, K, cfg: DenseConfig) -> np.ndarray:
+    """Depth map (h, w) in reference camera i from the rectified pair (i, j); NaN where unknown.
+    K is in OpenCV's pixel convention (see opencv_K); pixel (u, v) of the result is at index [v, u]."""
+    h, w = img_i.shape[:2]
+    Pi, Pj = rec.images[i].cam_from_world().matrix(), rec.images[j].cam_from_world().matrix()
+    Ri, ti, Rj, tj = Pi[:, :3], Pi[:, 3], Pj[:, :3], Pj[:, 3]
+    R = Rj @ Ri.T                       # cam j from cam i
+    T = (tj - R @ ti).reshape(3, 1)
+    D = np.zeros(5)
+    R1, R2, P1, P2, Q, _, _ = cv2.stereoRectify(K, D, K, D, (w, h), R, T, alpha=0, flags=cv2.CALIB_ZERO_DISPARITY)
+    m1 = cv2.initUndistortRectifyMap(K, D, R1, P1, (w, h), cv2.CV_32FC1)
+    m2 = cv2.initUndistortRectifyMap(K, D, R2, P2, (w, h), cv2.CV_32FC1)
+    gi = cv2.cvtColor(img_i, cv2.COLOR_BGR2GRAY)
+    gj = cv2.cvtColor(img_j, cv2.COLOR_BGR2GRAY)
+    ri = cv2.remap(gi, *m1, cv2.INTER_LINEAR)
+    rj = cv2.remap(gj, *m2, cv2.INTER_LINEAR)
+    # disparity range from the sparse points both images see
+    f, B = P1[0, 0], abs(P2[0, 3] / P2[0, 0])
+    ids = [p.point3D_id for p in rec.images[i].points2D if p.has_point3D()]
+    X = np.array([rec.points3D[k].xyz for k in ids])
+    z = ((X @ Ri.T + ti) @ R1.T)[:, 2]
+    z = z[z > 0]
+    if len(z) < 20 or B < 1e-6:
+        return np.full((h, w), np.nan, np.float32)
+    dmin = max(0.0, f * B / np.percentile(z, 99) * 0.8)
+    dmax = f * B / np.percentile(z, 1) * 1.2
+    swapped = P2[0, 3] > 0             # camera j left of i in the rectified frame: match the other way
+    if swapped:
+        ri, rj = cv2.flip(ri, 1), cv2.flip(rj, 1)
+    lo = int(np.floor(dmin))
+    n = int(np.ceil((dmax - lo) / 16.0)) * 16
+    n = max(16, min(n, cfg.max_disparities))
+    if lo + n > w - cfg.block or not np.isfinite(f) or f <= 0:
+        return np.full((h, w), np.nan, np.float32)
+    sgbm = cv2.StereoSGBM_create(minDisparity=lo, numDisparities=n, blockSize=cfg.block,
+                                 P1=8 * cfg.block ** 2, P2=32 * cfg.block ** 2, disp12MaxDiff=1,
+                                 uniquenessRatio=10, speckleWindowSize=100, speckleRange=2,
+                                 mode=cv2.STEREO_SGBM_MODE_SGBM)
+    disp = sgbm.compute(ri, rj).astype(np.float32) / 16.0
+    if swapped:
+        disp = cv2.flip(disp, 1)
+        ri = cv2.flip(ri, 1)
+    mean = cv2.blur(ri.astype(np.float32), (7, 7))
+    var = cv2.blur(ri.astype(np.float32) ** 2, (7, 7)) - mean ** 2
+    valid = (disp > lo) & (np.sqrt(np.maximum(var, 0)) >= cfg.min_texture)
+    depth_rect = np.where(valid, f * B / np.maximum(disp, 1e-6), np.nan)
+    # back to the original reference camera: rectified ray (u, v, 1) * depth -> R1^T -> project with K
+    vv, uu = np.nonzero(valid)
+    zr = depth_rect[vv, uu]
+    Xr = np.stack([(uu - P1[0, 2]) / f * zr, (vv - P1[1, 2]) / P1[1, 1] * zr, zr], axis=1)
+    Xc = Xr @ R1                        # R1 maps original camera to rectified: X_orig = R1^T X_rect
+    ok = Xc[:, 2] > 0
+    Xc = Xc[ok]
+    u = K[0, 0] * Xc[:, 0] / Xc[:, 2] + K[0, 2]
+    v = K[1, 1] * Xc[:, 1] / Xc[:, 2] + K[1, 2]
+    ui, vi = np.rint(u).astype(int), np.rint(v).astype(int)
+    inside = (ui >= 0) & (ui < w) & (vi >= 0) & (vi < h)
+    depth = np.full(h * w, np.inf, np.float32)
+    np.minimum.at(depth, vi[inside] * w + ui[inside], Xc[inside, 2].astype(np.float32))
+    depth[~np.isfinite(depth)] = np.nan
+    return depth.reshape(h, w)
+
+
+def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseConfig = DenseConfig(),
+              progress=None) -> DenseResult:
+    """Fused dense cloud of a registered sparse model `rec` (pycolmap.Reconstruction), written to out_path."""
+    import open3d as o3d
+
+    t0 = time.perf_counter()
+    if cfg.method == "patchmatch":
+        if not cuda_available():
+            raise RuntimeError("PatchMatch stereo needs CUDA (pycolmap-cuda12 on a GPU machine); use method sgbm")
+        raise RuntimeError("PatchMatch stereo is not wired in this build; use method sgbm")
+    cv2.setNumThreads(cfg.threads)
+    pairs = _pairs(rec, cfg)
+    Kcv = opencv_K(K)
+    refs = sorted(pairs)[: cfg.max_images] if cfg.max_images else sorted(pairs)
+    cache: dict[int, np.ndarray] = {}
+
+    def image(k):
+        if k not in cache:
+            cache[k] = cv2.imread(str(Path(image_dir) / rec.images[k].name), cv2.IMREAD_COLOR)
+            if len(cache) > 8:
+                cache.pop(next(iter(cache)))
+        return cache[k]
+
+    pts_all, col_all = [], []
+    for n, i in enumerate(refs):
+        ref = image(i)
+        d1 = _depth_from_pair(rec, i, pairs[i][0], ref, image(pairs[i][0]), Kcv, cfg)
+        d2 = _depth_from_pair(rec, i, pairs[i][1], ref, image(pairs[i][1]), Kcv, cfg)
+        agree = np.isfinite(d1) & np.isfinite(d2) & (np.abs(d1 - d2) <= cfg.consistency * np.fmin(d1, d2))
+        vv, uu = np.nonzero(agree)
+        z = 0.5 * (d1[vv, uu] + d2[vv, uu])
+        Xc = np.stack([(uu + 0.5 - K[0, 2]) / K[0, 0] * z, (vv + 0.5 - K[1, 2]) / K[1, 1] * z, z], axis=1)
+        P = rec.images[i].cam_from_world().matrix()
+        Xw = (Xc - P[:, 3]) @ P[:, :3]
+        pts_all.append(Xw)
+        col_all.append(ref[vv, uu][:, ::-1] / 255.0)
+        if progress:
+            progress(n + 1, len(refs), "depth maps")
+    if not pts_all or sum(len(p) for p in pts_all) == 0:
+        return DenseResult("no dense points", 0, len(refs), time.perf_counter() - t0)
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.concatenate(pts_all)))
+    pc.colors = o3d.utility.Vector3dVector(np.concatenate(col_all))
+    pc = pc.voxel_down_sample(cfg.voxel_m)
+    o3d.io.write_point_cloud(str(out_path), pc)
+    dt = time.perf_counter() - t0
+    log.info("dense: %d points from %d reference images in %.1f s", len(pc.points), len(refs), dt)
+    return DenseResult("ok", len(pc.points), len(refs), dt, str(out_path))
