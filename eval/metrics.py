@@ -1,0 +1,125 @@
+"""Model quality against the ground truth, the paper's protocol (section 4.1).
+
+- GT points: the GT mesh sampled uniformly at `gt_density` points/m^2 (400) over the surfaces that
+  exist to be seen: the GT of built-in scenes already leaves out ground under buildings and bottom
+  faces; for imported meshes the same visibility filter as the planner's (faces facing down at the
+  ground, faces enclosed in solids) is applied;
+- reconstruction: downsampled on a voxel grid of half the headline threshold (0.05 m for 0.1 m), as
+  Tanks and Temples does; one grid serves every threshold so that all are measured on the same
+  points;
+- nearest-neighbour distances both ways (scipy cKDTree); precision(d) = share of reconstructed
+  points within d of the GT, recall(d) = share of GT points within d of the reconstruction,
+  F = 2PR / (P + R), at 0.02, 0.05, 0.1, 0.2 and 0.5 m; the 90% distances both ways;
+- an optional crop to a region of interest (axis-aligned box) applied to both clouds.
+Also the reconstructable fraction from H on the GT mesh for the flown camera poses.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+from scipy.spatial import cKDTree
+
+log = logging.getLogger(__name__)
+
+THRESHOLDS = (0.02, 0.05, 0.1, 0.2, 0.5)
+
+
+@dataclass(frozen=True)
+class MetricsConfig:
+    gt_density: float = 400.0
+    headline_m: float = 0.1
+    max_gt_points: int = 12_000_000
+    roi: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
+    seed: int = 0
+    workers: int = 2
+
+
+def sample_gt(mesh: trimesh.Trimesh, density: float, max_points: int, seed: int) -> np.ndarray:
+    """(n, 3) uniform samples of a mesh surface at `density` points per m^2 (capped at max_points)."""
+    n = int(min(max_points, mesh.area * density))
+    if n < int(mesh.area * density):
+        log.warning("GT sampling capped at %d points (%.0f pts/m^2 instead of %.0f)", n, n / mesh.area, density)
+    pts, _ = trimesh.sample.sample_surface(mesh, n, seed=seed)
+    return np.asarray(pts)
+
+
+def voxel_downsample(points: np.ndarray, voxel: float) -> np.ndarray:
+    """One point per occupied voxel: the centroid of the points in it."""
+    if len(points) == 0:
+        return points
+    keys = np.floor(points / voxel).astype(np.int64)
+    _, inv = np.unique(keys, axis=0, return_inverse=True)
+    inv = inv.ravel()
+    counts = np.bincount(inv)
+    return np.stack([np.bincount(inv, weights=points[:, k]) / counts for k in range(3)], axis=1)
+
+
+def crop(points: np.ndarray, roi) -> np.ndarray:
+    if roi is None or len(points) == 0:
+        return points
+    lo, hi = np.asarray(roi[0]), np.asarray(roi[1])
+    return points[((points >= lo) & (points <= hi)).all(axis=1)]
+
+
+def compare(recon: np.ndarray, gt: np.ndarray, cfg: MetricsConfig = MetricsConfig()) -> dict:
+    """Precision/recall/F-score and 90% distances of a reconstructed cloud against GT points."""
+    gt = crop(gt, cfg.roi)
+    recon = crop(recon, cfg.roi)
+    out = {"precision": {}, "recall": {}, "fscore": {}, "precision_90_m": None, "recall_90_m": None,
+           "n_recon_points": int(len(recon)), "n_gt_points": int(len(gt))}
+    if len(recon) == 0 or len(gt) == 0:
+        for d in THRESHOLDS:
+            out["precision"][str(d)] = out["recall"][str(d)] = out["fscore"][str(d)] = 0.0
+        out["status"] = "empty reconstruction" if len(recon) == 0 else "empty ground truth"
+        return out
+    rec_ds = voxel_downsample(recon, cfg.headline_m / 2)
+    d_rec = cKDTree(gt).query(rec_ds, workers=cfg.workers)[0]
+    d_gt = cKDTree(rec_ds).query(gt, workers=cfg.workers)[0]
+    for d in THRESHOLDS:
+        p, r = float((d_rec < d).mean()), float((d_gt < d).mean())
+        out["precision"][str(d)] = p
+        out["recall"][str(d)] = r
+        out["fscore"][str(d)] = 2 * p * r / (p + r) if p + r > 0 else 0.0
+    out["precision_90_m"] = float(np.percentile(d_rec, 90))
+    out["recall_90_m"] = float(np.percentile(d_gt, 90))
+    out["n_recon_points_downsampled"] = int(len(rec_ds))
+    out["status"] = "ok"
+    return out
+
+
+def evaluated_gt_mesh(scene_dir, meta: dict) -> trimesh.Trimesh:
+    """The GT mesh restricted to surfaces that exist to be seen."""
+    from sgpg.segment import visible_faces
+
+    mesh = trimesh.load(scene_dir / meta["gt"]["mesh"], force="mesh", process=False)
+    mesh = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+    mesh.merge_vertices()
+    if meta.get("has_imported_gt") or meta.get("import_offset_m", [0, 0, 0]) != [0.0, 0.0, 0.0]:
+        keep = visible_faces(mesh, float(meta.get("ground_z", 0.0)), 0.2)
+        mesh.update_faces(keep)
+        mesh.remove_unreferenced_vertices()
+    return mesh
+
+
+def flown_reconstructable_fraction(mesh: trimesh.Trimesh, captures: list[dict], camera, gsd_m: float,
+                                   per_m2: float = 1.0, seed: int = 0) -> float:
+    """Share of uniform GT samples with H >= HT for the flown camera poses (occlusion by the GT)."""
+    from sgpg.heuristic import HeuristicConfig, h_values, reconstructable_fraction, visibility
+    from sgpg.raycast import Raycaster
+
+    if not captures:
+        return 0.0
+    n = int(min(40_000, max(100, mesh.area * per_m2)))
+    pts, face = trimesh.sample.sample_surface(mesh, n, seed=seed)
+    nor = mesh.face_normals[face]
+    P = np.array([c["cam_from_world"] for c in captures], float)
+    R = P[:, :, :3]
+    C = np.einsum("nji,nj->ni", R, -P[:, :, 3])
+    cfg = HeuristicConfig()
+    dmax = cfg.dmax_factor * camera.distance_for_gsd(gsd_m)
+    table = visibility(np.asarray(pts), nor, C, R, camera, dmax, cfg, Raycaster(mesh))
+    return reconstructable_fraction(h_values(table, dmax, cfg), cfg)
