@@ -13,7 +13,6 @@ status is "aerial triangulation failed" with the counts; nothing raises.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import logging
 import os
@@ -25,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from sgpg.camera import Camera
+from sgpg.files import redirect_fd
 
 log = logging.getLogger(__name__)
 
@@ -60,18 +60,10 @@ class SfMResult:
         return {k: v for k, v in self.__dict__.items() if k != "reconstruction"}
 
 
-@contextlib.contextmanager
 def colmap_log(path: Path):
-    """Send the process's stderr (where COLMAP's glog writes) to `path` for the block."""
+    """COLMAP's own log (glog on stderr) goes to `path`."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "a") as f:
-        saved = os.dup(2)
-        try:
-            os.dup2(f.fileno(), 2)
-            yield
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
+    return redirect_fd(2, path)
 
 
 def load_captures(flight_dir: Path) -> list[dict]:

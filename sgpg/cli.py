@@ -215,19 +215,102 @@ def cmd_fly(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_config(args: argparse.Namespace):
+    from eval.harness import RunConfig
+
+    forward, side = args.overlap
+    return RunConfig(scene=str(args.scene), proxy=args.proxy, planner=args.planner, gsd_m=args.gsd, forward=forward,
+                     side=side, camera=args.camera, seed=args.seed, rerun=args.rerun, clean_flight=args.clean,
+                     compare_solver=args.compare, dense_max_images=args.dense_max_images)
+
+
+def _print_metrics(m: dict) -> None:
+    print(f"status: {m.get('status')}; images {m.get('n_registered')}/{m.get('n_images')} registered")
+    if m.get("precision"):
+        print("threshold  precision  recall  F-score")
+        for d in m["precision"]:
+            print(f"{d:>8s} m  {100 * m['precision'][d]:8.1f}%  {100 * m['recall'][d]:5.1f}%  {100 * m['fscore'][d]:6.1f}%")
+        if m.get("precision_90_m") is not None:
+            print(f"90% distances: precision {m['precision_90_m']:.3f} m, recall {m['recall_90_m']:.3f} m")
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from eval.harness import Run
+
+    run = Run(Path(args.out), _run_config(args), overwrite=args.overwrite)
+    bar = Progress("run", not args.quiet)
+    run.progress = bar
+    try:
+        m = run.execute()
+    finally:
+        bar.close()
+    if run.skipped:
+        print(f"skipped (up to date): {', '.join(run.skipped)}")
+    print("stage seconds: " + ", ".join(f"{k} {v:.0f}" for k, v in run.timings.items()))
+    _print_metrics(m)
+    print(f"report -> {Path(args.out) / 'report.md'}" + (f", recording -> {Path(args.out) / 'run.rrd'}" if args.rerun else ""))
+    return 0 if str(m.get("status", "")).startswith("ok") else 1
+
+
+def cmd_reconstruct(args: argparse.Namespace) -> int:
+    from eval.dense import DenseConfig
+    from eval.stages import ReconstructConfig, reconstruct_run
+
+    bar = Progress("reconstruct", not args.quiet)
+    try:
+        s = reconstruct_run(Path(args.run), ReconstructConfig(dense=DenseConfig(max_images=args.dense_max_images)),
+                            progress=bar)
+    finally:
+        bar.close()
+    sfm = s["sfm"]
+    print(f"reconstruction {s['status']}: {sfm['n_registered']}/{sfm['n_images']} registered, {sfm['n_points']} points, "
+          f"reprojection {sfm['reprojection_error_px'] or float('nan'):.3f} px, "
+          f"dense {s.get('dense', {}).get('n_points', 0)} points, {s['seconds']:.0f} s (COLMAP log: recon/colmap.log)")
+    return 0 if s["status"] == "ok" else 1
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from eval.report import write_report
+    from eval.stages import evaluate_run
+
+    m = evaluate_run(Path(args.run), recording=not args.no_rerun)
+    write_report(Path(args.run))
+    _print_metrics(m)
+    return 0 if m["status"] == "ok" else 1
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from eval.harness import RunConfig
+    from eval.sweep import expand, parse_list, run_sweep
+
+    lists = {k: parse_list(getattr(args, k), k) for k in ("scene", "proxy", "planner", "gsd", "overlap")}
+    base = RunConfig(scene=lists["scene"][0] if lists["scene"] else "mini", camera=args.camera, seed=args.seed,
+                     rerun=args.rerun, dense_max_images=args.dense_max_images)
+    runs = expand(base, lists)
+    print(f"sweep of {len(runs)} runs -> {args.out}")
+    bar = Progress("sweep", not args.quiet)
+    try:
+        rows = run_sweep(Path(args.out), runs, workers=args.workers, ray_address=args.ray_address, progress=bar)
+    finally:
+        bar.close()
+    print((Path(args.out) / "sweep.md").read_text())
+    return 0 if all(str(r["status"]).startswith("ok") for r in rows) else 1
+
+
+def cmd_regress(args: argparse.Namespace) -> int:
+    from eval.regress import regress
+
+    ok, text = regress(Path(args.baseline), Path(args.run), update=args.update)
+    print(text)
+    return 0 if ok else 1
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
-    """The main job on the built-in `mini` scene: every stage that is available, in one run folder."""
-    out = Path(args.out)
-    scene_dir = out / "scene"
-    ns = argparse.Namespace(list=False, out=scene_dir, from_mesh=None, name="mini", seed=args.seed, area=None,
-                            origin=None, overwrite=True, quiet=args.quiet, atlas_px=2048, units="m",
-                            no_size_check=False)
-    cmd_scene(ns)
-    plan_ns = argparse.Namespace(scene=scene_dir, proxy="inter", gsd=0.03, overlap=(0.53, 0.53), camera="p4rtk_sim",
-                                 planner="sgpg", seed=args.seed, max_altitude=120.0, stage="all", rerun=out / "plan.rrd",
-                                 out=out, overwrite=True, no_timings=False, no_compare=False, quiet=args.quiet)
-    cmd_plan(plan_ns)
-    return 0
+    """The main job on the built-in `mini` scene: scene -> plan -> fly -> reconstruct -> evaluate."""
+    ns = argparse.Namespace(scene="mini", proxy="inter", planner="sgpg", gsd=0.05, overlap=(0.53, 0.53),
+                            camera="p4rtk_sim", seed=args.seed, rerun=True, clean=False, compare=False,
+                            dense_max_images=None, out=args.out, overwrite=False, quiet=args.quiet)
+    return cmd_run(ns)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -306,8 +389,66 @@ def build_parser() -> argparse.ArgumentParser:
     fl.add_argument("--overwrite", action="store_true", help="replace an existing RUN/flight/")
     fl.set_defaults(func=cmd_fly)
 
+    def run_options(sp):
+        sp.add_argument("--scene", required=True, help="built-in scene name (see `sgpg scene --list`) or a scene folder")
+        sp.add_argument("--proxy", default="inter", choices=["box", "coarse", "inter"], help="proxy (default inter)")
+        sp.add_argument("--planner", default="sgpg", choices=["sgpg", "oblique", "nadir"], help="planner (default sgpg)")
+        sp.add_argument("--gsd", type=float, default=0.02, help="ground sample distance, m/px (default 0.02)")
+        sp.add_argument("--overlap", type=_overlap, default=(0.53, 0.53), help="F or FORWARD,SIDE (default 0.53)")
+        sp.add_argument("--camera", default="p4rtk_sim", help="camera preset (default p4rtk_sim)")
+        sp.add_argument("--seed", type=int, default=0, help="seed for scene, route, wind and noise (default 0)")
+        sp.add_argument("--rerun", action="store_true", help="write RUN/run.rrd, a rerun recording of the whole run")
+        sp.add_argument("--clean", action="store_true", help="fly without wind, noise or lighting effects")
+        sp.add_argument("--compare", action="store_true", help="also solve the route with OR-Tools and report it")
+        sp.add_argument("--dense-max-images", type=int, help="limit the dense reference images (quick looks)")
+
+    r = sub.add_parser("run", parents=[common], help="scene -> plan -> fly -> reconstruct -> evaluate",
+                       description="All stages in one run folder. Finished stages whose settings and inputs are "
+                                   "unchanged are skipped; a failing stage keeps the earlier outputs.")
+    run_options(r)
+    r.add_argument("--out", required=True, type=Path, help="run folder")
+    r.add_argument("--overwrite", action="store_true", help="redo every stage")
+    r.set_defaults(func=cmd_run)
+
+    rc = sub.add_parser("reconstruct", parents=[common], help="SfM + dense model from RUN/flight (pycolmap, CPU)",
+                        description="Writes RUN/recon/: sparse/ (COLMAP model), dense.ply, summary.json, colmap.log.")
+    rc.add_argument("--run", required=True, help="run folder")
+    rc.add_argument("--dense-max-images", type=int, help="limit the dense reference images")
+    rc.set_defaults(func=cmd_reconstruct)
+
+    ev = sub.add_parser("evaluate", parents=[common], help="precision/recall/F-score against the GT",
+                        description="Writes RUN/metrics.json, RUN/report.md and RUN/run.rrd and prints the table.")
+    ev.add_argument("--run", required=True, help="run folder")
+    ev.add_argument("--no-rerun", action="store_true", help="skip the rerun recording")
+    ev.set_defaults(func=cmd_evaluate)
+
+    sw = sub.add_parser("sweep", parents=[common], help="many runs over overlaps, proxies, planners, GSDs, scenes",
+                        description="Comma-separated lists are swept as a Cartesian product, e.g. --overlap "
+                                    "45,53,60,66-33 --planner sgpg,oblique. Writes SWEEP/sweep.csv, sweep.md, sweep_*.png.")
+    sw.add_argument("--scene", default="mini", help="scene names or folders (default mini)")
+    sw.add_argument("--proxy", help="proxies: box,coarse,inter (default inter)")
+    sw.add_argument("--planner", help="planners: sgpg,oblique,nadir (default sgpg)")
+    sw.add_argument("--gsd", help="GSDs in m/px (default 0.02)")
+    sw.add_argument("--overlap", help="overlaps: F or FORWARD-SIDE, percent or fractions (default 53)")
+    sw.add_argument("--camera", default="p4rtk_sim", help="camera preset (default p4rtk_sim)")
+    sw.add_argument("--seed", type=int, default=0, help="seed (default 0)")
+    sw.add_argument("--workers", type=int, default=2, help="parallel worker processes (default 2)")
+    sw.add_argument("--ray-address", help="run the runs as tasks on this Ray cluster instead")
+    sw.add_argument("--rerun", action="store_true", help="write a rerun recording per run")
+    sw.add_argument("--dense-max-images", type=int, help="limit dense reference images per run")
+    sw.add_argument("--out", required=True, type=Path, help="sweep folder")
+    sw.set_defaults(func=cmd_sweep)
+
+    rg = sub.add_parser("regress", parents=[common], help="fail when plan or model quality drops against a baseline",
+                        description="Compares RUN/metrics.json (or every run of a sweep) with a baseline JSON; exit 1 "
+                                    "when a quality metric drops or a cost metric rises beyond its tolerance.")
+    rg.add_argument("--baseline", required=True, help="baseline JSON (e.g. baselines/mini.json)")
+    rg.add_argument("--run", required=True, help="run folder, metrics.json or sweep folder")
+    rg.add_argument("--update", action="store_true", help="rewrite the baseline from the run")
+    rg.set_defaults(func=cmd_regress)
+
     d = sub.add_parser("demo", parents=[common], help="run the main job on the built-in mini scene",
-                       description="Generate the mini scene and run every available stage into one run folder.")
+                       description="scene -> plan -> fly -> reconstruct -> evaluate on `mini` at 5 cm/px.")
     d.add_argument("--out", type=Path, default=Path("runs/demo"), help="run folder (default runs/demo)")
     d.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     d.set_defaults(func=cmd_demo)

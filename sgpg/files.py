@@ -69,3 +69,20 @@ def read_json(path: Path):
         raise InputError(f"{path} does not exist") from None
     except json.JSONDecodeError as exc:
         raise InputError(f"{path} is not valid JSON: {exc}") from None
+
+
+@contextlib.contextmanager
+def redirect_fd(fd: int, path: str | Path = os.devnull) -> Iterator[None]:
+    """Send a file descriptor (1 stdout, 2 stderr) to `path` for the block, for C libraries that print
+    (COLMAP's glog, pybullet's EGL banner) where Python's own streams cannot catch them."""
+    import sys
+
+    (sys.stdout if fd == 1 else sys.stderr).flush()
+    with open(path, "a") as f:
+        saved = os.dup(fd)
+        try:
+            os.dup2(f.fileno(), fd)
+            yield
+        finally:
+            os.dup2(saved, fd)
+            os.close(saved)

@@ -13,8 +13,10 @@ samples already reconstructed: the convergence the paper stops at. Samples outsi
 large, well covered polygons) do not enter EH, so a view of a tree is not penalised for the
 ground behind it. Selection: take the max-EH candidate, update H only for the samples it sees
 (incremental pair terms), repeat until the best EH < 0, the reconstructable share of S_unrecon
-reaches lambda, or candidates run out. Each iteration records EH and the actual Delta H over
-S_unrecon (Fig. 10, Table 3).
+reaches lambda, or candidates run out. One more rule of ours: stop when the last 5 views raised H
+over S_unrecon by less than 0.1 on average: samples that only grazing views see (tree undersides)
+would otherwise draw views that each add almost nothing. Each iteration records EH and the actual
+Delta H over S_unrecon (Fig. 10, Table 3).
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ log = logging.getLogger(__name__)
 class SubmodularConfig:
     lam: float = 0.90                 # stop when this share of S_unrecon is reconstructable (85-95%)
     max_views: int = 100_000
+    patience: int = 5                 # stop when the last `patience` views raised H by less than
+    min_mean_delta_h: float = 0.1     # this on average (samples that only grazing views can see)
 
 
 def gain(H: np.ndarray, cfg: HeuristicConfig) -> np.ndarray:
@@ -125,5 +129,9 @@ def select(H0: np.ndarray, areas: np.ndarray, selected: ViewTable, candidates: V
         out.eh.append(float(eh[best]))
         out.delta_h.append(float((H[rows] - before)[unrecon0[rows]].sum()))
         out.recon_share.append(float((H[unrecon0] >= hcfg.ht).mean()))
+        recent = out.delta_h[-cfg.patience:]
+        if len(recent) == cfg.patience and np.mean(recent) < cfg.min_mean_delta_h:
+            out.stop_reason = f"the last {cfg.patience} views raised H by less than {cfg.min_mean_delta_h} on average"
+            break
     log.info("submodular: %d views added, %s (S_unrecon %d samples)", len(out.selected), out.stop_reason, n_un)
     return out, H

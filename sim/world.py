@@ -12,6 +12,8 @@ import json
 import logging
 from pathlib import Path
 
+from sgpg.files import redirect_fd
+
 log = logging.getLogger(__name__)
 
 
@@ -29,7 +31,8 @@ class World:
         if not meta_path.is_file():
             raise SimError(f"{meta_path} does not exist; run `sgpg scene` first")
         self.meta = json.loads(meta_path.read_text())
-        self.cid = p.connect(p.DIRECT)
+        with redirect_fd(1):
+            self.cid = p.connect(p.DIRECT)
         if self.cid < 0:
             raise SimError("cannot start a pybullet physics client")
         self.timestep = timestep
@@ -53,7 +56,8 @@ class World:
         spec = importlib.util.find_spec("eglRenderer")
         if spec is None or spec.origin is None:
             raise SimError("pybullet's eglRenderer plugin is not installed; reinstall pybullet")
-        self.egl_plugin = self.p.loadPlugin(spec.origin, "_eglRendererPlugin", physicsClientId=self.cid)
+        with redirect_fd(1):          # the plugin prints its GL banner on stdout
+            self.egl_plugin = self.p.loadPlugin(spec.origin, "_eglRendererPlugin", physicsClientId=self.cid)
         if self.egl_plugin < 0:
             raise SimError("the EGL renderer could not load: install Mesa's EGL (apt-get install libegl1 "
                            "libgl1-mesa-dri) or run with a GPU driver")
@@ -64,7 +68,8 @@ class World:
     def close(self) -> None:
         if self.cid >= 0:
             if self.egl_plugin >= 0:
-                self.p.unloadPlugin(self.egl_plugin, physicsClientId=self.cid)
+                with redirect_fd(1):
+                    self.p.unloadPlugin(self.egl_plugin, physicsClientId=self.cid)
             self.p.disconnect(physicsClientId=self.cid)
             self.cid = -1
 

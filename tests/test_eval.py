@@ -1,0 +1,141 @@
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import cv2
+import numpy as np
+import pytest
+
+from eval.metrics import MetricsConfig, compare, voxel_downsample
+from eval.sfm import FAILED, run_sfm
+from sgpg.camera import get_camera
+from sgpg.files import dumps
+from sgpg.orientation import cam_from_world
+
+
+def _plane(n=200_000, seed=0, z=0.0):
+    rng = np.random.default_rng(seed)
+    return np.c_[rng.uniform(0, 20, (n, 2)), np.full(n, z)]
+
+
+def test_identical_clouds_score_one():
+    gt = _plane()
+    m = compare(gt, gt)
+    assert m["status"] == "ok"
+    for d in ("0.02", "0.05", "0.1"):
+        assert m["precision"][d] == pytest.approx(1.0) and m["recall"][d] == pytest.approx(1.0)
+        assert m["fscore"][d] == pytest.approx(1.0)
+
+
+def test_shifted_plane_gives_known_precision_and_recall():
+    gt = _plane()
+    rec = _plane(seed=1, z=0.07)            # 7 cm above the GT everywhere
+    m = compare(rec, gt)
+    assert m["precision"]["0.05"] == 0.0 and m["recall"]["0.05"] == 0.0
+    assert m["precision"]["0.1"] == 1.0 and m["recall"]["0.1"] > 0.99
+    assert 0.07 <= m["precision_90_m"] < 0.08
+    # half the reconstruction missing: recall halves, precision stays
+    half = rec[rec[:, 0] < 10]
+    m2 = compare(half, gt)
+    assert m2["precision"]["0.1"] == 1.0
+    assert m2["recall"]["0.1"] == pytest.approx(0.5, abs=0.01)
+    assert m2["recall_90_m"] > 5.0
+
+
+def test_empty_reconstruction_is_zero_and_a_status():
+    m = compare(np.zeros((0, 3)), _plane(1000))
+    assert m["status"] == "empty reconstruction"
+    assert all(v == 0.0 for v in m["precision"].values()) and all(v == 0.0 for v in m["recall"].values())
+
+
+def test_roi_crop_and_voxel_grid():
+    gt = _plane()
+    m = compare(gt, gt, MetricsConfig(roi=((0, 0, -1), (5, 5, 1))))
+    assert m["n_gt_points"] < len(gt) / 10
+    pts = np.array([[0.01, 0.01, 0.0], [0.02, 0.02, 0.0], [0.3, 0.0, 0.0]])
+    ds = voxel_downsample(pts, 0.05)
+    assert len(ds) == 2
+
+
+def _render_set(world, cam, poses, folder, rng):
+    from sim.camera import render
+
+    folder.mkdir(parents=True, exist_ok=True)
+    caps = []
+    for k, (C, yaw, pitch) in enumerate(poses):
+        cfw = cam_from_world(np.array(C), np.radians(yaw), np.radians(pitch))
+        img = render(world, cam, cfw)
+        cv2.imwrite(str(folder / f"{k:04d}.png"), img[:, :, ::-1])
+        caps.append({"image": f"images/{k:04d}.png", "viewpoint_id": k, "position_commanded": C, "position_actual": C,
+                     "position_reported": (np.array(C) + rng.normal(0, [0.02, 0.02, 0.03])).tolist(),
+                     "cam_from_world": cfw.tolist(), "yaw_deg": yaw, "pitch_deg": pitch, "t_s": float(k), "energy_j": 0.0})
+    return caps
+
+
+@pytest.fixture(scope="module")
+def small_run(mini_scene, mini_plan, tmp_path_factory):
+    """A run folder with 20 simulator-rendered views of the mini block building."""
+    from sim.world import World
+
+    run = tmp_path_factory.mktemp("run")
+    os.symlink(mini_scene, run / "scene")
+    result, _ = mini_plan
+    plan = json.loads(dumps(result.plan))
+    plan["camera"] = get_camera("p4rtk_sim").to_dict()
+    (run / "plan.json").write_text(json.dumps(plan))
+    poses = [([x, y, 20.0], 0.0, -75.0) for y in (-12.0, -8.0, -4.0, 0.0) for x in (-13.0, -9.0, -5.0, -1.0, 3.0)]
+    world = World(mini_scene, collision=False)
+    try:
+        caps = _render_set(world, get_camera("p4rtk_sim"), poses, run / "flight" / "images", np.random.default_rng(0))
+    finally:
+        world.close()
+    (run / "flight" / "captures.json").write_text(json.dumps(caps))
+    return run
+
+
+def test_sfm_registers_and_aligns(small_run):
+    from eval.stages import reconstruct_run
+
+    s = reconstruct_run(small_run)
+    sfm = s["sfm"]
+    assert sfm["status"] == "ok"
+    assert sfm["n_registered"] >= 0.9 * sfm["n_images"]
+    import pycolmap
+
+    rec = pycolmap.Reconstruction(small_run / "recon" / "sparse")
+    caps = {c["image"].split("/")[1]: c for c in json.loads((small_run / "flight" / "captures.json").read_text())}
+    err = [np.linalg.norm(im.projection_center() - caps[im.name]["position_actual"]) for im in rec.images.values() if im.has_pose]
+    assert np.mean(err) < 0.05
+    assert sfm["reprojection_error_px"] < 1.0
+    assert (small_run / "recon" / "colmap.log").stat().st_size > 0
+    assert s["dense"]["n_points"] > 10_000
+
+
+def test_evaluate_and_recording(small_run):
+    from eval.stages import evaluate_run
+
+    if not (small_run / "recon" / "summary.json").is_file():
+        pytest.skip("needs the reconstruction of test_sfm_registers_and_aligns")
+    m = evaluate_run(small_run, MetricsConfig(gt_density=50.0))
+    for key in ("precision", "recall", "fscore", "precision_90_m", "recall_90_m", "n_images", "n_registered", "status"):
+        assert key in m
+    assert m["status"] == "ok" and m["precision"]["0.1"] > 0.8
+    rrd = small_run / "run.rrd"
+    assert rrd.is_file()
+    rerun = shutil.which("rerun") or os.path.join(os.path.dirname(sys.executable), "rerun")
+    out = subprocess.run([rerun, "rrd", "verify", str(rrd)], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+
+
+def test_blank_images_fail_cleanly(tmp_path):
+    folder = tmp_path / "flight" / "images"
+    folder.mkdir(parents=True)
+    caps = []
+    for k in range(8):
+        cv2.imwrite(str(folder / f"{k:04d}.png"), np.full((384, 512, 3), 128, np.uint8))
+        caps.append({"image": f"images/{k:04d}.png", "position_reported": [k * 2.0, 0.0, 20.0]})
+    (tmp_path / "flight" / "captures.json").write_text(json.dumps(caps))
+    res = run_sfm(tmp_path / "flight", get_camera("p4rtk_sim").scaled(0.5), tmp_path / "recon")
+    assert res.status == FAILED and res.n_registered == 0

@@ -1,0 +1,106 @@
+import json
+
+import pytest
+
+from eval.harness import Run, RunConfig
+from eval.regress import make_baseline, regress
+from eval.sweep import expand, markdown_table, parse_list, row
+from sgpg.errors import InputError, SgpgError
+
+
+def test_sweep_grammar():
+    assert parse_list("45,53,0.6,66-33,66-8", "overlap") == [(0.45, 0.45), (0.53, 0.53), (0.6, 0.6), (0.66, 0.33), (0.66, 0.08)]
+    assert parse_list("sgpg,oblique", "planner") == ["sgpg", "oblique"]
+    assert parse_list("0.02, 0.03", "gsd") == [0.02, 0.03]
+    for text, kind in (("45-", "overlap"), ("120", "overlap"), ("magic", "planner"), ("-1", "gsd"), ("", "proxy")):
+        with pytest.raises(InputError):
+            parse_list(text, kind)
+    runs = expand(RunConfig(scene="zhlp"), {"overlap": parse_list("45,66-33", "overlap"),
+                                            "planner": ["sgpg", "oblique"]})
+    assert len(runs) == 4
+    names = [n for n, _ in runs]
+    assert "sgpg_ov66-33" in names and len(set(names)) == 4
+    cfg = dict(runs)["oblique_ov66-33"]
+    assert (cfg.planner, cfg.forward, cfg.side) == ("oblique", 0.66, 0.33)
+
+
+def _metrics(f=0.8, imgs=90, energy=1e5, status="ok"):
+    return {"status": status, "fscore": {"0.1": f}, "precision": {"0.1": 0.95}, "recall": {"0.1": f - 0.05},
+            "n_registered": imgs, "n_images": imgs,
+            "plan": {"reconstructable_fraction": 0.99, "path_length_m": 900.0, "flight_time_s": 400.0,
+                     "energy_j": energy, "planning_time_s": 3.0}}
+
+
+@pytest.mark.parametrize("case, expect", [("better", True), ("equal", True), ("worse_quality", False),
+                                          ("worse_cost", False), ("failed", False)])
+def test_regress_verdicts(tmp_path, case, expect):
+    base = tmp_path / "baseline.json"
+    base.write_text(json.dumps(make_baseline(_metrics(), "mini")))
+    m = {"better": _metrics(f=0.85, energy=0.9e5), "equal": _metrics(), "worse_quality": _metrics(f=0.70),
+         "worse_cost": _metrics(energy=1.2e5), "failed": _metrics(status="aerial triangulation failed")}[case]
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "metrics.json").write_text(json.dumps(m))
+    ok, text = regress(base, run)
+    assert ok is expect
+    assert "fscore.0.1" in text
+    from sgpg.cli import main
+
+    assert main(["regress", "--baseline", str(base), "--run", str(run)]) == (0 if expect else 1)
+
+
+def test_regress_update_and_missing(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "metrics.json").write_text(json.dumps(_metrics()))
+    base = tmp_path / "b" / "mini.json"
+    with pytest.raises(InputError, match="--update"):
+        regress(base, run)
+    ok, _ = regress(base, run, update=True)
+    assert ok and json.loads(base.read_text())["metrics"]["fscore.0.1"]["value"] == 0.8
+    assert regress(base, run)[0]
+
+
+def test_markdown_table_from_rows():
+    rows = [row("ov53", RunConfig(scene="zhlp", forward=0.53, side=0.53), _metrics()),
+            row("ov45", RunConfig(scene="zhlp", forward=0.45, side=0.45), {"status": "aerial triangulation failed",
+                                                                           "plan": {}})]
+    md = markdown_table(rows)
+    lines = md.strip().splitlines()
+    assert lines[0].startswith("| run | overlap | #imgs") and len(lines) == 4
+    assert "| ov53 | 53-53% | 90 | 99.00 | 95.00 |" in md
+    assert "aerial triangulation failed" in lines[3]
+    assert all(l.count("|") == lines[0].count("|") for l in lines)
+
+
+def test_resume_skips_finished_stages(tmp_path):
+    cfg = RunConfig(scene="mini", gsd_m=0.05, proxy="box")
+    r1 = Run(tmp_path / "run", cfg)
+    r1.execute(until="plan")
+    assert r1.skipped == []
+    plan_bytes = (tmp_path / "run" / "plan.json").read_bytes()
+    r2 = Run(tmp_path / "run", cfg)
+    r2.execute(until="plan")
+    assert r2.skipped == ["scene", "plan"]
+    # the proxy changes on disk: the plan is redone, the scene is not
+    proxy = tmp_path / "run" / "scene" / "proxy_box.obj"
+    proxy.write_text(proxy.read_text() + "\n# touched\n")
+    r3 = Run(tmp_path / "run", cfg)
+    r3.execute(until="plan")
+    assert r3.skipped == ["scene"]
+    # another setting: the plan is redone
+    r4 = Run(tmp_path / "run", RunConfig(scene="mini", gsd_m=0.06, proxy="box"))
+    r4.execute(until="plan")
+    assert r4.skipped == ["scene"] and (tmp_path / "run" / "plan.json").read_bytes() != plan_bytes
+
+
+def test_failed_stage_keeps_earlier_outputs(tmp_path):
+    cfg = RunConfig(scene="mini", gsd_m=0.5)          # 386 m shooting distance: over the altitude limit
+    r = Run(tmp_path / "run", cfg)
+    with pytest.raises(SgpgError, match="altitude limit"):
+        r.execute()
+    run = tmp_path / "run"
+    assert (run / "scene" / "scene.json").is_file()
+    m = json.loads((run / "metrics.json").read_text())
+    assert m["status"].startswith("failed at plan:") and "altitude" in m["status"]
+    assert "plan" not in json.loads((run / "stages.json").read_text())
