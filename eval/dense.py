@@ -1,13 +1,15 @@
 """Dense reconstruction on the CPU: per-image depth from rectified stereo, checked across views, fused.
 
-For every registered reference image the two best neighbours are chosen from the sparse model
-(most shared 3D points, with a parallax of `min_parallax_deg`..`max_parallax_deg` and optical axes
-within `max_axis_angle_deg`). Each pair is rectified from the SfM poses (cv2.stereoRectify) and
+For every registered reference image up to `n_neighbours` (4) neighbours are chosen from the sparse
+model (most shared 3D points, a parallax of `min_parallax_deg`..`max_parallax_deg`, optical axes
+within `max_axis_angle_deg`, a mostly sideways baseline). At the planner's 53% overlap two
+neighbours on opposite sides see disjoint halves of the reference, so four are taken. Each pair is rectified from the SfM poses (cv2.stereoRectify) and
 matched with semi-global block matching (cv2.StereoSGBM) over the disparity range the pair's
 sparse points span. Low-texture pixels (local grey-level standard deviation under
 `min_texture`) are masked, as SGBM invents depth on flat colour. Each disparity map is turned into
-depth in the reference camera; a pixel is kept only where the two neighbours agree within
-`consistency` of the depth (multi-view consistency). Points from all references are fused on a
+depth in the reference camera; a pixel is kept only where at least `min_agree` (2) of the
+neighbours' depths agree within `consistency` of the depth (multi-view consistency), and takes
+their median. Points from all references are fused on a
 `voxel_m` grid (open3d) and written as recon/dense.ply with colours.
 
 On a CUDA machine `method="patchmatch"` uses COLMAP's PatchMatch stereo (package pycolmap-cuda12);
@@ -37,8 +39,10 @@ class DenseConfig:
     min_texture: float = 4.0
     consistency: float = 0.01
     voxel_m: float = 0.01
+    n_neighbours: int = 4
+    min_agree: int = 2
     block: int = 5
-    max_disparities: int = 256
+    max_disparities: int = 512
     threads: int = 2
     max_images: int | None = None        # reference images to process (None: all)
 
@@ -88,8 +92,8 @@ def _pairs(rec, cfg: DenseConfig) -> dict[int, list[int]]:
             sideways = abs(base[2]) <= 0.4 * np.linalg.norm(base)  # rectification degenerates for forward motion
             if cfg.min_parallax_deg <= par <= cfg.max_parallax_deg and ax <= cfg.max_axis_angle_deg and sideways:
                 cands.append((shared * min(par, 15.0), j))
-        if len(cands) >= 2:
-            out[i] = [j for _, j in sorted(cands, reverse=True)[:2]]
+        if len(cands) >= cfg.min_agree:
+            out[i] = [j for _, j in sorted(cands, reverse=True)[:cfg.n_neighbours]]
     return out
 
 
@@ -110,30 +114,40 @@ def _depth_from_pair(rec, i: int, j: int, img_i, img_j, K, cfg: DenseConfig) -> 
     R = Rj @ Ri.T                       # cam j from cam i
     T = (tj - R @ ti).reshape(3, 1)
     D = np.zeros(5)
-    R1, R2, P1, P2, Q, _, _ = cv2.stereoRectify(K, D, K, D, (w, h), R, T, alpha=0, flags=cv2.CALIB_ZERO_DISPARITY)
+    R1, R2, P1, P2, Q, _, _ = cv2.stereoRectify(K, D, K, D, (w, h), R, T, alpha=1, flags=cv2.CALIB_ZERO_DISPARITY)
+    f = P1[0, 0]
+    if not (np.isfinite(f) and K[0, 0] / 3 < f < 3 * K[0, 0]):
+        return np.full((h, w), np.nan, np.float32)       # rectification too distorted for this pair
+    # stereoRectify makes the epipolar lines horizontal or vertical, whichever the baseline is closer to;
+    # a vertical pair is matched on transposed images so that SGBM always searches along rows
+    vertical = abs(P2[1, 3]) > abs(P2[0, 3])
+    tx = P2[1, 3] if vertical else P2[0, 3]
+    B = abs(tx / f)
     m1 = cv2.initUndistortRectifyMap(K, D, R1, P1, (w, h), cv2.CV_32FC1)
     m2 = cv2.initUndistortRectifyMap(K, D, R2, P2, (w, h), cv2.CV_32FC1)
     gi = cv2.cvtColor(img_i, cv2.COLOR_BGR2GRAY)
     gj = cv2.cvtColor(img_j, cv2.COLOR_BGR2GRAY)
     ri = cv2.remap(gi, *m1, cv2.INTER_LINEAR)
     rj = cv2.remap(gj, *m2, cv2.INTER_LINEAR)
-    # disparity range from the sparse points both images see
-    f, B = P1[0, 0], abs(P2[0, 3] / P2[0, 0])
+    if vertical:
+        ri, rj = np.ascontiguousarray(ri.T), np.ascontiguousarray(rj.T)
+    # disparity range from the sparse points the reference image sees
     ids = [p.point3D_id for p in rec.images[i].points2D if p.has_point3D()]
-    X = np.array([rec.points3D[k].xyz for k in ids])
+    X = np.array([rec.points3D[k].xyz for k in ids]).reshape(-1, 3)
     z = ((X @ Ri.T + ti) @ R1.T)[:, 2]
     z = z[z > 0]
     if len(z) < 20 or B < 1e-6:
         return np.full((h, w), np.nan, np.float32)
     dmin = max(0.0, f * B / np.percentile(z, 99) * 0.8)
     dmax = f * B / np.percentile(z, 1) * 1.2
-    swapped = P2[0, 3] > 0             # camera j left of i in the rectified frame: match the other way
+    swapped = tx > 0                    # camera j before i along the rectified axis: match the other way
     if swapped:
         ri, rj = cv2.flip(ri, 1), cv2.flip(rj, 1)
+    width = ri.shape[1]
     lo = int(np.floor(dmin))
     n = int(np.ceil((dmax - lo) / 16.0)) * 16
     n = max(16, min(n, cfg.max_disparities))
-    if lo + n > w - cfg.block or not np.isfinite(f) or f <= 0:
+    if lo + n > width - cfg.block:
         return np.full((h, w), np.nan, np.float32)
     sgbm = cv2.StereoSGBM_create(minDisparity=lo, numDisparities=n, blockSize=cfg.block,
                                  P1=8 * cfg.block ** 2, P2=32 * cfg.block ** 2, disp12MaxDiff=1,
@@ -145,7 +159,9 @@ def _depth_from_pair(rec, i: int, j: int, img_i, img_j, K, cfg: DenseConfig) -> 
         ri = cv2.flip(ri, 1)
     mean = cv2.blur(ri.astype(np.float32), (7, 7))
     var = cv2.blur(ri.astype(np.float32) ** 2, (7, 7)) - mean ** 2
-    valid = (disp > lo) & (np.sqrt(np.maximum(var, 0)) >= cfg.min_texture)
+    valid = (disp > lo) & (np.sqrt(np.maximum(var, 0)) >= cfg.min_texture) & (ri > 0)
+    if vertical:
+        disp, valid = disp.T, valid.T
     depth_rect = np.where(valid, f * B / np.maximum(disp, 1e-6), np.nan)
     # back to the original reference camera: rectified ray (u, v, 1) * depth -> R1^T -> project with K
     vv, uu = np.nonzero(valid)
@@ -162,6 +178,27 @@ def _depth_from_pair(rec, i: int, j: int, img_i, img_j, K, cfg: DenseConfig) -> 
     np.minimum.at(depth, vi[inside] * w + ui[inside], Xc[inside, 2].astype(np.float32))
     depth[~np.isfinite(depth)] = np.nan
     return depth.reshape(h, w)
+
+
+def consistent_depth(maps: np.ndarray, tol: float, min_agree: int) -> tuple[np.ndarray, np.ndarray]:
+    """Median depth of the largest group of maps (k, h, w) within `tol` (relative) of each other, and
+    the mask of pixels where that group has at least `min_agree` members."""
+    k = len(maps)
+    best_n = np.zeros(maps.shape[1:], np.int32)
+    best_z = np.full(maps.shape[1:], np.nan, np.float32)
+    import warnings
+
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)         # all-NaN pixels are expected
+        for a in range(k):
+            close = np.abs(maps - maps[a]) <= tol * maps[a]          # (k, h, w), NaN compares False
+            n = close.sum(axis=0)
+            better = n > best_n
+            if better.any():
+                z = np.nanmedian(np.where(close, maps, np.nan), axis=0)
+                best_z = np.where(better, z, best_z)
+                best_n = np.where(better, n, best_n)
+    return best_z, best_n >= min_agree
 
 
 def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseConfig = DenseConfig(),
@@ -190,11 +227,10 @@ def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseCon
     pts_all, col_all = [], []
     for n, i in enumerate(refs):
         ref = image(i)
-        d1 = _depth_from_pair(rec, i, pairs[i][0], ref, image(pairs[i][0]), Kcv, cfg)
-        d2 = _depth_from_pair(rec, i, pairs[i][1], ref, image(pairs[i][1]), Kcv, cfg)
-        agree = np.isfinite(d1) & np.isfinite(d2) & (np.abs(d1 - d2) <= cfg.consistency * np.fmin(d1, d2))
+        maps = np.stack([_depth_from_pair(rec, i, j, ref, image(j), Kcv, cfg) for j in pairs[i]])   # (k, h, w)
+        z, agree = consistent_depth(maps, cfg.consistency, cfg.min_agree)
         vv, uu = np.nonzero(agree)
-        z = 0.5 * (d1[vv, uu] + d2[vv, uu])
+        z = z[vv, uu]
         Xc = np.stack([(uu + 0.5 - K[0, 2]) / K[0, 0] * z, (vv + 0.5 - K[1, 2]) / K[1, 1] * z, z], axis=1)
         P = rec.images[i].cam_from_world().matrix()
         Xw = (Xc - P[:, 3]) @ P[:, :3]

@@ -4,9 +4,8 @@
   exist to be seen: the GT of built-in scenes already leaves out ground under buildings and bottom
   faces; for imported meshes the same visibility filter as the planner's (faces facing down at the
   ground, faces enclosed in solids) is applied;
-- reconstruction: downsampled on a voxel grid of half the headline threshold (0.05 m for 0.1 m), as
-  Tanks and Temples does; one grid serves every threshold so that all are measured on the same
-  points;
+- reconstruction: downsampled on a voxel grid of half the threshold, as Tanks and Temples does,
+  separately for each threshold (a grid coarser than the threshold would cap its scores);
 - nearest-neighbour distances both ways (scipy cKDTree); precision(d) = share of reconstructed
   points within d of the GT, recall(d) = share of GT points within d of the reconstruction,
   F = 2PR / (P + R), at 0.02, 0.05, 0.1, 0.2 and 0.5 m; the 90% distances both ways;
@@ -76,17 +75,20 @@ def compare(recon: np.ndarray, gt: np.ndarray, cfg: MetricsConfig = MetricsConfi
             out["precision"][str(d)] = out["recall"][str(d)] = out["fscore"][str(d)] = 0.0
         out["status"] = "empty reconstruction" if len(recon) == 0 else "empty ground truth"
         return out
-    rec_ds = voxel_downsample(recon, cfg.headline_m / 2)
-    d_rec = cKDTree(gt).query(rec_ds, workers=cfg.workers)[0]
-    d_gt = cKDTree(rec_ds).query(gt, workers=cfg.workers)[0]
+    gt_tree = cKDTree(gt)
     for d in THRESHOLDS:
+        rec_ds = voxel_downsample(recon, d / 2)
+        d_rec = gt_tree.query(rec_ds, workers=cfg.workers)[0]
+        d_gt = cKDTree(rec_ds).query(gt, workers=cfg.workers, distance_upper_bound=max(d, cfg.headline_m) * 1.01)[0]
         p, r = float((d_rec < d).mean()), float((d_gt < d).mean())
         out["precision"][str(d)] = p
         out["recall"][str(d)] = r
         out["fscore"][str(d)] = 2 * p * r / (p + r) if p + r > 0 else 0.0
-    out["precision_90_m"] = float(np.percentile(d_rec, 90))
-    out["recall_90_m"] = float(np.percentile(d_gt, 90))
-    out["n_recon_points_downsampled"] = int(len(rec_ds))
+        if d == cfg.headline_m:
+            # the 90% distances on the headline grid; recall distances need no upper bound here
+            out["precision_90_m"] = float(np.percentile(d_rec, 90))
+            out["recall_90_m"] = float(np.percentile(cKDTree(rec_ds).query(gt, workers=cfg.workers)[0], 90))
+            out["n_recon_points_downsampled"] = int(len(rec_ds))
     out["status"] = "ok"
     return out
 

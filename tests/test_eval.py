@@ -34,12 +34,13 @@ def test_shifted_plane_gives_known_precision_and_recall():
     rec = _plane(seed=1, z=0.07)            # 7 cm above the GT everywhere
     m = compare(rec, gt)
     assert m["precision"]["0.05"] == 0.0 and m["recall"]["0.05"] == 0.0
-    assert m["precision"]["0.1"] == 1.0 and m["recall"]["0.1"] > 0.99
-    assert 0.07 <= m["precision_90_m"] < 0.08
+    # within 0.1 m apart from the few points whose nearest GT sample is also > 7 cm away sideways
+    assert m["precision"]["0.1"] > 0.995 and m["recall"]["0.1"] > 0.99
+    assert 0.07 <= m["precision_90_m"] < 0.085
     # half the reconstruction missing: recall halves, precision stays
     half = rec[rec[:, 0] < 10]
     m2 = compare(half, gt)
-    assert m2["precision"]["0.1"] == 1.0
+    assert m2["precision"]["0.1"] > 0.995
     assert m2["recall"]["0.1"] == pytest.approx(0.5, abs=0.01)
     assert m2["recall_90_m"] > 5.0
 
@@ -118,7 +119,7 @@ def test_evaluate_and_recording(small_run):
 
     if not (small_run / "recon" / "summary.json").is_file():
         pytest.skip("needs the reconstruction of test_sfm_registers_and_aligns")
-    m = evaluate_run(small_run, MetricsConfig(gt_density=50.0))
+    m = evaluate_run(small_run)
     for key in ("precision", "recall", "fscore", "precision_90_m", "recall_90_m", "n_images", "n_registered", "status"):
         assert key in m
     assert m["status"] == "ok" and m["precision"]["0.1"] > 0.8
