@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from sgpg.camera import Camera
+from sgpg.files import redirect_fd
 from sim.params import Realism
 
 GL_FROM_CV = np.diag([1.0, -1.0, -1.0, 1.0])
@@ -45,10 +46,14 @@ def render(world, camera: Camera, cam_from_world: np.ndarray, near: float = 0.5,
            depth: bool = False):
     """RGB (h, w, 3) uint8 image (and metric depth (h, w) float if asked) of the world."""
     p = world.p
-    _, _, rgba, zbuf, _ = p.getCameraImage(camera.width, camera.height, _flat(gl_view_matrix(cam_from_world)),
-                                           _flat(gl_projection(camera, near, far)),
-                                           renderer=p.ER_BULLET_HARDWARE_OPENGL, flags=p.ER_NO_SEGMENTATION_MASK,
-                                           physicsClientId=world.cid)
+    args = (camera.width, camera.height, _flat(gl_view_matrix(cam_from_world)), _flat(gl_projection(camera, near, far)))
+    kw = dict(renderer=p.ER_BULLET_HARDWARE_OPENGL, flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=world.cid)
+    if getattr(world, "rendered", True):
+        _, _, rgba, zbuf, _ = p.getCameraImage(*args, **kw)
+    else:
+        with redirect_fd(1):                 # the first frame prints the GL vendor on stdout
+            _, _, rgba, zbuf, _ = p.getCameraImage(*args, **kw)
+        world.rendered = True
     rgb = np.reshape(np.asarray(rgba, np.uint8), (camera.height, camera.width, 4))[:, :, :3].copy()
     if not depth:
         return rgb

@@ -23,7 +23,8 @@ class SimError(RuntimeError):
 
 class World:
     def __init__(self, scene_dir: Path, timestep: float = 1 / 200, egl: bool = True, collision: bool = True):
-        import pybullet as p
+        with redirect_fd(2):          # pybullet prints its build time on import
+            import pybullet as p
 
         self.p = p
         self.scene_dir = Path(scene_dir)
@@ -56,8 +57,9 @@ class World:
         spec = importlib.util.find_spec("eglRenderer")
         if spec is None or spec.origin is None:
             raise SimError("pybullet's eglRenderer plugin is not installed; reinstall pybullet")
-        with redirect_fd(1):          # the plugin prints its GL banner on stdout
+        with redirect_fd(1), redirect_fd(2):          # the plugin prints its EGL/GL banner
             self.egl_plugin = self.p.loadPlugin(spec.origin, "_eglRendererPlugin", physicsClientId=self.cid)
+        self.rendered = False         # the first frame prints the GL vendor on stdout
         if self.egl_plugin < 0:
             raise SimError("the EGL renderer could not load: install Mesa's EGL (apt-get install libegl1 "
                            "libgl1-mesa-dri) or run with a GPU driver")
