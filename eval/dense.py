@@ -201,16 +201,32 @@ def consistent_depth(maps: np.ndarray, tol: float, min_agree: int) -> tuple[np.n
     return best_z, best_n >= min_agree
 
 
-def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseConfig = DenseConfig(),
-              progress=None) -> DenseResult:
-    """Fused dense cloud of a registered sparse model `rec` (pycolmap.Reconstruction), written to out_path."""
-    import open3d as o3d
+def run_patchmatch(sparse_dir: Path, image_dir: Path, out_path: Path, cfg: DenseConfig) -> DenseResult:
+    """COLMAP PatchMatch stereo + fusion (CUDA builds of pycolmap only; the caller checks cuda_available)."""
+    import pycolmap
 
     t0 = time.perf_counter()
+    ws = Path(out_path).parent / "mvs"
+    pycolmap.undistort_images(ws, sparse_dir, image_dir)
+    opts = pycolmap.PatchMatchOptions()
+    opts.geom_consistency = True
+    pycolmap.patch_match_stereo(ws, options=opts)
+    fused = pycolmap.stereo_fusion(out_path, ws)
+    n = len(fused.points3D) if hasattr(fused, "points3D") else 0
+    return DenseResult("ok", n, 0, time.perf_counter() - t0, str(out_path))
+
+
+def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseConfig = DenseConfig(),
+              progress=None, sparse_dir: Path | None = None) -> DenseResult:
+    """Fused dense cloud of a registered sparse model `rec` (pycolmap.Reconstruction), written to out_path."""
+    t0 = time.perf_counter()
     if cfg.method == "patchmatch":
+        # guarded: pycolmap-cuda12 aborts the whole process in patch-match when no GPU is present
         if not cuda_available():
             raise RuntimeError("PatchMatch stereo needs CUDA (pycolmap-cuda12 on a GPU machine); use method sgbm")
-        raise RuntimeError("PatchMatch stereo is not wired in this build; use method sgbm")
+        if sparse_dir is None:
+            raise RuntimeError("PatchMatch stereo needs the sparse model folder")
+        return run_patchmatch(Path(sparse_dir), Path(image_dir), Path(out_path), cfg)
     cv2.setNumThreads(cfg.threads)
     pairs = _pairs(rec, cfg)
     Kcv = opencv_K(K)
@@ -238,6 +254,8 @@ def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseCon
         col_all.append(ref[vv, uu][:, ::-1] / 255.0)
         if progress:
             progress(n + 1, len(refs), "depth maps")
+    import open3d as o3d
+
     if not pts_all or sum(len(p) for p in pts_all) == 0:
         return DenseResult("no dense points", 0, len(refs), time.perf_counter() - t0)
     pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.concatenate(pts_all)))

@@ -41,7 +41,8 @@ def reconstruct_run(run: Path, cfg: ReconstructConfig = ReconstructConfig(), pro
     summary = {"sfm": sfm.to_dict(), "status": sfm.status}
     if sfm.status == "ok":
         dense = run_dense(sfm.reconstruction, run / "flight" / "images", camera.K, recon / "dense.ply", cfg.dense,
-                          progress=(lambda i, n, s: progress(4 + i / max(n, 1), 6, s)) if progress else None)
+                          progress=(lambda i, n, s: progress(4 + i / max(n, 1), 6, s)) if progress else None,
+                          sparse_dir=recon / "sparse")
         summary["dense"] = dense.__dict__
         if dense.status != "ok":
             summary["status"] = dense.status

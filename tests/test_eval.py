@@ -140,3 +140,12 @@ def test_blank_images_fail_cleanly(tmp_path):
     (tmp_path / "flight" / "captures.json").write_text(json.dumps(caps))
     res = run_sfm(tmp_path / "flight", get_camera("p4rtk_sim").scaled(0.5), tmp_path / "recon")
     assert res.status == FAILED and res.n_registered == 0
+
+
+def test_patchmatch_is_guarded_without_cuda(tmp_path):
+    from eval.dense import DenseConfig, cuda_available, run_dense
+
+    if cuda_available():
+        pytest.skip("a CUDA build is installed: the guard does not apply")
+    with pytest.raises(RuntimeError, match="needs CUDA"):
+        run_dense(None, tmp_path, np.eye(3), tmp_path / "d.ply", DenseConfig(method="patchmatch"))
