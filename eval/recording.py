@@ -113,13 +113,10 @@ def _log_plan(rr, run: Path, plan: dict) -> None:
         log_geometry(rr, geo, prefix="world/plan")
     except Exception as exc:        # the recording is a picture: a plan it cannot redo is drawn without primitives
         log.warning("primitives not logged: %s", exc)
-    vps = {v["id"]: v for v in plan["viewpoints"]}
-    pts = [plan["home"]]
-    for k, vid in enumerate(plan["route"]):
-        pts += plan["legs"][k]
-        pts.append(vps[vid]["position"])
-    pts += plan["legs"][len(plan["route"])] + [plan["home"]]
-    rr.log("world/plan/route", rr.LineStrips3D([np.asarray(pts, float)], colors=[30, 30, 30], radii=0.06), static=True)
+    from sgpg.export.waypoints import flight_sequence
+
+    pts = flight_sequence(plan["home"], plan["viewpoints"], plan["route"], plan["legs"])["points"]
+    rr.log("world/plan/route", rr.LineStrips3D([pts], colors=[30, 30, 30], radii=0.06), static=True)
 
 
 def _log_captures(rr, flight: Path, plan: dict) -> None:

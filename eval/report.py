@@ -35,11 +35,9 @@ def figure(run: Path, out: Path, n_points: int = 150_000) -> None:
     ax = axes[0]
     ax.scatter(pts[order, 0], pts[order, 1], c=pts[order, 2], s=0.3, cmap="Greys", alpha=0.5)
     if plan:
-        vps = {v["id"]: v for v in plan["viewpoints"]}
-        path = [plan["home"]]
-        for k, vid in enumerate(plan["route"]):
-            path += plan["legs"][k] + [vps[vid]["position"]]
-        path = np.asarray(path + plan["legs"][-1] + [plan["home"]], float)
+        from sgpg.export.waypoints import flight_sequence
+
+        path = flight_sequence(plan["home"], plan["viewpoints"], plan["route"], plan["legs"])["points"]
         ax.plot(path[:, 0], path[:, 1], lw=0.6, color="tab:orange", label="route")
         P = np.array([v["position"] for v in plan["viewpoints"]])
         kinds = [v["primitive"] for v in plan["viewpoints"]]

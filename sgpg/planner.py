@@ -173,16 +173,12 @@ def sgpg_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, diag: dict) 
 
 def _route_polyline(home: np.ndarray, vp: Viewpoints, route: Route) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Points of the whole flight (home, legs, viewpoints, back home) with yaw/pitch (deg) and shot flags."""
-    nodes = np.vstack([home, vp.position])
-    yaw = np.r_[0.0, np.degrees(vp.yaw)]
-    pitch = np.r_[0.0, np.degrees(vp.pitch)]
-    order = route.order + [0]
-    pts, yw, pt, shot = [nodes[0]], [yaw[0]], [pitch[0]], [False]
-    for k, (a, b) in enumerate(zip(order, order[1:])):
-        for m in route.legs[k]:
-            pts.append(m), yw.append(yaw[a]), pt.append(pitch[a]), shot.append(False)
-        pts.append(nodes[b]), yw.append(yaw[b]), pt.append(pitch[b]), shot.append(b != 0)
-    return np.array(pts), np.array(yw), np.array(pt), np.array(shot)
+    from sgpg.export.waypoints import flight_sequence
+
+    views = [{"id": i, "position": vp.position[i], "yaw_deg": float(np.degrees(vp.yaw[i])),
+              "pitch_deg": float(np.degrees(vp.pitch[i]))} for i in range(len(vp))]
+    seq = flight_sequence(home, views, [o - 1 for o in route.order[1:]], route.legs)
+    return seq["points"], seq["yaw_deg"], seq["pitch_deg"], seq["photo"]
 
 
 def plan(scene_dir: Path, cfg: PlanConfig, progress=None) -> PlanResult:

@@ -5,8 +5,8 @@ M300 RTK class quadrotor:
   with lens) = 7.1 kg, as in the planner's energy model;
 - arm length 0.4475 m: half the 895 mm diagonal wheelbase (specifications);
 - rotor disc: 21-inch (0.533 m) propellers (specifications);
-- inertia Ixx = Iyy = 0.30, Izz = 0.52 kg m^2: estimated as four 0.55 kg motor+propeller+arm
-  masses at the arm tips plus a 4.9 kg central box of 0.4 x 0.3 x 0.25 m (our estimate);
+- inertia (in the URDF) Ixx = Iyy = 0.27, Izz = 0.50 kg m^2 for the 6.3 kg body, plus a 0.8 kg
+  gimbal: four 0.55 kg motor+propeller+arm masses at the arm tips and a central box (our estimate);
 - thrust constant kf = 1.8e-4 N/(rad/s)^2: hover at 3 x 10^2 rad/s (about 2,900 rpm), typical for
   21-inch propellers (assumption); drag-torque constant km = 0.016 kf m (a common ratio for
   propellers of this size, assumption); rotor speed 0..480 rad/s (thrust/weight 2.4, assumption);
@@ -24,23 +24,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from sgpg.constants import AIR_DENSITY, GRAVITY
+from sgpg.energy import M300
 
 
 @dataclass(frozen=True)
 class VehicleParams:
-    mass_kg: float = 7.1
+    mass_kg: float = M300.mass_kg              # the planner's Eq. 6 vehicle (sgpg.energy), one source
     arm_m: float = 0.4475
-    inertia: tuple[float, float, float] = (0.30, 0.30, 0.52)
-    rotor_radius_m: float = 0.2667
+    rotor_radius_m: float = float(np.sqrt(M300.rotor_area_m2 / 4 / np.pi))
     kf: float = 1.8e-4
     km_over_kf_m: float = 0.016
     w_min: float = 0.0
     w_max: float = 480.0
-    drag_cda_m2: float = 0.20
+    drag_cda_m2: float = M300.drag_coefficient * M300.frontal_area_m2
     ground_effect: bool = False
     figure_of_merit: float = 0.65
     avionics_w: float = 70.0
-    gimbal_rate_dps: float = 60.0
+    gimbal_rate_dps: float = M300.gimbal_rate_dps
     pitch_min_deg: float = -90.0
     pitch_max_deg: float = 30.0
     air_density: float = AIR_DENSITY
