@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from shapely import union_all
 from shapely.geometry import Polygon
 
 from scenes import geometry as geo
@@ -44,7 +45,6 @@ def suspended_building(oid: str, footprint: Polygon, z_bottom: float, z_top: flo
         p = geo.oriented_rect(x, y, pillar_size, pillar_size, 0.0)
         parts.append((geo.walls(p, 0.0, z_bottom), "concrete"))
         cuts.append(p)
-    from shapely import union_all
     return SceneObject(oid, "building", footprint, z_top, z_top, parts, ground_cut=union_all(cuts))
 
 
@@ -82,7 +82,6 @@ def bridge(oid: str, x0: float, y0: float, x1: float, y1: float, width: float, d
         pier = geo.oriented_rect(px, py, 1.2, width * 0.6, angle)
         parts.append((geo.walls(pier, 0.0, deck_z - thickness), "concrete"))
         cuts.append(pier)
-    from shapely import union_all
     return SceneObject(oid, "bridge", deck, deck_z + 1.0, deck_z, parts, ground_cut=union_all(cuts))
 
 

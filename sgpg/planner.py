@@ -66,6 +66,7 @@ class PlanResult:
     home: np.ndarray
     geometry: Geometry | None
     metrics: dict = field(default_factory=dict)
+    flight_points: np.ndarray | None = None      # (n, 3) the whole flight: home, legs, viewpoints, home
 
 
 def cam_rotations(vp: Viewpoints) -> np.ndarray:
@@ -248,7 +249,7 @@ def plan(scene_dir: Path, cfg: PlanConfig, progress=None) -> PlanResult:
     plan_dict = plan_json(scene_dir, cfg, camera, vp, route, home, metrics, diag)
     if progress:
         progress(8, 8, "done")
-    return PlanResult(plan_dict, vp, route, home, geo, metrics)
+    return PlanResult(plan_dict, vp, route, home, geo, metrics, pts)
 
 
 def plan_json(scene_dir, cfg: PlanConfig, camera: Camera, vp: Viewpoints, route: Route, home: np.ndarray,
@@ -307,7 +308,7 @@ def plan_to_dir(scene_dir: Path, cfg: PlanConfig, out: Path, progress=None, over
         _link_scene(Path(scene_dir), out)
     with atomic_dir(out / "mission", overwrite=True) as tmp:
         export_all(result, meta, tmp)
-    pts = _route_polyline(result.home, result.viewpoints, result.route)[0]
+    pts = result.flight_points
     overview_png(out / "plan.png", result.geometry, route=pts,
                  title=f"{cfg.planner} plan on {cfg.proxy}: {len(result.viewpoints)} viewpoints")
     if rerun_path:
