@@ -18,6 +18,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from eval.harness import RunConfig, run_all
+from sgpg.constants import PLANNERS
 from sgpg.errors import InputError
 
 log = logging.getLogger(__name__)
@@ -60,8 +61,8 @@ def parse_list(text: str | None, kind: str) -> list:
         return vals
     if kind == "proxy" and not set(items) <= {"box", "coarse", "inter"}:
         raise InputError(f"--proxy values must be box, coarse or inter, got {text!r}")
-    if kind == "planner" and not set(items) <= {"sgpg", "oblique", "nadir"}:
-        raise InputError(f"--planner values must be sgpg, oblique or nadir, got {text!r}")
+    if kind == "planner" and not set(items) <= set(PLANNERS):
+        raise InputError(f"--planner values must be among {', '.join(PLANNERS)}, got {text!r}")
     return items
 
 

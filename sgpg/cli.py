@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sgpg.constants import PLANNERS
 from sgpg.errors import SgpgError
 
 log = logging.getLogger("sgpg")
@@ -352,7 +353,8 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--overlap", type=_overlap, default=(0.53, 0.53),
                     help="forward and side overlap: F, or FORWARD,SIDE, fractions or percent (default 0.53)")
     pl.add_argument("--camera", default="p4rtk_sim", help="camera preset (default p4rtk_sim)")
-    pl.add_argument("--planner", default="sgpg", choices=["sgpg", "oblique", "nadir"], help="planner (default sgpg)")
+    pl.add_argument("--planner", default="sgpg", choices=list(PLANNERS),
+                    help="planner (default sgpg; sgpg-v1: polygon and line views only, the paper's overlap study)")
     pl.add_argument("--seed", type=int, default=0, help="random seed for the route search (default 0)")
     pl.add_argument("--max-altitude", type=float, default=120.0, help="altitude limit above ground, m (default 120)")
     pl.add_argument("--stage", default="all", choices=["all", "primitives"],
@@ -392,7 +394,8 @@ def build_parser() -> argparse.ArgumentParser:
     def run_options(sp):
         sp.add_argument("--scene", required=True, help="built-in scene name (see `sgpg scene --list`) or a scene folder")
         sp.add_argument("--proxy", default="inter", choices=["box", "coarse", "inter"], help="proxy (default inter)")
-        sp.add_argument("--planner", default="sgpg", choices=["sgpg", "oblique", "nadir"], help="planner (default sgpg)")
+        sp.add_argument("--planner", default="sgpg", choices=list(PLANNERS),
+                    help="planner (default sgpg; sgpg-v1: polygon and line views only, the paper's overlap study)")
         sp.add_argument("--gsd", type=float, default=0.02, help="ground sample distance, m/px (default 0.02)")
         sp.add_argument("--overlap", type=_overlap, default=(0.53, 0.53), help="F or FORWARD,SIDE (default 0.53)")
         sp.add_argument("--camera", default="p4rtk_sim", help="camera preset (default p4rtk_sim)")

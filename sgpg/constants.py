@@ -19,3 +19,9 @@ AIR_DENSITY = 1.225                # kg/m^3, ISA sea level, 15 C (the paper assu
 # Plausible extent of a site in metres. A proxy outside this range probably uses other units.
 MIN_SCENE_EXTENT_M = 1.0
 MAX_SCENE_EXTENT_M = 20_000.0
+
+# Planners. "sgpg-v1" is the setting of the paper's overlap experiment (Sec. 4.2, Table 2): polygon and
+# line viewpoints at the asked overlap only, without the extra line views or the submodular point views,
+# so that the reconstructable share shows what the overlap alone achieves.
+PLANNERS = ("sgpg", "sgpg-v1", "oblique", "nadir")
+SGPG_PLANNERS = ("sgpg", "sgpg-v1")

@@ -16,6 +16,7 @@ import numpy as np
 import trimesh
 
 from sgpg.camera import Camera, get_camera
+from sgpg.constants import PLANNERS, SGPG_PLANNERS
 from sgpg.energy import M300, UAVParams, path_cost
 from sgpg.errors import InputError, PlanningError
 from sgpg.files import atomic_dir, dumps, read_json
@@ -33,7 +34,6 @@ from sgpg.viewpoints import ViewpointConfig, Viewpoints, cone_directions, place_
 log = logging.getLogger(__name__)
 
 PLAN_FORMAT = 1
-PLANNERS = ("sgpg", "oblique", "nadir")
 
 
 @dataclass(frozen=True)
@@ -194,7 +194,9 @@ def plan(scene_dir: Path, cfg: PlanConfig, progress=None) -> PlanResult:
     diag["geometry"] = geo.counts()
     diag["unplaceable_sample_ids"] = geo.viewpoints.unplaceable.tolist()
     t0 = time.perf_counter()
-    if cfg.planner == "sgpg":
+    if cfg.planner == "sgpg-v1":
+        vp = geo.viewpoints.subset(geo.viewpoints.kind != POINT)
+    elif cfg.planner == "sgpg":
         vp = sgpg_viewpoints(geo, camera, cfg, diag)
     else:
         from sgpg.baselines import grid_viewpoints
@@ -226,7 +228,7 @@ def plan(scene_dir: Path, cfg: PlanConfig, progress=None) -> PlanResult:
     cost = path_cost(pts, yw, pt, shot, cfg.uav)
     upts, unor = sample_visible_surface(geo.segmentation.mesh, cfg.uniform_per_m2, cfg.max_uniform, cfg.seed)
     d_ref = camera.distance_for_gsd(cfg.geometry.gsd_m)
-    if cfg.planner != "sgpg":
+    if cfg.planner not in SGPG_PLANNERS:
         # a baseline may have had to fly higher than the GSD asks (obstacles): judge it at its own distance
         d_ref = max(d_ref, float(np.median(np.linalg.norm(vp.target - vp.position, axis=1))))
     diag["effective_gsd_m"] = d_ref / camera.fx

@@ -11,6 +11,7 @@ from sgpg.errors import InputError, SgpgError
 def test_sweep_grammar():
     assert parse_list("45,53,0.6,66-33,66-8", "overlap") == [(0.45, 0.45), (0.53, 0.53), (0.6, 0.6), (0.66, 0.33), (0.66, 0.08)]
     assert parse_list("sgpg,oblique", "planner") == ["sgpg", "oblique"]
+    assert parse_list("sgpg-v1,nadir", "planner") == ["sgpg-v1", "nadir"]
     assert parse_list("0.02, 0.03", "gsd") == [0.02, 0.03]
     for text, kind in (("45-", "overlap"), ("120", "overlap"), ("magic", "planner"), ("-1", "gsd"), ("", "proxy")):
         with pytest.raises(InputError):

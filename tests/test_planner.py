@@ -1,5 +1,6 @@
 import json
 import zipfile
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -89,6 +90,19 @@ def test_baselines_make_plans(mini_scene, kind):
     z = vp.position[:, 2]
     assert np.ptp(z) < 1e-9                       # one fixed altitude
     assert {v["primitive"] for v in r.plan["viewpoints"]} == {"grid"}
+
+
+def test_sgpg_v1_is_polygon_and_line_views_only(mini_scene, mini_plan):
+    """The overlap study's planner (paper Table 2): the V1 views, no submodular or extra line views,
+    and fewer views at a lower overlap."""
+    full, cfg = mini_plan
+    v1 = plan(mini_scene, replace(cfg, planner="sgpg-v1"))
+    kinds = {v["primitive"].split(":")[0] for v in v1.plan["viewpoints"]}
+    assert "point" not in kinds and len(v1.viewpoints) < len(full.viewpoints)
+    assert "submodular" not in v1.plan["diagnostics"]
+    low = plan(mini_scene, replace(cfg, planner="sgpg-v1", geometry=replace(cfg.geometry, forward=0.3, side=0.3)))
+    assert len(low.viewpoints) < len(v1.viewpoints)
+    assert low.metrics["reconstructable_fraction"] <= v1.metrics["reconstructable_fraction"]
 
 
 def test_nothing_placeable_is_one_clear_error(tmp_path):
