@@ -117,23 +117,29 @@ def visibility(points: np.ndarray, normals: np.ndarray, positions: np.ndarray, c
 
 
 def h_values(table: ViewTable, dmax: float, cfg: HeuristicConfig, block: int = 4096) -> np.ndarray:
-    """(n,) H of every sample from all its views."""
+    """(n,) H of every sample from all its views.
+
+    Samples are taken in blocks of similar view counts and each block only forms the pairs i < j of
+    its own largest count (visibility() packs a sample's views first), instead of the full padded
+    K x K square: about 4x less work on a plan's uniform samples, same sums.
+    """
     n = len(table.view)
     H = np.zeros(n)
     if table.view.shape[1] < 2:
         return H
-    for b0 in range(0, n, block):
-        sl = slice(b0, b0 + block)
-        valid = table.valid[sl]
-        d = table.dirs[sl]
-        cos_par = np.einsum("nkd,nld->nkl", d, d)
-        dpair = np.maximum(table.dist[sl][:, :, None], table.dist[sl][:, None, :])
-        cmin = np.minimum(table.cosn[sl][:, :, None], table.cosn[sl][:, None, :])
-        c = pair_terms(cos_par, dpair, cmin, dmax, cfg)
-        K = valid.shape[1]
-        upper = np.triu(np.ones((K, K), bool), 1)
-        mask = valid[:, :, None] & valid[:, None, :] & upper[None]
-        H[sl] = (c * mask).sum(axis=(1, 2))
+    counts = table.counts()
+    order = np.argsort(counts, kind="stable")
+    order = order[counts[order] >= 2]
+    for b0 in range(0, len(order), block):
+        rows = order[b0:b0 + block]
+        k = int(counts[rows].max())
+        ii, jj = np.triu_indices(k, 1)
+        valid = table.valid[rows, :k]
+        d = table.dirs[rows, :k]
+        dist, cosn = table.dist[rows, :k], table.cosn[rows, :k]
+        cos_par = np.einsum("npd,npd->np", d[:, ii], d[:, jj])
+        c = pair_terms(cos_par, np.maximum(dist[:, ii], dist[:, jj]), np.minimum(cosn[:, ii], cosn[:, jj]), dmax, cfg)
+        H[rows] = (c * (valid[:, ii] & valid[:, jj])).sum(axis=1)
     return H
 
 

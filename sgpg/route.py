@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -92,6 +93,17 @@ class LegCosts:
             out[k] = e
         return out
 
+    def prefetch(self, i: np.ndarray, j: np.ndarray) -> None:
+        """Compute and cache the pairs (i, j) not cached yet in one vectorised call (one pair at a
+        time costs ~0.1 ms of numpy overhead; this is what the 2-opt and ant tours ask for)."""
+        lo, hi = np.minimum(i, j).tolist(), np.maximum(i, j).tolist()
+        todo = sorted({(a, b) for a, b in zip(lo, hi) if a != b and (a, b) not in self.cache})
+        if not todo:
+            return
+        arr = np.array(todo, dtype=np.int64)
+        for key, v in zip(todo, self.exact(arr[:, 0], arr[:, 1]).tolist()):
+            self.cache[key] = v
+
     def __call__(self, a: int, b: int) -> float:
         key = (a, b) if a < b else (b, a)
         c = self.cache.get(key)
@@ -131,8 +143,16 @@ def tour_cost(tour: list[int], costs: LegCosts) -> float:
     return float(sum(costs(a, b) for a, b in zip(tour, tour[1:] + tour[:1])))
 
 
-def two_opt(tour: list[int], costs: LegCosts, nbr: np.ndarray) -> list[int]:
-    """2-opt with neighbour lists on a closed tour, passes repeated until no move improves it."""
+def two_opt(tour: list[int], costs: LegCosts, nbr: np.ndarray, ncost: np.ndarray | None = None) -> list[int]:
+    """2-opt with neighbour lists and don't-look bits on a closed tour; keeps tour[0] first.
+
+    Only nodes next to a changed edge are looked at again (a queue of "active" nodes, Bentley 1992)
+    instead of sweeping every node until a whole pass finds nothing; both tour neighbours of a node
+    are tried, and a neighbour list (sorted by cost) is left as soon as the new edge would be no
+    shorter than the removed one (an improving move always has such a side); each move reverses the
+    shorter side of the cycle. Profiling town planning showed repeated full passes of the plain version as
+    the planner's slowest part (bench/results/profile_before.txt).
+    """
     n = len(tour)
     if n < 5:
         return list(tour)
@@ -141,26 +161,61 @@ def two_opt(tour: list[int], costs: LegCosts, nbr: np.ndarray) -> list[int]:
     pos = [0] * n
     for k, v in enumerate(t):
         pos[v] = k
-    improved = True
-    while improved:
-        improved = False
-        for i in range(n):
-            a, b = t[i], t[(i + 1) % n]
+    queue = deque(t)
+    queued = [True] * n
+    arr = np.asarray(t)
+    succ, pred = np.roll(arr, -1), np.roll(arr, 1)
+    costs.prefetch(arr, succ)                          # the tour's own edges
+    if ncost is not None:                              # the first pass's (b, d) pairs, in one batch
+        at = np.empty(n, np.int64)
+        at[arr] = np.arange(n)                         # position of each node id
+        rows = np.broadcast_to(np.arange(n)[:, None], nbr.shape)
+        for nxt in (succ[at], pred[at]):               # tour neighbour of each node id, either side
+            d_ab = np.array([costs(a, b) for a, b in enumerate(nxt.tolist())])
+            ok = ncost < d_ab[:, None]                 # the pairs the pruned search will look at
+            costs.prefetch(nxt[rows[ok]], nxt[nbr[ok]])
+
+    def reverse(lo: int, hi: int) -> None:          # reverse t[lo..hi] (cyclic positions, inclusive)
+        inner = (hi - lo) % n + 1
+        if 2 * inner > n:
+            lo, hi, inner = (hi + 1) % n, (lo - 1) % n, n - inner
+        for s in range(inner // 2):
+            x, y = (lo + s) % n, (hi - s) % n
+            t[x], t[y] = t[y], t[x]
+            pos[t[x]], pos[t[y]] = x, y
+
+    def requeue(*nodes: int) -> None:
+        for x in nodes:
+            if not queued[x]:
+                queued[x] = True
+                queue.append(x)
+
+    while queue:
+        a = queue.popleft()
+        queued[a] = False
+        moved = False
+        for step in (1, -1):                           # a's successor edge, then its predecessor edge
+            i = pos[a]
+            b = t[(i + step) % n]
             d_ab = costs(a, b)
-            for c in nb[a]:
-                j = pos[c]
-                d = t[(j + 1) % n]
-                if c == a or c == b or d == a:
-                    continue
-                delta = costs(a, c) + costs(b, d) - d_ab - costs(c, d)
-                if delta < -1e-9 * max(d_ab, 1.0):
-                    lo, hi = (i + 1, j) if i < j else (j + 1, i)
-                    t[lo:hi + 1] = t[lo:hi + 1][::-1]
-                    for k in range(lo, hi + 1):
-                        pos[t[k]] = k
-                    improved = True
+            for c in nb[a]:                            # sorted by cost: stop once (a, c) is no shorter
+                d_ac = costs(a, c)
+                if d_ac >= d_ab:
                     break
-    return t
+                j = pos[c]
+                d = t[(j + step) % n]
+                if c == b or d == a:
+                    continue
+                if d_ac + costs(b, d) - d_ab - costs(c, d) < -1e-9 * max(d_ab, 1.0):
+                    # succ: a b ... c d -> a c ... b d;  pred: d c ... b a -> d b ... c a
+                    reverse(i + 1, j) if step == 1 else reverse(j, i - 1)
+                    requeue(a, b, c, d)
+                    moved = True
+                    break
+            if moved:
+                break
+    k = t.index(tour[0])
+    return t[k:] + t[:k]
 
 
 def nearest_neighbour(costs: LegCosts, nbr: np.ndarray, start: int = 0) -> list[int]:
@@ -185,7 +240,7 @@ def aco(costs: LegCosts, nbr: np.ndarray, ncost: np.ndarray, cfg: RouteConfig) -
     """Ant colony system over candidate lists; returns the best closed tour (starting at node 0)."""
     n = len(costs.pos)
     rng = np.random.default_rng(cfg.seed)
-    best = two_opt(nearest_neighbour(costs, nbr), costs, nbr)
+    best = two_opt(nearest_neighbour(costs, nbr), costs, nbr, ncost)
     best_cost = tour_cost(best, costs)
     tau0 = 1.0 / (n * best_cost)
     tau = np.full((n, n), tau0)
@@ -217,11 +272,12 @@ def aco(costs: LegCosts, nbr: np.ndarray, ncost: np.ndarray, cfg: RouteConfig) -
             visited[ants, nxt] = True
             tours[:, step] = nxt
             cur = nxt
+        costs.prefetch(tours.ravel(), np.roll(tours, -1, axis=1).ravel())
         lengths = [tour_cost(t.tolist(), costs) for t in tours]
         k = int(np.argmin(lengths))
         cand_tour = tours[k].tolist()
         if lengths[k] < best_cost * 1.05:
-            cand_tour = two_opt(cand_tour, costs, nbr)
+            cand_tour = two_opt(cand_tour, costs, nbr, ncost)
         c = tour_cost(cand_tour, costs)
         if c < best_cost:
             best, best_cost = cand_tour, c
@@ -292,7 +348,7 @@ def solve_route(pos: np.ndarray, yaw_deg: np.ndarray, pitch_deg: np.ndarray, sds
     elif solver == "ortools":
         tour = ortools_tour(costs, nbr, cfg.ortools_seconds)
     elif solver == "nn":
-        tour = two_opt(nearest_neighbour(costs, nbr), costs, nbr)
+        tour = two_opt(nearest_neighbour(costs, nbr), costs, nbr, ncost)
     else:
         raise PlanningError(f"unknown route solver {solver!r} (aco, ortools, nn)")
     pairs = list(zip(tour, tour[1:] + tour[:1]))

@@ -75,11 +75,22 @@ class SDSM:
         a, b = np.atleast_2d(a), np.atleast_2d(b)
         step = min(step or self.cell_m / 2, self.cell_m / 2)
         length = np.linalg.norm(b - a, axis=1)
-        k = int(max(1, np.ceil(length.max(initial=0.0) / step)))
-        t = np.linspace(0.0, 1.0, k + 1)
-        pts = a[:, None, :] + (b - a)[:, None, :] * t[None, :, None]      # (n, k+1, 3)
-        blocked = self.inside(pts.reshape(-1, 3), margin).reshape(len(a), k + 1)
-        return ~blocked.any(axis=1)
+        out = np.ones(len(a), bool)
+        # segments of similar length together, at most ~1M sample points per batch (bounded memory)
+        order = np.argsort(length, kind="stable")
+        ks = np.maximum(1, np.ceil(length[order] / step)).astype(np.int64)
+        start = 0
+        while start < len(order):
+            size = np.arange(1, len(ks) - start + 1) * (ks[start:] + 1)      # points if the batch ends here
+            n_fit = max(1, int(np.searchsorted(size, 1_000_000, side="right")))
+            sel = order[start:start + n_fit]
+            k = int(ks[start + len(sel) - 1])
+            t = np.linspace(0.0, 1.0, k + 1)
+            pts = a[sel, None, :] + (b - a)[sel, None, :] * t[None, :, None]      # (m, k+1, 3)
+            blocked = self.inside(pts.reshape(-1, 3), margin).reshape(len(sel), k + 1)
+            out[sel] = ~blocked.any(axis=1)
+            start += n_fit
+        return out
 
 
 def cell_max_of_corners(corners: np.ndarray) -> np.ndarray:

@@ -44,12 +44,17 @@ def test_route_never_passes_a_blocked_leg():
     r = solve_route(pos, np.zeros(n), np.full(n, -30.0), sdsm, RouteConfig(iterations=10))
     assert sorted(r.order) == list(range(n))
     order = r.order + [r.order[0]]
-    crossings = 0
+    switches = detours = 0
     for k, (a, b) in enumerate(zip(order, order[1:])):
         pts = np.vstack([pos[a], r.legs[k], pos[b]])
         assert sdsm.segments_clear(pts[:-1], pts[1:]).all()
-        crossings += len(r.legs[k]) > 0
-    assert crossings >= 2            # the tour must cross the wall there and back, by climbing over
+        if not sdsm.segments_clear(pos[a], pos[b])[0]:
+            assert len(r.legs[k]) > 0    # a blocked straight leg always gets its climb-over
+        detours += len(r.legs[k]) > 0
+        switches += (pos[a, 0] < 0) != (pos[b, 0] < 0)
+    # the tour goes to the far side of the wall and back (climbing over or round an end), and
+    # with 40 nodes along the wall at least one of those crossings is a climb-over
+    assert switches >= 2 and detours >= 1
 
 
 def test_unreachable_leg_is_an_error():

@@ -1,0 +1,135 @@
+"""Planner scaling (issue 8.1): full SGP-G planning time and peak memory against site area (campus
+generator, 1,000 to 225,000 m^2) and against proxy faces (the town GT mesh subdivided, ~16k to ~1M
+faces), with the per-stage breakdown and the fitted growth exponent (slope of log time on log size).
+
+Each case runs in a fresh child process so that its peak resident memory (ru_maxrss) is its own;
+the child also reports the resident memory after the imports, before planning.
+Targets on 2 cores: town scale (~10k m^2, ~50k faces) <= 10 s; 225,000 m^2 <= 60 s; growth close to
+linear. Planning time excludes the OR-Tools comparison tour (a diagnostic, off here).
+
+    python bench/bench_scaling.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import numpy as np  # noqa: E402
+from common import write  # noqa: E402
+
+AREAS = (1_000, 4_000, 16_000, 60_000, 225_000)
+SUBDIVISIONS = (0, 1, 2, 3)          # town GT mesh: 16k, 64k, 257k, 1.03M faces
+GSD = 0.02
+
+
+def _rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def child(kind: str, value: int, workdir: Path) -> dict:
+    """One planning case (runs in the child process)."""
+    import trimesh
+
+    from scenes.build import write_scene
+    from scenes.catalog import get_spec
+    from sgpg.geometry_stage import GeometryConfig
+    from sgpg.planner import PlanConfig, plan
+
+    scene = workdir / "scene"
+    if kind == "area":
+        write_scene(get_spec("campus", 0, area_m2=float(value)), scene)
+        proxy = "inter"
+    else:
+        write_scene(get_spec("town", 0), scene)
+        mesh = trimesh.load(scene / "gt_mesh.obj", force="mesh", process=True)
+        mesh = trimesh.Trimesh(mesh.vertices, mesh.faces, process=True)
+        for _ in range(value):
+            mesh = mesh.subdivide()
+        mesh.export(scene / "proxy_inter.obj")
+        meta = json.loads((scene / "scene.json").read_text())
+        meta["proxies"]["inter"]["n_faces"] = int(len(mesh.faces))
+        (scene / "scene.json").write_text(json.dumps(meta))
+        proxy = "inter"
+    faces = json.loads((scene / "scene.json").read_text())["proxies"][proxy]["n_faces"]
+    rss0 = _rss_mb()
+    cfg = PlanConfig(GeometryConfig(GSD), proxy=proxy, compare_solver=None)
+    r = plan(scene, cfg)
+    d = r.plan["diagnostics"]
+    bounds = json.loads((scene / "scene.json").read_text())["bounds"]
+    area = (bounds["max"][0] - bounds["min"][0]) * (bounds["max"][1] - bounds["min"][1])
+    return {"kind": kind, "value": value, "site_area_m2": area, "proxy_faces": int(faces),
+            "viewpoints": r.metrics["n_viewpoints"], "samples": d.get("samples"),
+            "planning_s": r.metrics["planning_time_s"], "stage_s": d["stage_seconds"],
+            "reconstructable": r.metrics["reconstructable_fraction"],
+            "rss_after_imports_mb": rss0, "peak_rss_mb": _rss_mb()}
+
+
+def run_case(kind: str, value: int) -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        out = subprocess.run([sys.executable, __file__, "--child", kind, str(value), tmp],
+                             capture_output=True, text=True)
+        if out.returncode != 0:
+            return {"kind": kind, "value": value, "error": out.stderr.strip().splitlines()[-1:]}
+        return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def exponent(x, y) -> float:
+    """Slope of log y on log x (least squares): 1 means linear growth."""
+    return float(np.polyfit(np.log(np.asarray(x, float)), np.log(np.asarray(y, float)), 1)[0])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--child", nargs=3, metavar=("KIND", "VALUE", "DIR"))
+    ap.add_argument("--quick", action="store_true", help="the two smallest cases of each sweep only")
+    a = ap.parse_args()
+    if a.child:
+        kind, value, d = a.child
+        print(json.dumps(child(kind, int(value), Path(d))))
+        return
+    areas = AREAS[:2] if a.quick else AREAS
+    subs = SUBDIVISIONS[:2] if a.quick else SUBDIVISIONS
+    rows = []
+    for kind, values in (("area", areas), ("faces", subs)):
+        for v in values:
+            r = run_case(kind, v)
+            rows.append(r)
+            if "error" in r:
+                print(f"{kind} {v}: FAILED {r['error']}", flush=True)
+                continue
+            top = max(r["stage_s"], key=r["stage_s"].get)
+            print(f"{kind:5s} area {r['site_area_m2']:9.0f} m2 faces {r['proxy_faces']:8d} vp {r['viewpoints']:6d} "
+                  f"plan {r['planning_s']:6.1f} s peak {r['peak_rss_mb']:6.0f} MB (slowest stage {top} "
+                  f"{r['stage_s'][top]:.1f} s)", flush=True)
+    ok = [r for r in rows if "error" not in r]
+    by_area = [r for r in ok if r["kind"] == "area"]
+    by_faces = [r for r in ok if r["kind"] == "faces"]
+    fit = {}
+    if len(by_area) >= 2:
+        fit["time_vs_area"] = exponent([r["site_area_m2"] for r in by_area], [r["planning_s"] for r in by_area])
+        fit["time_vs_viewpoints"] = exponent([r["viewpoints"] for r in by_area], [r["planning_s"] for r in by_area])
+        fit["peak_rss_vs_area"] = exponent([r["site_area_m2"] for r in by_area],
+                                           [r["peak_rss_mb"] - r["rss_after_imports_mb"] + 1 for r in by_area])
+    if len(by_faces) >= 2:
+        fit["time_vs_faces"] = exponent([r["proxy_faces"] for r in by_faces], [r["planning_s"] for r in by_faces])
+    big = [r for r in by_area if r["value"] == 225_000]
+    town = [r for r in by_faces if r["value"] == 1]          # town site, 64k faces
+    met = {"campus_225k_le_60s": bool(big and big[0]["planning_s"] <= 60.0) if big else None,
+           "town_scale_le_10s": bool(town and town[0]["planning_s"] <= 10.0) if town else None,
+           "near_linear_area": bool(fit.get("time_vs_area", 9) <= 1.2) if "time_vs_area" in fit else None}
+    print("fitted exponents:", {k: round(v, 2) for k, v in fit.items()}, "met:", met)
+    write("scaling", {"gsd_m": GSD, "camera": "p4rtk_sim", "overlap": 0.53, "rows": rows, "exponents": fit,
+                      "targets": {"town_scale_s": 10.0, "campus_225k_s": 60.0, "exponent": "close to 1"},
+                      "met": met})
+
+
+if __name__ == "__main__":
+    main()

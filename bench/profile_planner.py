@@ -1,0 +1,64 @@
+"""Profile full SGP-G planning of `town` (inter proxy, p4rtk_sim, GSD 2 cm) with pyinstrument
+(issue 8.6). Writes bench/results/profile_<label>.txt (the call tree) and merges the stage times,
+wall and CPU, into bench/results/profile.json under <label>, so that a before/after pair of one
+optimisation sits side by side:
+
+    python bench/profile_planner.py --label before      # on the old code
+    python bench/profile_planner.py --label after       # on the new code
+
+Not run by `make bench` (its name does not start with bench_); bench_planner.py and
+bench_route.py measure the same stages without the profiler's overhead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from common import RESULTS, machine  # noqa: E402
+
+from scenes.build import write_scene  # noqa: E402
+from scenes.catalog import get_spec  # noqa: E402
+from sgpg.geometry_stage import GeometryConfig  # noqa: E402
+from sgpg.planner import PlanConfig, plan  # noqa: E402
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--label", required=True)
+    ap.add_argument("--scene", default="town")
+    a = ap.parse_args()
+    from pyinstrument import Profiler
+
+    with tempfile.TemporaryDirectory() as tmp:
+        scene = Path(tmp) / a.scene
+        write_scene(get_spec(a.scene), scene)
+        cfg = PlanConfig(GeometryConfig(0.02), proxy="inter", compare_solver=None)
+        plan(scene, cfg)                       # warm-up: imports, open3d start-up
+        prof = Profiler(interval=0.002)
+        c0, t0 = time.process_time(), time.perf_counter()
+        prof.start()
+        r = plan(scene, cfg)
+        prof.stop()
+        cpu, wall = time.process_time() - c0, time.perf_counter() - t0
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / f"profile_{a.label}.txt").write_text(prof.output_text(unicode=False, color=False))
+    path = RESULTS / "profile.json"
+    data = json.loads(path.read_text()) if path.exists() else {"benchmark": "profile", "runs": {}}
+    data["machine"] = machine()
+    data["runs"][a.label] = {"date": time.strftime("%Y-%m-%d %H:%M"), "scene": a.scene,
+                             "wall_s": wall, "cpu_s": cpu, "stage_s": r.plan["diagnostics"]["stage_seconds"],
+                             "viewpoints": r.metrics["n_viewpoints"], "energy_j": r.metrics["energy_j"],
+                             "path_length_m": r.metrics["path_length_m"]}
+    path.write_text(json.dumps(data, indent=1))
+    print(json.dumps(data["runs"][a.label], indent=1))
+
+
+if __name__ == "__main__":
+    main()
