@@ -9,7 +9,11 @@
 - nearest-neighbour distances both ways (scipy cKDTree); precision(d) = share of reconstructed
   points within d of the GT, recall(d) = share of GT points within d of the reconstruction,
   F = 2PR / (P + R), at 0.02, 0.05, 0.1, 0.2 and 0.5 m; the 90% distances both ways;
-- an optional crop to a region of interest (axis-aligned box) applied to both clouds.
+- an optional crop to a region of interest (axis-aligned box) applied to both clouds;
+- distances are exact up to 1 m; beyond that (only the 90% distances need them) they are taken to a
+  0.25 m voxel version of the other cloud, within its voxel diagonal (0.43 m) of the exact value: an
+  unbounded kd-tree query from a point metres away from a dense surface visits a large part of the
+  tree (a nadir flight's facades took half an hour on town).
 Also the reconstructable fraction from H on the GT mesh for the flown camera poses.
 """
 
@@ -57,6 +61,19 @@ def voxel_downsample(points: np.ndarray, voxel: float) -> np.ndarray:
     return np.stack([np.bincount(inv, weights=points[:, k]) / counts for k in range(3)], axis=1)
 
 
+def nearest_distances(cloud: np.ndarray, query: np.ndarray, workers: int = 2, tree: cKDTree | None = None,
+                      exact_m: float = 1.0, coarse_voxel_m: float = 0.25) -> np.ndarray:
+    """(n,) distance of each query point to the cloud: exact up to exact_m, approximate beyond (see
+    the module text)."""
+    tree = tree or cKDTree(cloud)
+    d = tree.query(query, workers=workers, distance_upper_bound=exact_m)[0]
+    far = ~np.isfinite(d)
+    if far.any():
+        coarse = cKDTree(voxel_downsample(cloud, coarse_voxel_m))
+        d[far] = np.maximum(coarse.query(query[far], workers=workers)[0], exact_m)
+    return d
+
+
 def crop(points: np.ndarray, roi) -> np.ndarray:
     if roi is None or len(points) == 0:
         return points
@@ -78,17 +95,22 @@ def compare(recon: np.ndarray, gt: np.ndarray, cfg: MetricsConfig = MetricsConfi
     gt_tree = cKDTree(gt)
     for d in THRESHOLDS:
         rec_ds = voxel_downsample(recon, d / 2)
-        d_rec = gt_tree.query(rec_ds, workers=cfg.workers)[0]
-        d_gt = cKDTree(rec_ds).query(gt, workers=cfg.workers, distance_upper_bound=max(d, cfg.headline_m) * 1.01)[0]
+        rec_tree = cKDTree(rec_ds)
+        if d == cfg.headline_m:
+            # the 90% distances on the headline grid need the distances beyond the threshold too
+            d_rec = nearest_distances(gt, rec_ds, cfg.workers, gt_tree)
+            d_gt = nearest_distances(rec_ds, gt, cfg.workers, rec_tree)
+            out["precision_90_m"] = float(np.percentile(d_rec, 90))
+            out["recall_90_m"] = float(np.percentile(d_gt, 90))
+            out["n_recon_points_downsampled"] = int(len(rec_ds))
+        else:
+            bound = d * 1.01
+            d_rec = gt_tree.query(rec_ds, workers=cfg.workers, distance_upper_bound=bound)[0]
+            d_gt = rec_tree.query(gt, workers=cfg.workers, distance_upper_bound=bound)[0]
         p, r = float((d_rec < d).mean()), float((d_gt < d).mean())
         out["precision"][str(d)] = p
         out["recall"][str(d)] = r
         out["fscore"][str(d)] = 2 * p * r / (p + r) if p + r > 0 else 0.0
-        if d == cfg.headline_m:
-            # the 90% distances on the headline grid; recall distances need no upper bound here
-            out["precision_90_m"] = float(np.percentile(d_rec, 90))
-            out["recall_90_m"] = float(np.percentile(cKDTree(rec_ds).query(gt, workers=cfg.workers)[0], 90))
-            out["n_recon_points_downsampled"] = int(len(rec_ds))
     out["status"] = "ok"
     return out
 

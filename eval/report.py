@@ -56,7 +56,9 @@ def figure(run: Path, out: Path, n_points: int = 150_000) -> None:
         import open3d as o3d
 
         rec = np.asarray(o3d.io.read_point_cloud(str(dense)).points)
-        d = cKDTree(rec).query(pts)[0] if len(rec) else np.full(len(pts), np.inf)
+        # capped at 0.5 m in the picture, so a bounded query is enough (an unbounded one is very slow
+        # for GT points far from a dense cloud)
+        d = cKDTree(rec).query(pts, distance_upper_bound=0.51, workers=2)[0] if len(rec) else np.full(len(pts), np.inf)
         sc = ax.scatter(pts[order, 0], pts[order, 1], c=np.minimum(d[order], 0.5), s=0.3, cmap="RdYlGn_r", vmin=0, vmax=0.5)
         fig.colorbar(sc, ax=ax, label="distance of GT points to the reconstruction (m, capped at 0.5)")
         ax.set_title("GT coverage by the reconstruction (top view)")

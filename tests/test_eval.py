@@ -8,7 +8,7 @@ import cv2
 import numpy as np
 import pytest
 
-from eval.metrics import MetricsConfig, compare, voxel_downsample
+from eval.metrics import MetricsConfig, compare, nearest_distances, voxel_downsample
 from eval.sfm import FAILED, run_sfm
 from sgpg.camera import get_camera
 from sgpg.files import dumps
@@ -43,6 +43,21 @@ def test_shifted_plane_gives_known_precision_and_recall():
     assert m2["precision"]["0.1"] > 0.995
     assert m2["recall"]["0.1"] == pytest.approx(0.5, abs=0.01)
     assert m2["recall_90_m"] > 5.0
+
+
+def test_far_distances_are_close_to_exact():
+    """Exact up to 1 m, within the coarse voxel's diagonal (0.43 m) beyond, never below 1 m there."""
+    from scipy.spatial import cKDTree
+
+    cloud = _plane(100_000)
+    rng = np.random.default_rng(2)
+    q = np.c_[rng.uniform(-5, 25, (2000, 2)), rng.uniform(-0.5, 6, 2000)]
+    exact = cKDTree(cloud).query(q)[0]
+    d = nearest_distances(cloud, q)
+    near = exact < 1.0
+    assert near.any() and (~near).any()
+    assert np.array_equal(d[near], exact[near])
+    assert (d[~near] >= 1.0).all() and np.abs(d[~near] - exact[~near]).max() <= 0.25 * np.sqrt(3)
 
 
 def test_empty_reconstruction_is_zero_and_a_status():
