@@ -120,7 +120,7 @@ def h_values(table: ViewTable, dmax: float, cfg: HeuristicConfig, block: int = 2
     """(n,) H of every sample from all its views.
 
     Samples are sorted by view count and taken in small blocks; each block only forms the pairs
-    i < j of its own largest count (visibility() packs a sample's views first) instead of the padded
+    i < j of its own largest count (each row's valid views moved first) instead of the padded
     K x K square. On town (1605 samples, 14 views on average, 48 at most) this is 12x faster than
     blocks of 4096 full squares, with the same sums.
     """
@@ -135,9 +135,12 @@ def h_values(table: ViewTable, dmax: float, cfg: HeuristicConfig, block: int = 2
         rows = order[b0:b0 + block]
         k = int(counts[rows].max())
         ii, jj = np.triu_indices(k, 1)
-        valid = table.valid[rows, :k]
-        d = table.dirs[rows, :k]
-        dist, cosn = table.dist[rows, :k], table.cosn[rows, :k]
+        # each row's valid views first (tables with holes, e.g. after occlusion marking, are allowed)
+        cols = np.argsort(~table.valid[rows], axis=1, kind="stable")[:, :k]
+        r2 = rows[:, None]
+        valid = table.valid[r2, cols]
+        d = table.dirs[r2, cols]
+        dist, cosn = table.dist[r2, cols], table.cosn[r2, cols]
         cos_par = np.einsum("npd,npd->np", d[:, ii], d[:, jj])
         c = pair_terms(cos_par, np.maximum(dist[:, ii], dist[:, jj]), np.minimum(cosn[:, ii], cosn[:, jj]), dmax, cfg)
         H[rows] = (c * (valid[:, ii] & valid[:, jj])).sum(axis=1)

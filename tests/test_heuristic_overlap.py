@@ -98,3 +98,22 @@ def test_incremental_update_matches_full_recompute():
     H = h_values(first, 2 * d, CFG)
     H[rows] += gain
     np.testing.assert_allclose(H, h_values(full, 2 * d, CFG), atol=1e-9)
+
+
+def test_h_values_allow_holes_and_match_the_full_square():
+    """Tables with invalid slots between valid ones (line_model_h marks occluded views -1 in place)
+    give the same H as packed tables, and the same as the plain sum over all pairs i < j."""
+    from sgpg.heuristic import ViewTable, pair_terms
+
+    rng = np.random.default_rng(3)
+    n, K = 700, 12
+    valid = rng.random((n, K)) < 0.5
+    dirs = rng.normal(size=(n, K, 3)) * [0.4, 0.4, 0] + [0, 0, 1]
+    dirs /= np.linalg.norm(dirs, axis=2, keepdims=True)
+    dist, cosn = rng.uniform(5, 60, (n, K)), rng.uniform(0.2, 1, (n, K))
+    t = ViewTable(np.where(valid, 1, -1), dirs, dist, cosn)
+    c = pair_terms(np.einsum("nkd,nld->nkl", dirs, dirs), np.maximum(dist[:, :, None], dist[:, None, :]),
+                   np.minimum(cosn[:, :, None], cosn[:, None, :]), 100.0, CFG)
+    mask = valid[:, :, None] & valid[:, None, :] & np.triu(np.ones((K, K), bool), 1)
+    np.testing.assert_allclose(h_values(t, 100.0, CFG), (c * mask).sum(axis=(1, 2)), atol=1e-12)
+    assert (valid.sum(1) >= 2).any() and not np.array_equal(valid, np.sort(valid, axis=1)[:, ::-1])

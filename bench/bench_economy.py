@@ -1,0 +1,72 @@
+"""Image economy (issue 8.3): images of a plan against a coverage lower bound, for each built-in scene.
+
+The bound is the surface to be covered divided by the new ground one image adds at the plan's
+overlap: area / (footprint_w * footprint_h * (1 - forward) * (1 - side)), footprint at the plan's GSD.
+Two ratios per scene (GSD 2 cm, 53% overlap, inter proxy, p4rtk_sim):
+
+- polygon + line viewpoints against the bound of the polygon primitives' area (target <= 1.15x);
+- all viewpoints (with the submodular point views) against the bound of the whole visible proxy
+  surface (context: point primitives are small curved details that need views of their own).
+
+Also the image counts of the oblique and nadir baselines at the same GSD (their F-scores need a
+reconstruction: see `sgpg sweep` and the README's town table).
+
+    python bench/bench_economy.py
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from common import write  # noqa: E402
+
+from scenes.build import write_scene  # noqa: E402
+from scenes.catalog import get_spec  # noqa: E402
+from sgpg.camera import get_camera  # noqa: E402
+from sgpg.geometry_stage import GeometryConfig  # noqa: E402
+from sgpg.planner import PlanConfig, plan  # noqa: E402
+
+SCENES = ("mini", "zhlp", "town", "school", "campus")
+GSD, OVERLAP = 0.02, 0.53
+TARGET = 1.15
+
+
+def main() -> None:
+    cam = get_camera("p4rtk_sim")
+    cell = cam.width * GSD * cam.height * GSD * (1 - OVERLAP) ** 2
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in SCENES:
+            scene = Path(tmp) / name
+            write_scene(get_spec(name), scene)
+            row = {"scene": name}
+            for planner in ("sgpg", "oblique", "nadir"):
+                r = plan(scene, PlanConfig(GeometryConfig(GSD, OVERLAP, OVERLAP), proxy="inter", planner=planner,
+                                           compare_solver=None))
+                row[f"{planner}_images"] = r.metrics["n_viewpoints"]
+                row[f"{planner}_reconstructable"] = r.metrics["reconstructable_fraction"]
+                if planner == "sgpg":
+                    geo = r.geometry
+                    by = r.plan["diagnostics"]["n_by_primitive"]
+                    poly_area = sum(p.area for p in geo.primitives.polygons)
+                    row.update({
+                        "polygon_area_m2": poly_area, "visible_area_m2": float(geo.segmentation.mesh.area),
+                        "polygon_line_views": by.get("polygon", 0) + by.get("line", 0), "point_views": by.get("point", 0),
+                        "bound_polygons": poly_area / cell, "bound_visible": float(geo.segmentation.mesh.area) / cell})
+                    row["ratio_polygon_line"] = row["polygon_line_views"] / row["bound_polygons"]
+                    row["ratio_all"] = r.metrics["n_viewpoints"] / row["bound_visible"]
+            rows.append(row)
+            print(f"{name:7s} polygon+line {row['polygon_line_views']:5d} vs bound {row['bound_polygons']:7.1f} "
+                  f"= {row['ratio_polygon_line']:.2f}x; all {row['sgpg_images']:5d} vs {row['bound_visible']:7.1f} "
+                  f"= {row['ratio_all']:.2f}x; oblique {row['oblique_images']}, nadir {row['nadir_images']}", flush=True)
+    write("economy", {"gsd_m": GSD, "overlap": OVERLAP, "camera": "p4rtk_sim", "proxy": "inter",
+                      "image_new_area_m2": cell, "rows": rows, "target_ratio_polygon_line": TARGET,
+                      "met": {r["scene"]: r["ratio_polygon_line"] <= TARGET for r in rows}})
+
+
+if __name__ == "__main__":
+    main()
