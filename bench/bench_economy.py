@@ -22,6 +22,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import numpy as np  # noqa: E402
 from common import write  # noqa: E402
 
 from scenes.build import write_scene  # noqa: E402
@@ -58,10 +59,14 @@ def main() -> None:
                         "polygon_line_views": by.get("polygon", 0) + by.get("line", 0), "point_views": by.get("point", 0),
                         "bound_polygons": poly_area / cell, "bound_visible": float(geo.segmentation.mesh.area) / cell})
                     row["ratio_polygon_line"] = row["polygon_line_views"] / row["bound_polygons"]
+                    row["ratio_polygon_only"] = by.get("polygon", 0) / row["bound_polygons"]
+                    row["polygons"] = len(geo.primitives.polygons)
+                    row["median_polygon_m2"] = float(np.median([p.area for p in geo.primitives.polygons]))
                     row["ratio_all"] = r.metrics["n_viewpoints"] / row["bound_visible"]
             rows.append(row)
             print(f"{name:7s} polygon+line {row['polygon_line_views']:5d} vs bound {row['bound_polygons']:7.1f} "
-                  f"= {row['ratio_polygon_line']:.2f}x; all {row['sgpg_images']:5d} vs {row['bound_visible']:7.1f} "
+                  f"= {row['ratio_polygon_line']:.2f}x (polygons alone {row['ratio_polygon_only']:.2f}x, median polygon "
+                  f"{row['median_polygon_m2']:.0f} m2); all {row['sgpg_images']:5d} vs {row['bound_visible']:7.1f} "
                   f"= {row['ratio_all']:.2f}x; oblique {row['oblique_images']}, nadir {row['nadir_images']}", flush=True)
     write("economy", {"gsd_m": GSD, "overlap": OVERLAP, "camera": "p4rtk_sim", "proxy": "inter",
                       "image_new_area_m2": cell, "rows": rows, "target_ratio_polygon_line": TARGET,
