@@ -38,6 +38,8 @@ class RouteConfig:
     n_neighbours: int = 20
     n_ants: int = 10
     iterations: int = 40
+    ant_steps: int = 100_000         # iterations = clamp(ant_steps // n, min_iterations, iterations)
+    min_iterations: int = 5
     alpha: float = 1.0
     beta: float = 3.0
     rho: float = 0.1                 # global evaporation
@@ -236,18 +238,35 @@ def nearest_neighbour(costs: LegCosts, nbr: np.ndarray, start: int = 0) -> list[
     return tour
 
 
+def _deposit(tau: np.ndarray, nbr: np.ndarray, a: np.ndarray, b: np.ndarray, add: float) -> None:
+    """Add pheromone to the edges (a, b), both directions, where they are candidate edges."""
+    for x, y in ((a, b), (b, a)):
+        rows, cols = np.nonzero(nbr[x] == y[:, None])
+        tau[x[rows], cols] += add
+
+
 def aco(costs: LegCosts, nbr: np.ndarray, ncost: np.ndarray, cfg: RouteConfig) -> list[int]:
-    """Ant colony system over candidate lists; returns the best closed tour (starting at node 0)."""
+    """Ant colony system over candidate lists; returns the best closed tour (starting at node 0).
+
+    Pheromone lives on the candidate edges only, an (n, k) array beside the neighbour lists (ants
+    only choose among those; an ant whose list is used up takes the nearest free node), so memory is
+    O(n k) instead of O(n^2): 1.8 GB at the 15,000 viewpoints of a 225,000 m^2 site otherwise.
+    """
     n = len(costs.pos)
     rng = np.random.default_rng(cfg.seed)
     best = two_opt(nearest_neighbour(costs, nbr), costs, nbr, ncost)
     best_cost = tour_cost(best, costs)
     tau0 = 1.0 / (n * best_cost)
-    tau = np.full((n, n), tau0)
+    tau = np.full(nbr.shape, tau0)
     eta = np.where(np.isfinite(ncost), 1.0 / np.maximum(ncost, 1e-9), 0.0) ** cfg.beta
     m = cfg.n_ants
     ants = np.arange(m)
-    for it in range(cfg.iterations):
+    # Each ant step costs ~0.1 ms of numpy overhead, so 40 iterations over the 15,000 viewpoints of
+    # a 225,000 m^2 site would take ~90 s; large instances get fewer iterations (deterministic, unlike
+    # a time budget). Their tour quality comes mostly from the 2-opt: bench_route.py measures ACO
+    # within about 1% of nearest neighbour + 2-opt on 100-2,000 nodes.
+    iterations = int(np.clip(cfg.ant_steps // max(n, 1), cfg.min_iterations, cfg.iterations))
+    for it in range(iterations):
         cur = rng.integers(0, n, m)
         visited = np.zeros((m, n), bool)
         visited[ants, cur] = True
@@ -256,7 +275,7 @@ def aco(costs: LegCosts, nbr: np.ndarray, ncost: np.ndarray, cfg: RouteConfig) -
         for step in range(1, n):
             cand = nbr[cur]                                       # (m, k)
             free = ~visited[ants[:, None], cand]
-            score = (tau[cur[:, None], cand] ** cfg.alpha) * eta[cur] * free
+            score = (tau[cur] ** cfg.alpha) * eta[cur] * free
             has = score.sum(axis=1) > 0
             greedy = rng.random(m) < cfg.q0
             pick = np.where(greedy, score.argmax(axis=1), 0)
@@ -268,7 +287,13 @@ def aco(costs: LegCosts, nbr: np.ndarray, ncost: np.ndarray, cfg: RouteConfig) -
             for a in np.flatnonzero(~has).tolist():                # candidate list exhausted
                 freev = np.flatnonzero(~visited[a])
                 nxt[a] = freev[np.argmin(np.linalg.norm(costs.pos[freev] - costs.pos[cur[a]], axis=1))]
-            tau[cur, nxt] = tau[nxt, cur] = (1 - cfg.xi) * tau[cur, nxt] + cfg.xi * tau0
+            # local update of the edges just taken, both directions (the reverse slot where it exists)
+            fwd = ants[has]
+            tau[cur[fwd], pick[fwd]] = (1 - cfg.xi) * tau[cur[fwd], pick[fwd]] + cfg.xi * tau0
+            back = nbr[nxt] == cur[:, None]
+            hb = back.any(axis=1)
+            slot = back.argmax(axis=1)
+            tau[nxt[hb], slot[hb]] = (1 - cfg.xi) * tau[nxt[hb], slot[hb]] + cfg.xi * tau0
             visited[ants, nxt] = True
             tours[:, step] = nxt
             cur = nxt
@@ -282,10 +307,8 @@ def aco(costs: LegCosts, nbr: np.ndarray, ncost: np.ndarray, cfg: RouteConfig) -
         if c < best_cost:
             best, best_cost = cand_tour, c
         arr = np.array(best)
-        nxt = np.roll(arr, -1)
         tau *= (1 - cfg.rho)
-        tau[arr, nxt] += cfg.rho / best_cost
-        tau[nxt, arr] = tau[arr, nxt]
+        _deposit(tau, nbr, arr, np.roll(arr, -1), add=cfg.rho / best_cost)   # global update, best tour
     i0 = best.index(0)
     return best[i0:] + best[:i0]
 
