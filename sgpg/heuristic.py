@@ -150,7 +150,7 @@ def h_values(table: ViewTable, dmax: float, cfg: HeuristicConfig, block: int = 2
 def h_gain_of_view(table: ViewTable, rows: np.ndarray, new_dirs: np.ndarray, new_dist: np.ndarray,
                    new_cosn: np.ndarray, dmax: float, cfg: HeuristicConfig) -> np.ndarray:
     """(len(rows),) increase of H when one more view (ray new_dirs (r, 3) etc.) sees samples `rows`."""
-    valid = table.valid[rows]
+    valid = table.view[rows] >= 0                 # only the rows asked for (not table.valid[rows])
     cos_par = np.einsum("rkd,rd->rk", table.dirs[rows], new_dirs)
     dpair = np.maximum(table.dist[rows], new_dist[:, None])
     cmin = np.minimum(table.cosn[rows], new_cosn[:, None])

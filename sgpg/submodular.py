@@ -102,6 +102,11 @@ def select(H0: np.ndarray, areas: np.ndarray, selected: ViewTable, candidates: V
     if n_un == 0:
         out.stop_reason = "nothing unreconstructable"
         return out, H
+    # EH of every candidate, kept up to date incrementally: a chosen view only changes H (and so the
+    # weight w) of the samples it sees, and only the candidates seeing those samples change their EH.
+    # Recomputing all of EH per chosen view cost O(views x pairs): 50 s of a 225,000 m^2 plan.
+    w = gain(H, hcfg) * areas * unrecon0
+    eh = np.bincount(ids, weights=w[r_idx], minlength=n_candidates)
     while True:
         share = float((H[unrecon0] >= hcfg.ht).mean())
         if share >= cfg.lam:
@@ -110,23 +115,27 @@ def select(H0: np.ndarray, areas: np.ndarray, selected: ViewTable, candidates: V
         if taken.all() or len(out.selected) >= cfg.max_views:
             out.stop_reason = "no candidates left"
             break
-        w = gain(H, hcfg) * areas * unrecon0
-        eh = np.bincount(ids, weights=w[r_idx], minlength=n_candidates)
         eh[taken] = -np.inf
         best = int(np.argmax(eh))
         if not np.isfinite(eh[best]) or eh[best] < 0:
             out.stop_reason = "best expected gain EH < 0"
             break
+        eh_best = float(eh[best])
         rows, ks = rows_of[best]
         dH = h_gain_of_view(grow.table(), rows, candidates.dirs[rows, ks], candidates.dist[rows, ks],
                             candidates.cosn[rows, ks], dmax, hcfg)
         before = H[rows].copy()
         H[rows] += dH
+        w_new = gain(H[rows], hcfg) * areas[rows] * unrecon0[rows]
+        seen_by = cv[rows]                                          # (r, K) candidates seeing each row
+        ok = seen_by >= 0
+        np.add.at(eh, seen_by[ok], np.broadcast_to((w_new - w[rows])[:, None], seen_by.shape)[ok])
+        w[rows] = w_new
         grow.append(rows, 10_000_000 + best, candidates.dirs[rows, ks], candidates.dist[rows, ks],
                     candidates.cosn[rows, ks])
         taken[best] = True
         out.selected.append(best)
-        out.eh.append(float(eh[best]))
+        out.eh.append(eh_best)
         out.delta_h.append(float((H[rows] - before)[unrecon0[rows]].sum()))
         out.recon_share.append(float((H[unrecon0] >= hcfg.ht).mean()))
         recent = out.delta_h[-cfg.patience:]

@@ -117,3 +117,39 @@ def test_h_values_allow_holes_and_match_the_full_square():
     mask = valid[:, :, None] & valid[:, None, :] & np.triu(np.ones((K, K), bool), 1)
     np.testing.assert_allclose(h_values(t, 100.0, CFG), (c * mask).sum(axis=(1, 2)), atol=1e-12)
     assert (valid.sum(1) >= 2).any() and not np.array_equal(valid, np.sort(valid, axis=1)[:, ::-1])
+
+
+def test_submodular_incremental_eh_picks_what_full_recomputation_picks():
+    """select() keeps EH up to date incrementally; a plain greedy that recomputes EH and H from
+    scratch after every pick chooses the same views in the same order."""
+    from sgpg.submodular import SubmodularConfig, gain, select
+
+    rng = np.random.default_rng(5)
+    cam = get_camera("p4rtk_sim")
+    d = cam.distance_for_gsd(0.02)
+    pts = np.c_[rng.uniform(-8, 8, (300, 2)), np.zeros(300)]
+    nor = np.tile([0, 0, 1.0], (300, 1))
+    areas = rng.uniform(0.5, 2.0, 300)
+
+    def views(k, spread):
+        dirs = rng.normal(size=(k, 3)) * [spread, spread, 0] + [0, 0, 1]
+        return _views_around(rng.uniform(-6, 6, 3) * [1, 1, 0], dirs / np.linalg.norm(dirs, axis=1, keepdims=True), d)
+
+    p0, R0 = views(3, 0.2)
+    pc, Rc = views(25, 0.6)
+    t1 = visibility(pts, nor, p0, R0, cam, 2 * d, CFG)
+    tc = visibility(pts, nor, pc, Rc, cam, 2 * d, CFG)
+    H0 = h_values(t1, 2 * d, CFG)
+    log, H = select(H0, areas, t1, tc, len(pc), 2 * d, CFG, SubmodularConfig(lam=1.0, patience=1000))
+    assert len(log.selected) >= 3
+    unrecon0 = H0 < CFG.ht
+    chosen: list[int] = []
+    for _ in range(len(log.selected)):
+        sel = np.r_[np.arange(3), 3 + np.array(chosen, int)]
+        Href = h_values(visibility(pts, nor, np.vstack([p0, pc])[sel], np.vstack([R0, Rc])[sel], cam, 2 * d, CFG),
+                        2 * d, CFG)
+        w = gain(Href, CFG) * areas * unrecon0
+        eh = np.array([w[(tc.view == c).any(axis=1)].sum() for c in range(len(pc))])
+        eh[chosen] = -np.inf
+        chosen.append(int(np.argmax(eh)))
+    assert log.selected == chosen
