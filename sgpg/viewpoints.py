@@ -19,7 +19,7 @@ import numpy as np
 
 from sgpg.camera import Camera
 from sgpg.errors import InputError
-from sgpg.orientation import direction, eq1_yaw_pitch, yaw_pitch_of
+from sgpg.orientation import direction, yaw_pitch_of
 from sgpg.plane import perpendicular_basis
 from sgpg.raycast import Raycaster
 from sgpg.sampling import Samples
@@ -123,12 +123,12 @@ def place_viewpoints(samples: Samples, camera: Camera, sdsm: SDSM, rc: Raycaster
         adjusted[fixed] = True
         ok[fixed] = True
     placed = np.flatnonzero(ok)
-    yaw, pitch = np.zeros(len(placed)), np.zeros(len(placed))
-    for j, i in enumerate(placed.tolist()):
-        u = samples.u_axis[idx[i]]
-        # Eq. 1 with the sight s - v (an adjusted view no longer looks along -n); a nadir view turns
-        # its image width along the primitive's u axis
-        yaw[j], pitch[j] = eq1_yaw_pitch(views[i] - s[i], nadir_yaw=float(np.arctan2(-u[1], u[0])))
+    # Eq. 1 with the sight s - v (an adjusted view no longer looks along -n); a nadir view turns its
+    # image width along the primitive's u axis. Eq. 1's two Rodrigues rotations reduce to the heading
+    # and pitch of the sight (tests check eq1_yaw_pitch against yaw_pitch_of, nadir views included);
+    # the closed form runs on all views at once (the per-view loop took 11 s on 15,000 views).
+    u = samples.u_axis[idx[placed]]
+    yaw, pitch = yaw_pitch_of(s[placed] - views[placed], nadir_yaw=np.arctan2(-u[:, 1], u[:, 0]))
     unplaceable = idx[~ok]
     if len(unplaceable):
         log.warning("%d targets have no clear viewpoint (sample ids %s%s)", len(unplaceable),

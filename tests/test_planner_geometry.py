@@ -121,6 +121,22 @@ def test_eq1_axis_is_minus_normal_and_roll_zero(seed):
         np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
 
 
+def test_eq1_equals_the_closed_form_heading_and_pitch():
+    """place_viewpoints uses yaw_pitch_of on all views at once; it must agree with Eq. 1, including
+    straight-down and straight-up sights, where the heading comes from the primitive's u axis."""
+    from sgpg.orientation import yaw_pitch_of
+
+    rng = np.random.default_rng(7)
+    normals = rng.normal(size=(400, 3))
+    normals = np.vstack([normals / np.linalg.norm(normals, axis=1, keepdims=True), [[0, 0, 1], [0, 0, -1]] * 3])
+    nadir_yaw = rng.uniform(-np.pi, np.pi, len(normals))
+    yaw, pitch = yaw_pitch_of(-normals, nadir_yaw=nadir_yaw)
+    for n, y0, y, p in zip(normals, nadir_yaw, yaw, pitch):
+        ye, pe = eq1_yaw_pitch(n, nadir_yaw=float(y0))
+        assert pe == pytest.approx(p, abs=1e-9)
+        assert np.cos(ye - y) == pytest.approx(1.0, abs=1e-9)        # same heading (mod 2 pi)
+
+
 def test_heading_convention():
     # looking east: heading +90 (clockwise from north); looking down: pitch -90
     yaw, pitch = eq1_yaw_pitch(np.array([-1.0, 0.0, 0.0]))
