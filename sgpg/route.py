@@ -16,6 +16,7 @@ well-kept reference and is offered as "ortools"); "nn", nearest neighbour + 2-op
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -59,6 +60,7 @@ class LegCosts:
         self.max_alt = max_altitude_m
         self.cache: dict[tuple[int, int], float] = {}
         self.detours: dict[tuple[int, int], np.ndarray] = {}
+        self._scalar = None
 
     def direct(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
         length = np.linalg.norm(self.pos[i] - self.pos[j], axis=-1)
@@ -105,6 +107,21 @@ class LegCosts:
         arr = np.array(todo, dtype=np.int64)
         for key, v in zip(todo, self.exact(arr[:, 0], arr[:, 1]).tolist()):
             self.cache[key] = v
+
+    def lower(self, a: int, b: int) -> float:
+        """The exact cost if known, else the straight-leg cost, a lower bound (a detour only adds),
+        in plain Python: the 2-opt asks this first and computes exact costs only for promising moves."""
+        c = self.cache.get((a, b) if a < b else (b, a))
+        if c is not None:
+            return c
+        if self._scalar is None:
+            u = self.uav
+            self._scalar = (self.pos.tolist(), self.yaw.tolist(), self.pitch.tolist(), (u.p_lift_w + u.p_drag_w) / u.cruise_speed_ms,
+                            u.p_lift_w, u.yaw_rate_dps, u.gimbal_rate_dps, u.settle_shoot_s)
+        pos, yaw, pitch, per_m, lift, yr, gr, settle = self._scalar
+        dy = abs(yaw[a] - yaw[b]) % 360.0
+        hover = max(min(dy, 360.0 - dy) / yr, abs(pitch[a] - pitch[b]) / gr) + settle
+        return per_m * math.dist(pos[a], pos[b]) + lift * hover
 
     def __call__(self, a: int, b: int) -> float:
         key = (a, b) if a < b else (b, a)
@@ -208,7 +225,10 @@ def two_opt(tour: list[int], costs: LegCosts, nbr: np.ndarray, ncost: np.ndarray
                 d = t[(j + step) % n]
                 if c == b or d == a:
                     continue
-                if d_ac + costs(b, d) - d_ab - costs(c, d) < -1e-9 * max(d_ab, 1.0):
+                d_cd, tol = costs(c, d), -1e-9 * max(d_ab, 1.0)
+                if d_ac + costs.lower(b, d) - d_ab - d_cd >= tol:
+                    continue                           # not even the straight leg b-d would pay
+                if d_ac + costs(b, d) - d_ab - d_cd < tol:
                     # succ: a b ... c d -> a c ... b d;  pred: d c ... b a -> d b ... c a
                     reverse(i + 1, j) if step == 1 else reverse(j, i - 1)
                     requeue(a, b, c, d)
