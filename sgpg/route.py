@@ -162,15 +162,16 @@ def tour_cost(tour: list[int], costs: LegCosts) -> float:
     return float(sum(costs(a, b) for a, b in zip(tour, tour[1:] + tour[:1])))
 
 
-def two_opt(tour: list[int], costs: LegCosts, nbr: np.ndarray, ncost: np.ndarray | None = None) -> list[int]:
+def two_opt(tour: list[int], costs: LegCosts, nbr: np.ndarray) -> list[int]:
     """2-opt with neighbour lists and don't-look bits on a closed tour; keeps tour[0] first.
 
     Only nodes next to a changed edge are looked at again (a queue of "active" nodes, Bentley 1992)
     instead of sweeping every node until a whole pass finds nothing; both tour neighbours of a node
     are tried, and a neighbour list (sorted by cost) is left as soon as the new edge would be no
     shorter than the removed one (an improving move always has such a side); each move reverses the
-    shorter side of the cycle. Profiling town planning showed repeated full passes of the plain version as
-    the planner's slowest part (bench/results/profile_before.txt).
+    shorter side of the cycle; a move is costed with straight legs first (a lower bound) and with
+    collision-checked legs only if that could pay. Profiling town planning showed repeated full
+    passes of the plain version as the planner's slowest part (bench/results/profile_before.txt).
     """
     n = len(tour)
     if n < 5:
@@ -183,16 +184,7 @@ def two_opt(tour: list[int], costs: LegCosts, nbr: np.ndarray, ncost: np.ndarray
     queue = deque(t)
     queued = [True] * n
     arr = np.asarray(t)
-    succ, pred = np.roll(arr, -1), np.roll(arr, 1)
-    costs.prefetch(arr, succ)                          # the tour's own edges
-    if ncost is not None:                              # the first pass's (b, d) pairs, in one batch
-        at = np.empty(n, np.int64)
-        at[arr] = np.arange(n)                         # position of each node id
-        rows = np.broadcast_to(np.arange(n)[:, None], nbr.shape)
-        for nxt in (succ[at], pred[at]):               # tour neighbour of each node id, either side
-            d_ab = np.array([costs(a, b) for a, b in enumerate(nxt.tolist())])
-            ok = ncost < d_ab[:, None]                 # the pairs the pruned search will look at
-            costs.prefetch(nxt[rows[ok]], nxt[nbr[ok]])
+    costs.prefetch(arr, np.roll(arr, -1))              # the tour's own edges, in one batch
 
     def reverse(lo: int, hi: int) -> None:          # reverse t[lo..hi] (cyclic positions, inclusive)
         inner = (hi - lo) % n + 1
@@ -274,7 +266,7 @@ def aco(costs: LegCosts, nbr: np.ndarray, ncost: np.ndarray, cfg: RouteConfig) -
     """
     n = len(costs.pos)
     rng = np.random.default_rng(cfg.seed)
-    best = two_opt(nearest_neighbour(costs, nbr), costs, nbr, ncost)
+    best = two_opt(nearest_neighbour(costs, nbr), costs, nbr)
     best_cost = tour_cost(best, costs)
     tau0 = 1.0 / (n * best_cost)
     tau = np.full(nbr.shape, tau0)
@@ -322,7 +314,7 @@ def aco(costs: LegCosts, nbr: np.ndarray, ncost: np.ndarray, cfg: RouteConfig) -
         k = int(np.argmin(lengths))
         cand_tour = tours[k].tolist()
         if lengths[k] < best_cost * 1.05:
-            cand_tour = two_opt(cand_tour, costs, nbr, ncost)
+            cand_tour = two_opt(cand_tour, costs, nbr)
         c = tour_cost(cand_tour, costs)
         if c < best_cost:
             best, best_cost = cand_tour, c
@@ -391,7 +383,7 @@ def solve_route(pos: np.ndarray, yaw_deg: np.ndarray, pitch_deg: np.ndarray, sds
     elif solver == "ortools":
         tour = ortools_tour(costs, nbr, cfg.ortools_seconds)
     elif solver == "nn":
-        tour = two_opt(nearest_neighbour(costs, nbr), costs, nbr, ncost)
+        tour = two_opt(nearest_neighbour(costs, nbr), costs, nbr)
     else:
         raise PlanningError(f"unknown route solver {solver!r} (aco, ortools, nn)")
     pairs = list(zip(tour, tour[1:] + tour[:1]))
