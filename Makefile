@@ -19,7 +19,7 @@ test: setup
 	if [ $$rc -eq 5 ]; then echo "pytest collected no tests"; rc=0; fi; exit $$rc
 
 bench: setup
-	@set -e; for s in bench/bench_*.py; do echo "== $$s"; $(PY) $$s; done
+	@set -e; for s in bench/bench_*.py; do echo "== $$s"; $(PY) $$s; done; $(PY) bench/summary.py
 
 setup: sysdeps $(VENV)/.installed
 

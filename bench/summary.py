@@ -1,0 +1,115 @@
+"""Write the table of bench/README.md from bench/results/*.json (run by `make bench` after the
+benchmarks), between the markers <!-- results --> and <!-- /results -->. Missing results are
+listed as not run; nothing here measures anything.
+
+    python bench/summary.py
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE / "results"
+
+
+def _load(name: str) -> dict | None:
+    p = RESULTS / f"{name}.json"
+    return json.loads(p.read_text()) if p.is_file() else None
+
+
+def _yes(v) -> str:
+    return "-" if v is None else ("yes" if v else "**no**")
+
+
+def rows() -> list[tuple[str, str, str, str, str]]:
+    out = []
+    g = _load("geometry")
+    if g:
+        out.append(("geometry", f"segmentation + primitives, {g['proxy_faces']:,}-face proxy", "< 5 s",
+                    f"{g['segment_plus_primitives_median_s']:.2f} s", _yes(g["met"]["segment_plus_primitives"])))
+        out.append(("geometry", f"SDSM of {g['sdsm_area_m2']:,.0f} m^2 at 1 m", "< 5 s", f"{g['sdsm']['median_s']:.3f} s",
+                    _yes(g["met"]["sdsm"])))
+    s = _load("scaling")
+    if s:
+        ok = [r for r in s["rows"] if "error" not in r]
+        for r in ok:
+            what = (f"planning, campus {r['site_area_m2']:,.0f} m^2 ({r['proxy_faces']:,} faces, {r['viewpoints']:,} views)"
+                    if r["kind"] == "area" else
+                    f"planning, town with {r['proxy_faces']:,} proxy faces ({r['viewpoints']:,} views)")
+            target, met = "-", None
+            if r["kind"] == "area" and r["value"] == 225_000:
+                target, met = "<= 60 s", r["planning_s"] <= 60
+            if r["kind"] == "faces" and r["value"] == 1:
+                target, met = "<= 10 s (town scale)", r["planning_s"] <= 10
+            out.append(("scaling", what, target, f"{r['planning_s']:.1f} s, peak {r['peak_rss_mb']:,.0f} MB", _yes(met)))
+        for r in s["rows"]:
+            if "error" in r:
+                out.append(("scaling", f"{r['kind']} {r['value']}", "-", f"failed: {r['error']}", "**no**"))
+        e = s.get("exponents", {})
+        if "time_vs_area" in e:
+            out.append(("scaling", "growth exponent of planning time (log-log slope)", "close to 1",
+                        f"{e['time_vs_area']:.2f} vs area, {e.get('time_vs_viewpoints', float('nan')):.2f} vs views, "
+                        f"{e.get('time_vs_faces', float('nan')):.2f} vs faces", _yes(e["time_vs_area"] <= 1.2)))
+    h = _load("heuristic")
+    if h:
+        out.append(("heuristic", "visibility, sample-view candidates/s (without / with occlusion)", "-",
+                    f"{h['no_occlusion']['candidates_per_s'] / 1e6:.2f} M / {h['occlusion']['candidates_per_s'] / 1e6:.2f} M", "-"))
+        out.append(("heuristic", "H, view pairs/s vs a plain per-pair Python loop", "-",
+                    f"{h['h']['pairs_per_s'] / 1e6:.1f} M vs {h['h']['python_pairs_per_s'] / 1e6:.2f} M ({h['h']['speedup']:.0f}x)", "-"))
+        inc = h["incremental"]
+        out.append(("heuristic", "adding one view: incremental vs recomputing H of its samples", "-",
+                    f"{inc['incremental_ms_per_view']:.2f} ms vs {inc['recompute_ms_per_view']:.2f} ms ({inc['speedup']:.1f}x)", "-"))
+    e = _load("economy")
+    if e:
+        for r in e["rows"]:
+            out.append(("economy", f"{r['scene']}: polygon+line views / coverage bound", f"<= {e['target_ratio_polygon_line']}x",
+                        f"{r['polygon_line_views']} / {r['bound_polygons']:.0f} = {r['ratio_polygon_line']:.2f}x "
+                        f"(polygons alone {r['ratio_polygon_only']:.2f}x); all {r['sgpg_images']} vs oblique "
+                        f"{r['oblique_images']}, nadir {r['nadir_images']}", _yes(e["met"][r["scene"]])))
+    rt = _load("route")
+    if rt:
+        for r in rt["rows"]:
+            out.append(("route", f"{r['instance']} ({r['nodes']} nodes): energy / length vs ACO", "-",
+                        f"OR-Tools {r['ortools']['energy_vs_aco']:.3f} / {r['ortools']['length_vs_aco']:.3f}, "
+                        f"NN+2-opt {r['nn_2opt']['energy_vs_aco']:.3f} / {r['nn_2opt']['length_vs_aco']:.3f}, "
+                        f"NN {r['nn']['energy_vs_aco']:.3f} / {r['nn']['length_vs_aco']:.3f}; ACO {r['aco']['seconds']:.1f} s, "
+                        f"OR-Tools {r['ortools']['seconds']:.0f} s", "-"))
+    sim = _load("sim")
+    if sim:
+        rtf = [v["physics_rtf"] for v in sim["scenes"].values()]
+        fps = [v["render_fps"] for v in sim["scenes"].values()]
+        out.append(("sim", "physics real-time factor in transit", ">= 20x", f"{min(rtf):.0f}-{max(rtf):.0f}x", _yes(sim["met"]["physics_rtf"])))
+        out.append(("sim", "render fps at 1024x768 (llvmpipe)", ">= 10", f"{min(fps):.1f}-{max(fps):.1f}", _yes(sim["met"]["render_fps"])))
+    rc = _load("recon")
+    if rc:
+        for r in rc["rows"]:
+            out.append(("recon", f"{r['run']}: {r['images']} images", "-",
+                        f"SfM {r['sfm_total_s_per_image']:.2f} s/image, dense {r['dense_s_per_reference']:.2f} s/image, "
+                        f"end to end {r['end_to_end_min']:.1f} min", "-"))
+    return out
+
+
+def table() -> str:
+    lines = ["| benchmark | measure | target | measured | met |", "| --- | --- | --- | --- | --- |"]
+    lines += [f"| {a} | {b} | {c} | {d} | {e} |" for a, b, c, d, e in rows()]
+    dates = sorted({d for p in RESULTS.glob("*.json") if (d := json.loads(p.read_text()).get("date"))})
+    return "\n".join(lines) + f"\n\nResults dated {', '.join(dates)}.\n"
+
+
+def main() -> None:
+    readme = HERE / "README.md"
+    text = readme.read_text()
+    block = f"<!-- results -->\n{table()}<!-- /results -->"
+    if "<!-- results -->" in text:
+        text = re.sub(r"<!-- results -->.*<!-- /results -->", lambda _: block, text, flags=re.S)
+    else:
+        text += "\n" + block + "\n"
+    readme.write_text(text)
+    print(table())
+
+
+if __name__ == "__main__":
+    main()
