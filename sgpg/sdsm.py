@@ -85,8 +85,11 @@ class SDSM:
             n_fit = max(1, int(np.searchsorted(size, 1_000_000, side="right")))
             sel = order[start:start + n_fit]
             k = int(ks[start + len(sel) - 1])
-            t = np.linspace(0.0, 1.0, k + 1)
-            pts = a[sel, None, :] + (b - a)[sel, None, :] * t[None, :, None]      # (m, k+1, 3)
+            # each segment at its own step (later samples repeat its end), so that the answer for
+            # a segment never depends on which others are checked with it
+            own = ks[start:start + len(sel)]
+            t = np.minimum(np.arange(k + 1)[None, :] / own[:, None], 1.0)          # (m, k+1)
+            pts = a[sel, None, :] + (b - a)[sel, None, :] * t[:, :, None]          # (m, k+1, 3)
             blocked = self.inside(pts.reshape(-1, 3), margin).reshape(len(sel), k + 1)
             out[sel] = ~blocked.any(axis=1)
             start += n_fit

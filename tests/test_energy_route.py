@@ -77,3 +77,16 @@ def test_aco_within_5_percent_of_ortools_on_200_nodes():
     assert aco.cost_j <= 1.05 * ort.cost_j
     # and the ACO is deterministic for a seed
     assert solve_route(pos, yaw, pitch, None, cfg, solver="aco").order == aco.order
+
+
+def test_segments_clear_in_batches_equals_one_by_one():
+    """segments_clear sorts segments by length and checks them in memory-bounded batches; the answer
+    is the same as checking each segment alone (long and short segments mixed: several batches)."""
+    sdsm = _wall_world()
+    rng = np.random.default_rng(4)
+    a = np.c_[rng.uniform(-60, 60, (3000, 2)), rng.uniform(1, 30, 3000)]
+    b = np.c_[rng.uniform(-60, 60, (3000, 2)), rng.uniform(1, 30, 3000)]
+    b[::3] = a[::3] + rng.normal(size=(1000, 3))          # a third are short
+    batched = sdsm.segments_clear(a, b)
+    one = np.array([sdsm.segments_clear(a[i:i + 1], b[i:i + 1])[0] for i in range(len(a))])
+    assert np.array_equal(batched, one) and batched.any() and (~batched).any()
