@@ -86,13 +86,17 @@ def expand(base: RunConfig, lists: dict[str, list]) -> list[tuple[str, RunConfig
     return out
 
 
-def _one(out: str, cfg: RunConfig) -> dict:
-    try:
-        r = run_all(Path(out), cfg)
-        return r.metrics()
-    except Exception as exc:            # a failed run is a row of the table, not the end of the sweep
-        import json
+def _one(out: str, cfg: RunConfig, until: str = "evaluate") -> dict:
+    import json
 
+    try:
+        r = run_all(Path(out), cfg, until=until)
+        if until == "evaluate":
+            return r.metrics()
+        # a sweep that stops early (e.g. planning only) reports the plan's metrics
+        plan = json.loads((Path(out) / "plan.json").read_text())["metrics"]
+        return {"status": f"ok (until {until})", "n_images": plan["n_viewpoints"], "plan": plan}
+    except Exception as exc:            # a failed run is a row of the table, not the end of the sweep
         p = Path(out) / "metrics.json"
         return json.loads(p.read_text()) if p.is_file() else {"status": f"failed: {exc}"}
 
@@ -110,7 +114,7 @@ def row(name: str, cfg: RunConfig, m: dict) -> dict:
 
 
 def run_sweep(out: Path, runs: list[tuple[str, RunConfig]], workers: int = 2, ray_address: str | None = None,
-              progress=None) -> list[dict]:
+              progress=None, until: str = "evaluate") -> list[dict]:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     results: dict[str, dict] = {}
@@ -121,7 +125,7 @@ def run_sweep(out: Path, runs: list[tuple[str, RunConfig]], workers: int = 2, ra
             raise InputError("--ray-address needs Ray: pip install 'ray[default]'") from None
         ray.init(address=ray_address)
         task = ray.remote(_one)
-        refs = {task.remote(str(out / n), c): n for n, c in runs}
+        refs = {task.remote(str(out / n), c, until): n for n, c in runs}
         done = 0
         for ref in refs:
             results[refs[ref]] = ray.get(ref)
@@ -130,7 +134,7 @@ def run_sweep(out: Path, runs: list[tuple[str, RunConfig]], workers: int = 2, ra
                 progress(done, len(runs), "runs")
     else:
         with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
-            futs = {pool.submit(_one, str(out / n), c): n for n, c in runs}
+            futs = {pool.submit(_one, str(out / n), c, until): n for n, c in runs}
             for k, f in enumerate(as_completed(futs)):
                 results[futs[f]] = f.result()
                 if progress:

@@ -291,7 +291,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     print(f"sweep of {len(runs)} runs -> {args.out}")
     bar = Progress("sweep", not args.quiet)
     try:
-        rows = run_sweep(Path(args.out), runs, workers=args.workers, ray_address=args.ray_address, progress=bar)
+        rows = run_sweep(Path(args.out), runs, workers=args.workers, ray_address=args.ray_address, progress=bar,
+                         until=args.until)
     finally:
         bar.close()
     print((Path(args.out) / "sweep.md").read_text())
@@ -437,6 +438,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     sw.add_argument("--workers", type=int, default=2, help="parallel worker processes (default 2)")
     sw.add_argument("--ray-address", help="run the runs as tasks on this Ray cluster instead")
+    sw.add_argument("--until", default="evaluate", choices=["plan", "fly", "reconstruct", "evaluate"],
+                    help="last stage of each run (default evaluate; plan: a planning-only table in seconds)")
     sw.add_argument("--rerun", action="store_true", help="write a rerun recording per run")
     sw.add_argument("--dense-max-images", type=int, help="limit dense reference images per run")
     sw.add_argument("--out", required=True, type=Path, help="sweep folder")

@@ -74,6 +74,22 @@ def test_markdown_table_from_rows():
     assert all(l.count("|") == lines[0].count("|") for l in lines)
 
 
+def test_planning_only_sweep_over_overlaps(tmp_path, mini_scene):
+    """`sgpg sweep --until plan`: real plans of every combination, a table and plots, no flight."""
+    from eval.sweep import run_sweep
+
+    base = RunConfig(scene=str(mini_scene), gsd_m=0.05, proxy="box", planner="sgpg-v1", rerun=False)
+    runs = expand(base, {"overlap": [(0.45, 0.45), (0.66, 0.66)]})
+    rows = run_sweep(tmp_path / "sw", runs, workers=1, until="plan")
+    assert [r["status"] for r in rows] == ["ok (until plan)"] * 2
+    low, high = rows
+    assert 0 < low["n_images"] < high["n_images"] and low["reconstructable"] <= high["reconstructable"]
+    assert not (tmp_path / "sw" / runs[0][0] / "flight").exists()
+    md = (tmp_path / "sw" / "sweep.md").read_text()
+    assert "| 45-45% |" in md and "| 66-66% |" in md
+    assert (tmp_path / "sw" / "sweep.csv").is_file() and list((tmp_path / "sw").glob("sweep_*.png"))
+
+
 def test_resume_skips_finished_stages(tmp_path):
     cfg = RunConfig(scene="mini", gsd_m=0.05, proxy="box")
     r1 = Run(tmp_path / "run", cfg)
