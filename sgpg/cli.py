@@ -15,6 +15,8 @@ import numpy as np
 from sgpg.constants import PLANNERS
 from sgpg.errors import SgpgError
 
+PLANNER_HELP = "planner (default sgpg; sgpg-v1: polygon and line views only, the paper's overlap study)"
+
 log = logging.getLogger("sgpg")
 
 
@@ -355,7 +357,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="forward and side overlap: F, or FORWARD,SIDE, fractions or percent (default 0.53)")
     pl.add_argument("--camera", default="p4rtk_sim", help="camera preset (default p4rtk_sim)")
     pl.add_argument("--planner", default="sgpg", choices=list(PLANNERS),
-                    help="planner (default sgpg; sgpg-v1: polygon and line views only, the paper's overlap study)")
+                    help=PLANNER_HELP)
     pl.add_argument("--seed", type=int, default=0, help="random seed for the route search (default 0)")
     pl.add_argument("--max-altitude", type=float, default=120.0, help="altitude limit above ground, m (default 120)")
     pl.add_argument("--stage", default="all", choices=["all", "primitives"],
@@ -396,7 +398,7 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--scene", required=True, help="built-in scene name (see `sgpg scene --list`) or a scene folder")
         sp.add_argument("--proxy", default="inter", choices=["box", "coarse", "inter"], help="proxy (default inter)")
         sp.add_argument("--planner", default="sgpg", choices=list(PLANNERS),
-                    help="planner (default sgpg; sgpg-v1: polygon and line views only, the paper's overlap study)")
+                    help=PLANNER_HELP)
         sp.add_argument("--gsd", type=float, default=0.02, help="ground sample distance, m/px (default 0.02)")
         sp.add_argument("--overlap", type=_overlap, default=(0.53, 0.53), help="F or FORWARD,SIDE (default 0.53)")
         sp.add_argument("--camera", default="p4rtk_sim", help="camera preset (default p4rtk_sim)")
@@ -431,7 +433,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     "45,53,60,66-33 --planner sgpg,oblique. Writes SWEEP/sweep.csv, sweep.md, sweep_*.png.")
     sw.add_argument("--scene", default="mini", help="scene names or folders (default mini)")
     sw.add_argument("--proxy", help="proxies: box,coarse,inter (default inter)")
-    sw.add_argument("--planner", help="planners: sgpg,oblique,nadir (default sgpg)")
+    sw.add_argument("--planner", help=f"planners: {','.join(PLANNERS)} (default sgpg)")
     sw.add_argument("--gsd", help="GSDs in m/px (default 0.02)")
     sw.add_argument("--overlap", help="overlaps: F or FORWARD-SIDE, percent or fractions (default 53)")
     sw.add_argument("--camera", default="p4rtk_sim", help="camera preset (default p4rtk_sim)")
