@@ -128,7 +128,8 @@ def h_values(table: ViewTable, dmax: float, cfg: HeuristicConfig, block: int = 2
     H = np.zeros(n)
     if table.view.shape[1] < 2:
         return H
-    counts = table.counts()
+    valid_all = table.valid
+    counts = valid_all.sum(axis=1)
     order = np.argsort(counts, kind="stable")
     order = order[counts[order] >= 2]
     for b0 in range(0, len(order), block):
@@ -136,9 +137,9 @@ def h_values(table: ViewTable, dmax: float, cfg: HeuristicConfig, block: int = 2
         k = int(counts[rows].max())
         ii, jj = np.triu_indices(k, 1)
         # each row's valid views first (tables with holes, e.g. after occlusion marking, are allowed)
-        cols = np.argsort(~table.valid[rows], axis=1, kind="stable")[:, :k]
+        cols = np.argsort(~valid_all[rows], axis=1, kind="stable")[:, :k]
         r2 = rows[:, None]
-        valid = table.valid[r2, cols]
+        valid = valid_all[r2, cols]
         d = table.dirs[r2, cols]
         dist, cosn = table.dist[r2, cols], table.cosn[r2, cols]
         cos_par = np.einsum("npd,npd->np", d[:, ii], d[:, jj])
