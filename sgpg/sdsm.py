@@ -81,7 +81,8 @@ class SDSM:
         ks = np.maximum(1, np.ceil(length[order] / step)).astype(np.int64)
         start = 0
         while start < len(order):
-            size = np.arange(1, len(ks) - start + 1) * (ks[start:] + 1)      # points if the batch ends here
+            window = ks[start:start + 500_000]            # a batch holds at most 1M points, >= 2 per segment
+            size = np.arange(1, len(window) + 1) * (window + 1)                # points if the batch ends here
             n_fit = max(1, int(np.searchsorted(size, 1_000_000, side="right")))
             sel = order[start:start + n_fit]
             k = int(ks[start + len(sel) - 1])
