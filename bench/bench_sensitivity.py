@@ -27,6 +27,15 @@ from common import write  # noqa: E402
 from eval.cli import main as sgpg  # noqa: E402
 
 
+def _shown(path: Path) -> str:
+    """The baseline as the repository names it (relative), or as given when it lies elsewhere."""
+    root = Path(__file__).resolve().parent.parent
+    try:
+        return str(path.resolve().relative_to(root))
+    except ValueError:
+        return str(path)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scene", default="mini")
@@ -56,7 +65,7 @@ def main() -> None:
         summary[str(f)] = {"fscore_mean": statistics.mean(fs) if fs else None,
                            "fscore_spread": (max(fs) - min(fs)) if fs else None,
                            "gate": [r["gate"] for r in rows if r["fraction"] == f]}
-    write(f"sensitivity_{args.scene}", {"scene": args.scene, "gsd_m": args.gsd, "baseline": str(args.baseline),
+    write(f"sensitivity_{args.scene}", {"scene": args.scene, "gsd_m": args.gsd, "baseline": _shown(args.baseline),
                                         "rows": rows, "by_fraction": summary})
 
 
