@@ -131,7 +131,11 @@ def small_run(mini_scene, mini_plan, tmp_path_factory):
     finally:
         world.close()
     (run / "flight" / "captures.json").write_text(json.dumps(caps))
-    _stage(run, "reconstruct")
+    from eval.config import RunConfig
+    from sgpg.options import set_path
+
+    # dense stereo from 6 of the 20 references: the tests need a model, not all of it (63 s -> ~20 s)
+    _stage(run, "reconstruct", set_path(RunConfig(), "reconstruct.dense.max_images", 6))
     return run
 
 
