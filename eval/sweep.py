@@ -5,7 +5,8 @@ FORWARD-SIDE, in percent or fractions: `--overlap 45,53,56,60,66,66-33,66-8 --pl
 The runs are the Cartesian product, each in SWEEP/<name>/ (resumable like `sgpg run`). They run in
 worker processes by default (`--workers`), or as tasks on a Ray cluster with `--ray-address`
 (imported only then). Writes SWEEP/sweep.csv, SWEEP/sweep.md (the paper's table style) and one PNG
-plot per metric against each swept variable.
+plot per metric against each swept variable, and each planner's Pareto front of quality against images
+and energy (eval.pareto: SWEEP/pareto.md, pareto.csv, sweep_pareto.png).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import logging
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+from eval import pareto
 from eval.config import RunConfig
 from eval.harness import metrics, run_all
 from sgpg.constants import PLANNERS, PROXIES
@@ -23,7 +25,7 @@ from sgpg.errors import InputError
 from sgpg.options import set_path
 from sgpg.parsing import parse_overlap
 from sgpg.paths import RunPaths
-from sgpg.records import PlanRecord
+from sgpg.records import PlanRecord, read_json_file
 
 log = logging.getLogger(__name__)
 
@@ -32,7 +34,7 @@ PATHS = {"scene": "scene.source", "proxy": "plan.planner.proxy", "planner": "pla
          "gsd": "plan.planner.geometry.gsd_m"}
 COLUMNS = ["name", "scene", "proxy", "planner", "gsd_m", "forward", "side", "status", "n_images", "n_registered",
            "reconstructable", "precision_0.1", "precision_90_m", "recall_0.1", "recall_90_m", "fscore_0.1",
-           "length_m", "time_s", "energy_j", "planning_s"]
+           "length_m", "time_s", "energy_j", "planning_s", "flown_time_s", "energy_flown_j"]
 
 
 def parse_list(text: str | None, kind: str) -> list:
@@ -75,11 +77,21 @@ def expand(base: RunConfig, lists: dict[str, list]) -> list[tuple[str, RunConfig
     return out
 
 
+def flown(out: Path) -> dict:
+    """Time and energy of the simulated flight (flight/summary.json), empty before the flight."""
+    p = RunPaths(out).flight_summary
+    try:
+        doc = read_json_file(p) if p.is_file() else {}
+    except Exception:           # a damaged summary is a missing one here; the fly stage reports it
+        return {}
+    return {k: doc[k] for k in ("flight_time_s", "energy_j") if k in doc}
+
+
 def _one(out: str, cfg: RunConfig, until: str = "evaluate") -> dict:
     try:
         run_all(Path(out), cfg, until=until)
         if until == "evaluate":
-            return metrics(Path(out))
+            return {**metrics(Path(out)), "flown": flown(Path(out))}
         # a sweep that stops early (e.g. planning only) reports the plan's metrics
         plan = PlanRecord.from_json(RunPaths(out).plan_json).metrics
         return {"status": f"ok (until {until})", "n_images": plan["n_viewpoints"], "plan": plan}
@@ -99,7 +111,8 @@ def row(name: str, cfg: RunConfig, m: dict) -> dict:
             "precision_90_m": m.get("precision_90_m"), "recall_0.1": g("recall", "0.1"),
             "recall_90_m": m.get("recall_90_m"), "fscore_0.1": g("fscore", "0.1"), "length_m": plan.get("path_length_m"),
             "time_s": plan.get("flight_time_s"), "energy_j": plan.get("energy_j"),
-            "planning_s": plan.get("planning_time_s")}
+            "planning_s": plan.get("planning_time_s"), "flown_time_s": g("flown", "flight_time_s"),
+            "energy_flown_j": g("flown", "energy_j")}
 
 
 def _ray_results(out: Path, runs, until: str, ray_address: str, progress) -> dict[str, dict]:
@@ -151,8 +164,11 @@ def markdown_table(rows: list[dict]) -> str:
     def num(v, d=3):
         return "-" if v is None else f"{v:.{d}f}"
 
+    def kj(v):
+        return "-" if v is None else f"{v / 1000:.1f}"
+
     head = ("| run | overlap | #imgs | reconstructable % | precision 0.1 m % | precision 90% m | recall 0.1 m % | "
-            "recall 90% m | F-score % | length m | time s | energy kJ | planning s |")
+            "recall 90% m | F-score % | length m | time s | energy kJ | flown kJ | planning s |")
     lines = [head, "|" + "|".join([" --- "] * (head.count("|") - 1)) + "|"]
     for r in rows:
         failed = r["status"] and not str(r["status"]).startswith("ok")
@@ -161,7 +177,7 @@ def markdown_table(rows: list[dict]) -> str:
             q = [str(r["status"])] + [""] * 4
         lines.append(f"| {r['name']} | {round(r['forward'] * 100)}-{round(r['side'] * 100)}% | {r['n_images'] if r['n_images'] is not None else '-'} | "
                      f"{pct(r['reconstructable'])} | " + " | ".join(q) + f" | {num(r['length_m'], 0)} | {num(r['time_s'], 0)} | "
-                     f"{num((r['energy_j'] or 0) / 1000, 1) if r['energy_j'] is not None else '-'} | {num(r['planning_s'], 1)} |")
+                     f"{kj(r['energy_j'])} | {kj(r.get('energy_flown_j'))} | {num(r['planning_s'], 1)} |")
     return "\n".join(lines) + "\n"
 
 
@@ -171,6 +187,7 @@ def write_outputs(out: Path, rows: list[dict], swept: list[str]) -> None:
         w.writeheader()
         w.writerows(rows)
     (out / "sweep.md").write_text(markdown_table(rows))
+    pareto.write(out, rows)
     if not swept:
         return
     import matplotlib
