@@ -23,8 +23,9 @@ MAX_SCENE_EXTENT_M = 20_000.0
 # Planners. "sgpg-v1" is the setting of the paper's overlap experiment (Sec. 4.2, Table 2): polygon and
 # line viewpoints at the asked overlap only, without the extra line views or the submodular point views,
 # so that the reconstructable share shows what the overlap alone achieves.
-PLANNERS = ("sgpg", "sgpg-v1", "oblique", "nadir")
-SGPG_PLANNERS = ("sgpg", "sgpg-v1")
+# "sgpg-global" goes beyond the paper: SGP-G's views thinned by one reverse pass over all of them (sgpg.prune).
+PLANNERS = ("sgpg", "sgpg-v1", "sgpg-global", "oblique", "nadir")
+SGPG_PLANNERS = ("sgpg", "sgpg-v1", "sgpg-global")
 PROXIES = ("box", "coarse", "inter")
 
 DEFAULT_MARGIN_M = 2.0             # the safety margin around the proxy (the paper's SDSM margin)

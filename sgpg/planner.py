@@ -26,6 +26,7 @@ from sgpg.limits import check_plan_request
 from sgpg.options import opt
 from sgpg.picture import PlanPicture
 from sgpg.proxy import load_proxy
+from sgpg.prune import PruneConfig, prune_views
 from sgpg.raycast import Raycaster
 from sgpg.records import PlanRecord, SceneRecord, SortieRecord, ViewpointRecord
 from sgpg.route import Route, RouteConfig, solve_route
@@ -41,7 +42,8 @@ from sgpg.viewpoints import Viewpoints
 log = logging.getLogger(__name__)
 
 PLANNER_HELP = ("planner: sgpg (the paper's method), sgpg-v1 (its polygon and line views only, the paper's "
-                "overlap study), oblique (five-direction grid), nadir (one downward grid)")
+                "overlap study), sgpg-global (beyond the paper: sgpg's views less those no sample needs, the view "
+                "graph kept registrable), oblique (five-direction grid), nadir (one downward grid)")
 USELESS_BELOW = 0.5            # a plan reconstructing less than this share of the surface is flagged
 
 
@@ -55,6 +57,7 @@ class PlanConfig:
     seed: int = opt(0, "seed of the route search (ACO)", flag="route-seed", metavar="N")
     heuristic: HeuristicConfig = opt(factory=HeuristicConfig, help="reconstructability heuristic H")
     submodular: SubmodularConfig = opt(factory=SubmodularConfig, help="submodular selection (Eq. 5)")
+    prune: PruneConfig = opt(factory=PruneConfig, help="sgpg-global's reverse pass")
     route: RouteConfig = opt(factory=RouteConfig, help="route solver")
     compare: bool = opt(False, "also solve the route with OR-Tools and report its energy (about 10 s more)",
                         flag="compare", negate="no-compare")
@@ -175,8 +178,27 @@ def _viewpoints(site: Site, camera: Camera, cfg: PlanConfig, diag: dict, seconds
     else:
         step = (lambda label: progress(5, 8, label)) if progress else None
         vp = sgpg_viewpoints(geo, camera, cfg, diag, step)
+        if cfg.planner == "sgpg-global":
+            if step:
+                step("reverse pass")
+            vp = _thinned(geo, camera, cfg, vp, diag)
     seconds["optimisation_s"] = time.perf_counter() - t0
     return vp, geo
+
+
+def _thinned(geo: Geometry, camera: Camera, cfg: PlanConfig, vp: Viewpoints, diag: dict) -> Viewpoints:
+    """sgpg-global: the views less those the reverse pass finds no sample needs (sgpg.prune), judged on
+    the uniform samples the reconstructable fraction is measured on."""
+    upts, unor = sample_visible_surface(geo.segmentation.mesh, cfg.uniform_per_m2, cfg.max_uniform, cfg.seed)
+    dmax = cfg.heuristic.dmax_factor * camera.distance_for_gsd(cfg.geometry.gsd_m)
+    table = visibility(upts, unor, vp.position, cam_rotations(vp), camera, dmax, cfg.heuristic, geo.raycaster)
+    res = prune_views(table, np.ones(len(upts)), vp.position, vp.directions, vp.target, dmax, cfg.heuristic, cfg.prune)
+    ht = cfg.heuristic.ht
+    diag["reverse_pass"] = {"views_before": len(vp), "removed": len(res.order), "kept": int(res.keep.sum()),
+                            "removed_by_kind": {KIND_NAMES[k]: int((vp.kind[~res.keep] == k).sum()) for k in KIND_NAMES},
+                            "reconstructable_before": float((res.h_before >= ht).mean()),
+                            "reconstructable_after": float((res.h_after >= ht).mean())}
+    return vp.subset(res.keep)
 
 
 def _route(site: Site, vp: Viewpoints, cfg: PlanConfig, diag: dict, clock) -> tuple[np.ndarray, Route]:
@@ -339,6 +361,8 @@ def plan_record(cfg: PlanConfig, camera: Camera, vp: Viewpoints, route: Route, h
     config = {"heuristic": asdict(cfg.heuristic), "submodular": asdict(cfg.submodular),
               "route": asdict(effective_route_config(cfg)), "uav": asdict(cfg.uav), "sdsm": asdict(cfg.geometry.sdsm),
               "battery": asdict(cfg.battery)}
+    if cfg.planner == "sgpg-global":
+        config["prune"] = asdict(cfg.prune)
     return PlanRecord("scene", cfg.proxy, cfg.planner, cfg.seed, dict(camera.to_dict()), cfg.geometry.gsd_m,
                       (cfg.geometry.forward, cfg.geometry.side), home, views, tuple(o - 1 for o in route.order[1:]),
                       tuple(np.asarray(l).reshape(-1, 3) for l in route.legs), metrics, config, diag)
