@@ -12,7 +12,8 @@ samples the planner's reconstructable fraction is measured on, and removes views
 2. and only when the view graph stays one that aerial triangulation and dense stereo can use: every
    remaining view keeps at least `min_neighbours` stereo partners (unless it had fewer to begin with:
    then it keeps them all), and no more components appear. A partner w of view v sees at least
-   `min_overlap` of v's footprint (the area of the samples v sees), its optical axis is within
+   `min_overlap` of v's footprint (the area of the samples v sees within `max_match_view_angle_deg` of
+   their normal: grazing surface does not match), its optical axis is within
    `max_axis_angle_deg` of v's and it sees v's target at a parallax within [`min_parallax_deg`,
    `max_parallax_deg`]: the defaults are the pair rules of the dense stage (eval.dense), so that every
    image keeps the stereo pairs its depth map is made from. (H alone is not enough: on `mini` a pass
@@ -45,8 +46,11 @@ class PruneConfig:
     max_axis_angle_deg: float = opt(40.0, "sgpg-global: a neighbour's optical axis is within this angle, deg")
     min_parallax_deg: float = opt(4.0, "sgpg-global: a neighbour sees the view's target at least this parallax, deg")
     max_parallax_deg: float = opt(35.0, "sgpg-global: ... and at most this parallax, deg")
+    max_match_view_angle_deg: float = opt(60.0, "sgpg-global: footprints count the surface a view sees within this "
+                                          "angle of its normal, deg (grazing surface does not match)")
     agree: int = opt(2, "sgpg-global: stereo partners that must also see a sample for a view to give it a depth")
-    min_depth_views: int = opt(6, "sgpg-global: a removal may not leave a sample fewer views that give it a depth")
+    min_depth_views: int = opt(20, "sgpg-global: a removal may not leave a sample fewer views that give it a depth "
+                               "(fewer lose F fast: bench/bench_global.py)")
     h_keep: float = opt(1.0, "sgpg-global: a view may go only if every reconstructable sample keeps H >= h_keep x HT")
 
     def __post_init__(self):
@@ -97,7 +101,7 @@ def overlap_graph(table: ViewTable, areas: np.ndarray, centres: np.ndarray, axes
     footprint, its optical axis is within max_axis_angle_deg of v's, and it sees v's target (centres,
     axes, targets: (m, 3)) at a parallax within [min_parallax_deg, max_parallax_deg]."""
     m = len(axes)
-    r, k = np.nonzero(table.valid)
+    r, k = np.nonzero(table.valid & (table.cosn >= np.cos(np.radians(cfg.max_match_view_angle_deg))))
     inc = sparse.csr_matrix((np.ones(len(r)), (r, table.view[r, k])), shape=(len(areas), m))
     shared = (inc.T @ sparse.diags(areas) @ inc).tocsr()          # shared[v, w] = area both see
     foot = shared.diagonal()

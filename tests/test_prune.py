@@ -40,7 +40,7 @@ def test_contributions_sum_to_h():
 def test_reverse_pass_keeps_every_reconstructable_sample_and_a_connected_graph():
     pts, nor, pos, R, axes, tg, dmax = _site()
     t = visibility(pts, nor, pos, R, CAM, dmax, CFG)
-    cfg = PruneConfig()
+    cfg = PruneConfig(min_depth_views=6)
     res = prune_views(t, np.ones(len(pts)), pos, axes, tg, dmax, CFG, cfg)
     kept = np.flatnonzero(res.keep)
     assert 0 < len(kept) < 0.7 * len(pos)                # a dense grid has views to spare
@@ -67,8 +67,8 @@ def test_stricter_settings_keep_more_views():
     pts, nor, pos, R, axes, tg, dmax = _site(1)
     t = visibility(pts, nor, pos, R, CAM, dmax, CFG)
     n_kept = [int(prune_views(t, np.ones(len(pts)), pos, axes, tg, dmax, CFG, c).keep.sum())
-              for c in (PruneConfig(), PruneConfig(h_keep=1.5), PruneConfig(min_neighbours=4),
-                        PruneConfig(min_depth_views=12))]
+              for c in (PruneConfig(min_depth_views=6), PruneConfig(min_depth_views=6, h_keep=1.5),
+                        PruneConfig(min_depth_views=6, min_neighbours=4), PruneConfig(min_depth_views=12))]
     assert n_kept[1] >= n_kept[0] and n_kept[2] >= n_kept[0] and n_kept[3] > 1.5 * n_kept[0]
 
 

@@ -1,0 +1,58 @@
+"""Does sgpg-global's reverse pass buy the same model with fewer images? End to end against sgpg.
+
+    python bench/bench_global.py [--scene mini] [--gsd 0.05] [--depth-views 6,12,20] [--out DIR]
+
+Runs `sgpg run` with the paper's planner and with `sgpg-global` at each `min_depth_views` (the pass's
+main protection: how many views that can give it a depth every sample keeps), and the random ablation
+to the same image count for comparison: a pass that is worth having beats removing as many views at
+random. Writes bench/results/global_SCENE.json (images, registered, precision, recall, F at 0.1 m).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from common import write  # noqa: E402
+
+from eval.cli import main as sgpg  # noqa: E402
+
+
+def _run(root: Path, name: str, args: list[str]) -> dict:
+    run = root / name
+    rc = sgpg(["-q", "run", "--out", str(run), *args])
+    m = json.loads((run / "metrics.json").read_text()) if (run / "metrics.json").is_file() else {}
+    row = {"run": name, "rc": rc, "n_images": m.get("n_images"), "n_registered": m.get("n_registered"),
+           **{f"{k}_0.1": (m.get(k) or {}).get("0.1") for k in ("precision", "recall", "fscore")}}
+    print(json.dumps(row), flush=True)
+    return row
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scene", default="mini")
+    ap.add_argument("--gsd", type=float, default=0.05)
+    ap.add_argument("--depth-views", default="6,12,20")
+    ap.add_argument("--out", type=Path, default=None)
+    args = ap.parse_args()
+    root = args.out or Path(tempfile.mkdtemp(prefix="bench_global_"))
+    base = ["--scene", args.scene, "--gsd", str(args.gsd)]
+    rows = [_run(root, "sgpg", [*base, "--planner", "sgpg"])]
+    full = rows[0]["n_images"] or 0
+    for d in (int(x) for x in args.depth_views.split(",")):
+        g = _run(root, f"global_d{d}", [*base, "--planner", "sgpg-global", "--set", f"plan.planner.prune.min_depth_views={d}"])
+        rows.append(g)
+        if full and g["n_images"] and g["n_images"] < full:
+            share = round(1 - g["n_images"] / full, 4)
+            rows.append(_run(root, f"random_{share:g}", [*base, "--planner", "sgpg", "--ablate-views", str(share),
+                                                         "--ablate-seed", "1"]))
+    write(f"global_{args.scene}", {"scene": args.scene, "gsd_m": args.gsd, "rows": rows})
+
+
+if __name__ == "__main__":
+    main()
