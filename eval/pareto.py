@@ -5,7 +5,8 @@ is the F-score at 0.1 m, or the planner's own reconstructable fraction for a pla
 on its planner's front when no other run of that planner costs less (or the same) and scores higher.
 Between two front runs the front is interpolated linearly in cost, so that planners compare at equal cost;
 outside a front's cheapest and dearest run it has no value (no extrapolation). Writes SWEEP/pareto.csv,
-pareto.md and sweep_pareto.png.
+pareto.md and sweep_pareto.png; `sgpg pareto --sweep A --sweep B --out DIR` draws the fronts of several
+sweeps' runs together (read_sweeps).
 """
 
 from __future__ import annotations
@@ -150,6 +151,25 @@ def plot(path: Path, rows: list[dict]) -> None:
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def read_sweeps(folders: list[Path]) -> list[dict]:
+    """The rows of the sweep.csv of each sweep folder, in order (values as the file has them)."""
+    from sgpg.errors import InputError
+
+    rows = []
+    for folder in folders:
+        path = Path(folder) / "sweep.csv"
+        if not path.is_file():
+            raise InputError(f"{folder} holds no sweep.csv (run `sgpg sweep --out {folder}` first)")
+        with open(path, newline="") as f:
+            got = list(csv.DictReader(f))
+        if got and not {"name", "planner", "n_images"} <= set(got[0]):
+            raise InputError(f"{path} is not a sweep table (no name/planner/n_images columns)")
+        rows += [{k: (None if v == "" else v) for k, v in r.items()} for r in got]
+    if not rows:
+        raise InputError("the sweeps have no runs")
+    return rows
 
 
 def write(out: Path, rows: list[dict]) -> bool:

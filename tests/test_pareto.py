@@ -28,8 +28,11 @@ def test_front_interpolates_linearly_and_never_extrapolates():
 
 
 def _row(name, planner, n, f, e=None):
-    return {"name": name, "scene": "town", "proxy": "inter", "planner": planner, "n_images": n, "fscore_0.1": f,
-            "reconstructable": 0.99, "energy_j": e, "energy_flown_j": None}
+    from eval.sweep import COLUMNS
+
+    return {**dict.fromkeys(COLUMNS), "name": name, "scene": "town", "proxy": "inter", "planner": planner,
+            "forward": 0.53, "side": 0.53, "status": "ok", "n_images": n, "fscore_0.1": f, "reconstructable": 0.99,
+            "energy_j": e}
 
 
 def test_markdown_compares_planners_at_equal_cost():
@@ -73,3 +76,23 @@ def test_flown_reads_the_flight_summary(tmp_path):
     assert flown(tmp_path) == {"flight_time_s": 741.0, "energy_j": 509e3}
     (tmp_path / "flight" / "summary.json").write_text("{trunc")
     assert flown(tmp_path) == {}
+
+
+def test_pareto_command_joins_sweeps(tmp_path, capsys):
+    from eval.cli import main
+    from eval.sweep import write_outputs
+
+    write_outputs(_folder(tmp_path / "a"), [_row("a1", "sgpg", 200, 0.90, 4e5), _row("b1", "oblique", 300, 0.70, 3e5)], [])
+    write_outputs(_folder(tmp_path / "b"), [_row("b2", "oblique", 1000, 0.92, 9e5)], [])
+    assert main(["pareto", "--sweep", str(tmp_path / "a"), "--sweep", str(tmp_path / "b"), "--out", str(tmp_path / "p")]) == 0
+    md = (tmp_path / "p" / "pareto.md").read_text()
+    assert "| oblique's best, 92.00% | - | 1,000 |" in md            # oblique's front spans both sweeps
+    assert (tmp_path / "p" / "sweep_pareto.png").is_file()
+    capsys.readouterr()
+    assert main(["pareto", "--sweep", str(tmp_path / "nothing"), "--out", str(tmp_path / "p")]) == 2
+    assert "holds no sweep.csv" in capsys.readouterr().err
+
+
+def _folder(path):
+    path.mkdir(parents=True)
+    return path

@@ -255,6 +255,17 @@ def cmd_sweep(args) -> int:
     return 0 if all(str(r["status"]).startswith("ok") for r in rows) else 1
 
 
+def cmd_pareto(args) -> int:
+    from eval import pareto
+
+    rows = pareto.read_sweeps(args.sweep)
+    Path(args.out).mkdir(parents=True, exist_ok=True)
+    if not pareto.write(Path(args.out), rows):
+        raise InputError("no run of these sweeps has both a cost and a quality")
+    print((Path(args.out) / "pareto.md").read_text())
+    return 0
+
+
 def cmd_regress(args) -> int:
     from eval.regress import regress
 

@@ -113,6 +113,12 @@ def _tools(sub, common) -> None:
     rg.add_argument("--run", required=True, help="run folder, metrics.json or sweep folder")
     rg.add_argument("--update", action="store_true", help="rewrite the baseline from the run")
     rg.set_defaults(func=c.cmd_regress)
+    pa = sub.add_parser("pareto", parents=[common], help="the Pareto fronts of several sweeps together",
+                        description="Reads SWEEP/sweep.csv of every --sweep and writes OUT/pareto.md, pareto.csv and "
+                                    "sweep_pareto.png: each planner's F-score against images and energy.")
+    pa.add_argument("--sweep", required=True, action="append", type=Path, help="sweep folder (repeatable)")
+    pa.add_argument("--out", required=True, type=Path, help="folder for the fronts")
+    pa.set_defaults(func=c.cmd_pareto)
     ck = sub.add_parser("check", parents=[common], help="check the plan's 3D clearance (exit 1 on a violation)",
                         description="Every viewpoint and every leg of RUN/plan.json, sampled every 0.5 m, must keep "
                                     "the margin to the proxy the plan was made on (or to the GT with --against gt).")
