@@ -30,6 +30,7 @@ import numpy as np
 import trimesh
 from scipy.spatial import cKDTree
 
+from eval.voxels import voxel_means
 from sgpg.options import opt
 
 log = logging.getLogger(__name__)
@@ -60,19 +61,7 @@ def sample_gt(mesh: trimesh.Trimesh, density: float, max_points: int, seed: int)
 
 def voxel_downsample(points: np.ndarray, voxel: float) -> np.ndarray:
     """One point per occupied voxel: the centroid of the points in it."""
-    if len(points) == 0:
-        return points
-    cells = np.floor(points / voxel).astype(np.int64)
-    cells -= cells.min(axis=0)
-    span = cells.max(axis=0) + 1
-    if np.prod(span.astype(float)) < 2.0 ** 62:        # one int64 key per cell: a 1D unique, ~10x faster
-        keys = (cells[:, 0] * span[1] + cells[:, 1]) * span[2] + cells[:, 2]
-        _, inv = np.unique(keys, return_inverse=True)
-    else:
-        _, inv = np.unique(cells, axis=0, return_inverse=True)
-    inv = inv.ravel()
-    counts = np.bincount(inv)
-    return np.stack([np.bincount(inv, weights=points[:, k]) / counts for k in range(3)], axis=1)
+    return voxel_means(points, voxel)[0]
 
 
 def nearest_distances(cloud: np.ndarray, query: np.ndarray, workers: int = 2, tree: cKDTree | None = None,

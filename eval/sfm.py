@@ -3,7 +3,8 @@
 Five steps, each a function: `extract` (SIFT; threads and image size in the config), `priors` (the
 capture positions as given to reconstruction, `position_reported` with simulated RTK noise, written
 as pose priors), `match` (spatial matching in 3D, `ignore_z=False`, between images within
-`max_pair_distance_m`, or exhaustive for small sets), `map_images` (incremental mapping that uses
+`max_pair_distance_m`, with the images whose footprints overlap on the plan's targets added
+(eval.pairs), or exhaustive for small sets), `map_images` (incremental mapping that uses
 the position priors) and `align` (a Sim3 alignment of the model to the reported positions,
 "positions imported" as in the paper). The camera is the plan's pinhole camera, held fixed (a
 calibrated camera, as for a mapping drone).
@@ -42,6 +43,9 @@ class SfMConfig:
     exhaustive_below: int = opt(30, "fewer images than this are matched exhaustively")
     max_pair_distance_m: float = opt(40.0, "spatial matching: largest distance between matched images, m")
     max_neighbours: int = opt(15, "spatial matching: neighbours per image")
+    pairing: str = opt("plan", "image pairs to match: spatial (nearest centres) or plan (those and the images whose "
+                       "footprints around the plan's targets overlap, eval.pairs)", choices=("spatial", "plan"))
+    footprint_axis_deg: float = opt(60.0, "plan pairing: largest angle between the optical axes of footprint partners, deg")
     min_registered_fraction: float = opt(0.5, "aerial triangulation fails below this share of registered images")
     prior_sigma_m: tuple[float, float, float] = opt((0.02, 0.02, 0.03), "1-sigma of the position priors, m")
     seed: int = opt(0, "mapper's random seed")
@@ -104,21 +108,43 @@ def priors(db_path: Path, by_name: dict[str, CaptureRecord], cfg: SfMConfig) -> 
         db.close()
 
 
-def match(db: Path, n_images: int, cfg: SfMConfig, logfile: Path) -> None:
+def match(db: Path, caps: list[CaptureRecord], cfg: SfMConfig, logfile: Path, camera: Camera | None = None,
+          targets: dict[int, np.ndarray] | None = None) -> None:
+    """Exhaustive below `exhaustive_below` images; else spatial, or spatial and footprint pairs (plan)."""
     import pycolmap
 
     mopt = pycolmap.FeatureMatchingOptions()
     mopt.num_threads = cfg.num_threads
     mopt.use_gpu = False
     with colmap_log(logfile):
-        if n_images < cfg.exhaustive_below:
+        if len(caps) < cfg.exhaustive_below:
             pycolmap.match_exhaustive(db, matching_options=mopt, device=pycolmap.Device.cpu)
+        elif cfg.pairing == "plan" and targets and camera is not None:
+            pairing = pycolmap.ImportedPairingOptions()
+            pairing.match_list_path = str(_plan_pairs(db.parent / "pairs.txt", caps, camera, cfg, targets))
+            pycolmap.match_image_pairs(db, matching_options=mopt, pairing_options=pairing, device=pycolmap.Device.cpu)
         else:
             pair = pycolmap.SpatialPairingOptions()
             pair.ignore_z = False
             pair.max_distance = cfg.max_pair_distance_m
             pair.max_num_neighbors = cfg.max_neighbours
             pycolmap.match_spatial(db, matching_options=mopt, pairing_options=pair, device=pycolmap.Device.cpu)
+
+
+def _plan_pairs(path: Path, caps: list[CaptureRecord], camera: Camera, cfg: SfMConfig,
+                targets: dict[int, np.ndarray]) -> Path:
+    from eval.pairs import footprint_pairs, spatial_pairs, write_pairs
+
+    centres = np.array([c.position_reported for c in caps], float)
+    tg = np.array([targets.get(c.viewpoint_id, c.position_reported) for c in caps], float)
+    half_fov = float(np.arctan(camera.width / (2.0 * camera.fx)))
+    pairs = spatial_pairs(centres, cfg.max_neighbours, cfg.max_pair_distance_m)
+    spatial = len(pairs)
+    pairs |= footprint_pairs(centres, np.array([c.yaw_deg for c in caps]), np.array([c.pitch_deg for c in caps]), tg,
+                             half_fov, cfg.max_neighbours, cfg.footprint_axis_deg)
+    log.info("matching %d pairs: %d spatial, %d more from the footprints", len(pairs), spatial, len(pairs) - spatial)
+    write_pairs(path, [c.image_name for c in caps], pairs)
+    return path
 
 
 def map_images(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logfile: Path):
@@ -159,8 +185,9 @@ def align(rec, by_name: dict[str, CaptureRecord]) -> float | None:
 
 
 def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir: Path, config: SfMConfig = SfMConfig(),
-            progress=None) -> SfMResult:
-    """Reconstruct the captures; writes out_dir/{database.db, sparse/, colmap.log} (out_dir fresh)."""
+            progress=None, targets: dict[int, np.ndarray] | None = None) -> SfMResult:
+    """Reconstruct the captures; writes out_dir/{database.db, sparse/, colmap.log} (out_dir fresh).
+    targets: the plan's target per viewpoint id (for footprint pairing)."""
     out_dir = Path(out_dir)
     sparse = out_dir / "sparse"
     sparse.mkdir(parents=True, exist_ok=True)
@@ -180,7 +207,7 @@ def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir:
         return out
 
     step(0, lambda: (extract(db, image_dir, list(by_name), camera, config, logfile), priors(db, by_name, config)))
-    step(1, lambda: match(db, len(caps), config, logfile))
+    step(1, lambda: match(db, caps, config, logfile, camera, targets))
     rec = step(2, lambda: map_images(db, image_dir, sparse, config, logfile))
     if rec is None:
         log.warning("%s: no model", FAILED)

@@ -19,23 +19,24 @@ def inputs(paths: RunPaths, cfg) -> list[Path]:
 
 
 def load_flight(src: RunPaths):
-    """The plan's camera and the flight's captures, every image checked to exist."""
+    """The plan's camera, the flight's captures (every image checked to exist) and the plan's target per
+    viewpoint id."""
     plan = PlanRecord.from_json(src.plan_json)
     caps = read_captures(src.captures_json)
     for c in caps:
         if not c.path(src.flight).is_file():
             raise InputError(f"{src.captures_json} lists {c.image}, which does not exist")
-    return Camera.from_dict(plan.camera), caps
+    return Camera.from_dict(plan.camera), caps, {v.id: v.target for v in plan.viewpoints}
 
 
 def run(src: RunPaths, out: RunPaths, cfg, progress) -> None:
     from eval.dense import run_dense
     from eval.sfm import run_sfm
 
-    camera, caps = load_flight(src)
+    camera, caps, targets = load_flight(src)
     rc = cfg.reconstruct
     t0 = time.perf_counter()
-    sfm = run_sfm(caps, src.images, camera, out.recon, rc.sfm, progress=progress)
+    sfm = run_sfm(caps, src.images, camera, out.recon, rc.sfm, progress=progress, targets=targets)
     summary = {"sfm": sfm.to_dict(), "status": sfm.status}
     if sfm.status == "ok":
         dense = run_dense(sfm.reconstruction, src.images, camera.K, out.dense_ply, rc.dense, progress=progress,

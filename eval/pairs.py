@@ -1,0 +1,54 @@
+"""Which images SfM matches: the nearest camera centres, and the images whose footprints overlap.
+
+Spatial pairing alone (the `max_neighbours` nearest centres within `max_pair_distance_m`) misses the
+partners of a low view between buildings: its nearest centres look elsewhere, and the views that see
+what it sees are farther away. The plan knows what each image looks at: its viewpoint's target. Two
+images are footprint partners when the discs they cover around their targets overlap (each disc's
+radius is the half-width of the image at the target's distance) and their optical axes are within
+`max_axis_angle_deg`; each image takes its `max_neighbours` closest partners (by target distance over
+the radii's sum). Only what a real flight has is used: the reported positions (RTK), the gimbal's yaw
+and pitch, and the plan's targets. The pairs are the union of both, each once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from sgpg.orientation import direction
+
+
+def spatial_pairs(centres: np.ndarray, k: int, max_distance: float) -> set[tuple[int, int]]:
+    """Each image with its k nearest centres within max_distance."""
+    n = len(centres)
+    if n < 2:
+        return set()
+    dist, idx = cKDTree(centres).query(centres, k=min(n, k + 1), distance_upper_bound=max_distance)
+    return {(min(i, int(j)), max(i, int(j))) for i in range(n) for d, j in zip(dist[i], idx[i])
+            if j < n and j != i and np.isfinite(d)}
+
+
+def footprint_pairs(centres: np.ndarray, yaw_deg: np.ndarray, pitch_deg: np.ndarray, targets: np.ndarray,
+                    half_fov_rad: float, k: int, max_axis_angle_deg: float) -> set[tuple[int, int]]:
+    """Each image with its k best footprint partners (module text)."""
+    n = len(centres)
+    if n < 2:
+        return set()
+    axes = direction(np.radians(yaw_deg), np.radians(pitch_deg))
+    radius = np.linalg.norm(targets - centres, axis=1) * np.tan(half_fov_rad)
+    gap = np.linalg.norm(targets[:, None, :] - targets[None, :, :], axis=2) / (radius[:, None] + radius[None, :])
+    ok = (gap < 1.0) & (axes @ axes.T >= np.cos(np.radians(max_axis_angle_deg)))
+    np.fill_diagonal(ok, False)
+    out = set()
+    for i in range(n):
+        js = np.flatnonzero(ok[i])
+        for j in js[np.argsort(gap[i, js], kind="stable")][:k]:
+            out.add((min(i, int(j)), max(i, int(j))))
+    return out
+
+
+def write_pairs(path, names: list[str], pairs: set[tuple[int, int]]) -> None:
+    """COLMAP's match list: one `name1 name2` per line, in a stable order."""
+    with open(path, "w") as f:
+        for i, j in sorted(pairs):
+            f.write(f"{names[i]} {names[j]}\n")

@@ -1,0 +1,30 @@
+import numpy as np
+
+from eval.pairs import footprint_pairs, spatial_pairs, write_pairs
+
+
+def test_spatial_pairs_take_the_nearest_centres_within_reach():
+    centres = np.array([[0.0, 0, 0], [1, 0, 0], [2.5, 0, 0], [100, 0, 0]])
+    assert spatial_pairs(centres, k=1, max_distance=10) == {(0, 1), (1, 2)}
+    assert spatial_pairs(centres, k=3, max_distance=10) == {(0, 1), (0, 2), (1, 2)}
+    assert spatial_pairs(centres[:1], k=3, max_distance=10) == set()
+
+
+def test_footprint_pairs_join_views_of_the_same_surface_not_their_neighbours():
+    # 0 and 1: low views 40 m apart looking north at the same wall; 2: beside 0, looking south at another;
+    # 3: looking north at a wall 200 m east
+    centres = np.array([[0.0, 0, 3], [40, 0, 3], [2, 0, 3], [200, 0, 3]])
+    targets = np.array([[15.0, 40, 3], [25, 40, 3], [2, -40, 3], [200, 40, 3]])
+    yaw = np.degrees(np.arctan2(targets[:, 0] - centres[:, 0], targets[:, 1] - centres[:, 1]))   # clockwise from north
+    pitch = np.zeros(4)
+    half_fov = np.radians(30)
+    assert footprint_pairs(centres, yaw, pitch, targets, half_fov, k=5, max_axis_angle_deg=60) == {(0, 1)}
+    # the nearest centre of 0 is 2, which sees nothing of what 0 sees: spatial pairing alone takes it
+    assert (0, 2) in spatial_pairs(centres, k=1, max_distance=50)
+    # an axis limit under the 41 deg between the two views drops the pair
+    assert footprint_pairs(centres, yaw, pitch, targets, half_fov, k=5, max_axis_angle_deg=20) == set()
+
+
+def test_write_pairs_names_each_pair_once(tmp_path):
+    write_pairs(tmp_path / "p.txt", ["a.png", "b.png", "c.png"], {(1, 2), (0, 1)})
+    assert (tmp_path / "p.txt").read_text() == "a.png b.png\nb.png c.png\n"
