@@ -89,6 +89,36 @@ def rows() -> list[tuple[str, str, str, str, str]]:
             out.append(("recon", f"{r['run']}: {r['images']} images", "-",
                         f"SfM {r['sfm_total_s_per_image']:.2f} s/image, dense {r['dense_s_per_reference']:.2f} s/image, "
                         f"end to end {r['end_to_end_min']:.1f} min", "-"))
+    return out + harness_rows()
+
+
+def harness_rows() -> list[tuple[str, str, str, str, str]]:
+    """End-to-end speed, the gate's sensitivity, sgpg-global against random ablation."""
+    out = []
+    for name in ("speed_mini", "speed_town"):
+        sp = _load(name)
+        if sp:
+            new, old = sp["runs"]["new"], sp["runs"].get("old")
+            vs = f" vs {old['wall_s'] / 60:.1f} min for {Path(old['code']).name}" if old else ""
+            target, met = ("<= 1/3 of the old code", sp["time_ratio_new_to_old"] <= 1 / 3) if old else ("< 15 min", new["wall_s"] < 900)
+            out.append(("speed", f"{sp['scene']} at {sp['gsd_m'] * 100:g} cm end to end ({new['n_images']} images)", target,
+                        f"{new['wall_s'] / 60:.1f} min{vs}, F {100 * new['fscore_0.1']:.2f}%, "
+                        f"{new['n_registered']}/{new['n_images']} registered", _yes(met)))
+    se = _load("sensitivity_mini")
+    if se:
+        by = se["by_fraction"]
+        out.append(("sensitivity", "mini: F at 0 / 10 / 25 / 50% of views removed (mean of 3)", "gate passes 0%, fails 25%",
+                    " / ".join(f"{100 * by[k]['fscore_mean']:.1f}%" for k in sorted(by, key=float)),
+                    _yes(set(by["0.0"]["gate"]) == {"pass"} and set(by["0.25"]["gate"]) == {"fail"})))
+    gl = _load("global_mini")
+    if gl:
+        rows = {r["run"]: r for r in gl["rows"]}
+        pairs = [(k, next((r for n, r in rows.items() if n.startswith("random") and r["n_images"] == v["n_images"]), None))
+                 for k, v in rows.items() if k.startswith("global")]
+        text = "; ".join(f"{rows[k]['n_images']} images {100 * rows[k]['fscore_0.1']:.1f}% vs {100 * r['fscore_0.1']:.1f}%"
+                         for k, r in pairs if r)
+        out.append(("global", "mini: sgpg-global vs random ablation to the same image count, F", "beats random", text,
+                    _yes(all(rows[k]["fscore_0.1"] > r["fscore_0.1"] for k, r in pairs if r))))
     return out
 
 
