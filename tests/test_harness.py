@@ -185,3 +185,24 @@ def test_ray_sweep_on_a_local_cluster_matches_the_process_pool(tmp_path, mini_sc
     for name, _ in runs:
         assert (tmp_path / "ray_sweep" / name / "plan.json").read_bytes() == \
                (tmp_path / "pool_sweep" / name / "plan.json").read_bytes()
+
+
+def test_plan_inputs_are_hashed_without_wall_clock_times(tmp_path):
+    """Planning again with the same result (other timings) keeps the flight up to date; another plan does not."""
+    from eval.ledger import inputs_hash
+
+    plan = {"metrics": {"planning_time_s": 3.9, "n_viewpoints": 2}, "viewpoints": [[0, 0, 1]],
+            "diagnostics": {"stage_seconds": {"route_s": 1.1}, "route": {"seconds": 0.9, "energy_j": 5.0}}}
+    p = tmp_path / "plan.json"
+    p.write_text(json.dumps(plan))
+    before = inputs_hash([p])
+    plan["metrics"]["planning_time_s"] = 4.2
+    plan["diagnostics"]["stage_seconds"]["route_s"] = 1.3
+    plan["diagnostics"]["route"]["seconds"] = 1.0
+    p.write_text(json.dumps(plan, indent=1))
+    assert inputs_hash([p]) == before
+    plan["diagnostics"]["route"]["energy_j"] = 5.5
+    p.write_text(json.dumps(plan))
+    assert inputs_hash([p]) != before
+    p.write_text("{not json")
+    assert inputs_hash([p]) != before
