@@ -77,3 +77,12 @@ def test_stricter_settings_keep_more_views():
 def test_bad_settings_are_input_errors(kw):
     with pytest.raises(InputError):
         PruneConfig(**kw)
+
+
+def test_a_bad_setting_on_the_command_line_is_one_line_and_exit_2(tmp_path, capsys):
+    from eval.cli import main
+
+    rc = main(["-q", "plan", "--scene", "mini", "--planner", "sgpg-global", "--set", "plan.planner.prune.min_overlap=2",
+               "--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and err == ["sgpg: error: min_overlap takes a share in (0, 1], got 2.0"]
