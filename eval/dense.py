@@ -10,7 +10,7 @@ sparse points span. Low-texture pixels (local grey-level standard deviation unde
 depth in the reference camera; a pixel is kept only where at least `min_agree` (2) of the
 neighbours' depths agree within `consistency` of the depth (multi-view consistency), and takes
 their median. Points from all references are fused on a
-`voxel_m` grid in chunks of bounded size (eval.voxels: the same centroids as one pass, in a fraction of
+`voxel_m` grid (half the model's GSD unless set) in chunks of bounded size (eval.voxels: the same centroids as one pass, in a fraction of
 the memory; a single pass over 650 town images took 24 GB) and written as recon/dense.ply with colours.
 
 On a CUDA machine `method="patchmatch"` uses COLMAP's PatchMatch stereo (package pycolmap-cuda12);
@@ -45,7 +45,11 @@ class DenseConfig:
     max_axis_angle_deg: float = opt(40.0, "largest angle between a pair's optical axes, deg")
     min_texture: float = opt(4.0, "pixels with a local grey-level standard deviation below this are masked")
     consistency: float = opt(0.01, "depths agree within this share of the depth")
-    voxel_m: float = opt(0.01, "fusion voxel size, m")
+    pixel_step: int = opt(1, "keep the depth of every pixel_step-th pixel in each direction (2: a quarter of the "
+                          "points, for large flights)")
+    voxel_m: float | None = opt(None, "fusion voxel size, m (default: half the model's ground sampling distance, "
+                                "at least 1 cm: finer keeps every pixel of every depth map; 650 town images at 5 cm "
+                                "then passed 23 GB)")
     n_neighbours: int = opt(4, "stereo neighbours per reference image")
     min_agree: int = opt(2, "neighbours whose depths must agree for a pixel to be kept")
     block: int = opt(5, "SGBM block size, px")
@@ -236,9 +240,17 @@ def run_patchmatch(sparse_dir: Path, image_dir: Path, out_path: Path, cfg: Dense
     return DenseResult("ok", n, 0, time.perf_counter() - t0, str(out_path))
 
 
+def fusion_voxel(cfg: DenseConfig, gsd_m: float | None) -> float:
+    """The fusion voxel: as configured, or the model's GSD, at least 1 cm."""
+    if cfg.voxel_m is not None:
+        return cfg.voxel_m
+    return max(0.01, gsd_m) if gsd_m is not None and np.isfinite(gsd_m) else 0.01
+
+
 def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseConfig = DenseConfig(),
-              progress=None, sparse_dir: Path | None = None) -> DenseResult:
-    """Fused dense cloud of a registered sparse model `rec` (pycolmap.Reconstruction), written to out_path."""
+              progress=None, sparse_dir: Path | None = None, gsd_m: float | None = None) -> DenseResult:
+    """Fused dense cloud of a registered sparse model `rec` (pycolmap.Reconstruction), written to out_path;
+    gsd_m: the model's ground sampling distance (sizes the fusion voxel)."""
     t0 = time.perf_counter()
     if cfg.method == "patchmatch":
         # guarded: pycolmap-cuda12 aborts the whole process in patch-match when no GPU is present
@@ -260,11 +272,15 @@ def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseCon
                 cache.pop(next(iter(cache)))
         return cache[k]
 
-    fusion = VoxelFusion(cfg.voxel_m)
+    fusion = VoxelFusion(fusion_voxel(cfg, gsd_m))
     for n, i in enumerate(refs):
         ref = image(i)
         maps = np.stack([_depth_from_pair(rec, i, j, ref, image(j), Kcv, cfg) for j in pairs[i]])   # (k, h, w)
         z, agree = consistent_depth(maps, cfg.consistency, cfg.min_agree)
+        if cfg.pixel_step > 1:                 # every pixel_step-th row and column: overlapping views fill in
+            keep = np.zeros_like(agree)
+            keep[::cfg.pixel_step, ::cfg.pixel_step] = True
+            agree &= keep
         vv, uu = np.nonzero(agree)
         z = z[vv, uu]
         Xc = np.stack([(uu + 0.5 - K[0, 2]) / K[0, 0] * z, (vv + 0.5 - K[1, 2]) / K[1, 1] * z, z], axis=1)

@@ -40,7 +40,7 @@ def run(src: RunPaths, out: RunPaths, cfg, progress) -> None:
     summary = {"sfm": sfm.to_dict(), "status": sfm.status}
     if sfm.status == "ok":
         dense = run_dense(sfm.reconstruction, src.images, camera.K, out.dense_ply, rc.dense, progress=progress,
-                          sparse_dir=out.sparse)
+                          sparse_dir=out.sparse, gsd_m=sfm.mean_gsd_m)
         summary["dense"] = dense.__dict__ | {"path": "dense.ply" if dense.path else None}
         if dense.status != "ok":
             summary["status"] = dense.status
