@@ -4,7 +4,8 @@ The baseline JSON holds, per metric, the value and a tolerance (absolute `abs` a
 the allowance is the larger of the two) and its direction: quality metrics (precision, recall,
 F-score, reconstructable fraction, registered images) fail when they drop by more than the
 allowance; cost metrics (images, path length, flight time, energy, planning time) fail when they
-rise by more. A run whose status is not "ok" fails. `--update` rewrites the baseline from the run.
+rise by more. A run whose status is not "ok" fails. `--update` rewrites the baseline's values from the run
+(an existing baseline keeps its name, note, metrics and tolerances).
 """
 
 from __future__ import annotations
@@ -124,6 +125,23 @@ def _check_baseline(doc, where: str) -> dict[str, dict]:
     return docs
 
 
+def _refreshed(old: dict[str, dict], new: dict, single: bool) -> dict:
+    """An existing baseline with the new run's values: its names, notes, metrics and tolerances kept
+    (a quality-only baseline stays quality-only)."""
+    fresh = {new.get("name", "baseline"): new} if "metrics" in new else new
+    only = next(iter(fresh.values())) if len(fresh) == 1 else None
+    out = {}
+    for name, b in old.items():
+        src = fresh.get(name) or only
+        if src is None:
+            out[name] = b
+            continue
+        metrics = {k: {**e, "value": src["metrics"][k]["value"]} if k in src["metrics"] else e
+                   for k, e in b["metrics"].items()}
+        out[name] = {**b, "metrics": metrics}
+    return next(iter(out.values())) if single else out
+
+
 def regress(baseline_path: Path, run: Path, update: bool = False) -> tuple[bool, str]:
     runs = load_run_metrics(run)
     baseline_path = Path(baseline_path)
@@ -133,6 +151,9 @@ def regress(baseline_path: Path, run: Path, update: bool = False) -> tuple[bool,
             doc = make_baseline(m, name)
         else:
             doc = {n: make_baseline(m, n) for n, m in runs.items()}
+        if baseline_path.is_file():
+            raw = read_json_file(baseline_path)
+            doc = _refreshed(_check_baseline(raw, str(baseline_path)), doc, single="metrics" in raw)
         baseline_path.parent.mkdir(parents=True, exist_ok=True)
         baseline_path.write_text(json.dumps(doc, indent=1) + "\n")
         return True, f"baseline {baseline_path} updated from {len(runs)} run(s)"

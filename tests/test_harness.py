@@ -78,6 +78,19 @@ def test_regress_update_and_missing(tmp_path):
     assert regress(base, run)[0]
 
 
+def test_regress_update_keeps_a_baselines_own_metrics_and_tolerances(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "metrics.json").write_text(json.dumps(_metrics(f=0.9)))
+    base = tmp_path / "quality.json"
+    quality = {"name": "mini_quality", "note": "quality alone",
+               "metrics": {"fscore.0.1": {"value": 0.8, "direction": "quality", "abs": 0.005, "rel": 0.0}}}
+    base.write_text(json.dumps(quality))
+    assert regress(base, run, update=True)[0]
+    assert json.loads(base.read_text()) == {**quality, "metrics": {"fscore.0.1": {**quality["metrics"]["fscore.0.1"],
+                                                                                  "value": 0.9}}}
+
+
 def test_markdown_table_from_rows():
     rows = [row("ov53", _cfg(scene="zhlp", forward=0.53, side=0.53), _metrics()),
             row("ov45", _cfg(scene="zhlp", forward=0.45, side=0.45), {"status": "aerial triangulation failed",
