@@ -9,9 +9,9 @@ sparse points span. Low-texture pixels (local grey-level standard deviation unde
 `min_texture`) are masked, as SGBM invents depth on flat colour. Each disparity map is turned into
 depth in the reference camera; a pixel is kept only where at least `min_agree` (2) of the
 neighbours' depths agree within `consistency` of the depth (multi-view consistency), and takes
-their median. Points from all references are fused on a
-`voxel_m` grid (half the model's GSD unless set) in chunks of bounded size (eval.voxels: the same centroids as one pass, in a fraction of
-the memory; a single pass over 650 town images took 24 GB) and written as recon/dense.ply with colours.
+their median. Points from all references are fused on a `voxel_m` grid (the model's GSD unless set)
+in chunks of bounded size (eval.voxels: the same centroids as one pass, in a fraction of the memory; a
+single pass at 1 cm over 650 town images took 24 GB) and written as recon/dense.ply with colours.
 
 On a CUDA machine `method="patchmatch"` uses COLMAP's PatchMatch stereo (package pycolmap-cuda12);
 it is only called after a CUDA device has been confirmed, since that package aborts the process in
@@ -47,8 +47,8 @@ class DenseConfig:
     consistency: float = opt(0.01, "depths agree within this share of the depth")
     pixel_step: int = opt(1, "keep the depth of every pixel_step-th pixel in each direction (2: a quarter of the "
                           "points, for large flights)")
-    voxel_m: float | None = opt(None, "fusion voxel size, m (default: half the model's ground sampling distance, "
-                                "at least 1 cm: finer keeps every pixel of every depth map; 650 town images at 5 cm "
+    voxel_m: float | None = opt(None, "fusion voxel size, m (default: the model's ground sampling distance, at "
+                                "least 1 cm; 1 cm at a 5 cm GSD keeps every pixel of every depth map: 650 town images "
                                 "then passed 23 GB)")
     n_neighbours: int = opt(4, "stereo neighbours per reference image")
     min_agree: int = opt(2, "neighbours whose depths must agree for a pixel to be kept")

@@ -36,13 +36,17 @@ def footprint_pairs(centres: np.ndarray, yaw_deg: np.ndarray, pitch_deg: np.ndar
         return set()
     axes = direction(np.radians(yaw_deg), np.radians(pitch_deg))
     radius = np.linalg.norm(targets - centres, axis=1) * np.tan(half_fov_rad)
-    gap = np.linalg.norm(targets[:, None, :] - targets[None, :, :], axis=2) / (radius[:, None] + radius[None, :])
-    ok = (gap < 1.0) & (axes @ axes.T >= np.cos(np.radians(max_axis_angle_deg)))
-    np.fill_diagonal(ok, False)
+    near = cKDTree(targets).query_ball_point(targets, radius + radius.max())     # no n x n matrix
+    cos_max = np.cos(np.radians(max_axis_angle_deg))
     out = set()
     for i in range(n):
-        js = np.flatnonzero(ok[i])
-        for j in js[np.argsort(gap[i, js], kind="stable")][:k]:
+        js = np.array([j for j in near[i] if j != i], dtype=np.int64)
+        if len(js) == 0:
+            continue
+        gap = np.linalg.norm(targets[js] - targets[i], axis=1) / np.maximum(radius[i] + radius[js], 1e-12)
+        ok = (gap < 1.0) & (axes[js] @ axes[i] >= cos_max)
+        js, gap = js[ok], gap[ok]
+        for j in js[np.lexsort((js, gap))][:k]:
             out.add((min(i, int(j)), max(i, int(j))))
     return out
 
