@@ -4,8 +4,9 @@ For every finished stage the ledger holds the hash of its config section, of its
 each of its outputs (files, or every file of a folder). A stage counts as up to date only when all
 three still match; an output that is missing or whose bytes changed (a killed process, a hand edit)
 makes it stale, so it is re-run, never trusted. An input plan.json is hashed without its wall-clock
-times, so that planning again with the same result does not make the flight stale. The ledger is written atomically, and a stage's
-entry is dropped before its outputs are replaced and written back only after they all are.
+times, so that planning again with the same result does not make the flight stale. The ledger is
+written atomically, and a stage's entry is dropped before its outputs are replaced and written back
+only after they all are.
 """
 
 from __future__ import annotations
