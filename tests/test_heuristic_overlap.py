@@ -119,12 +119,9 @@ def test_h_values_allow_holes_and_match_the_full_square():
     assert (valid.sum(1) >= 2).any() and not np.array_equal(valid, np.sort(valid, axis=1)[:, ::-1])
 
 
-def test_submodular_incremental_eh_picks_what_full_recomputation_picks():
-    """select() keeps EH up to date incrementally; a plain greedy that recomputes EH and H from
-    scratch after every pick chooses the same views in the same order."""
-    from sgpg.submodular import SubmodularConfig, gain, select
-
-    rng = np.random.default_rng(5)
+def _selection_case(seed: int, n_candidates: int):
+    """A 16 x 16 m ground of 300 samples, 3 initial views and n_candidates candidate views at 2 cm."""
+    rng = np.random.default_rng(seed)
     cam = get_camera("p4rtk_sim")
     d = cam.distance_for_gsd(0.02)
     pts = np.c_[rng.uniform(-8, 8, (300, 2)), np.zeros(300)]
@@ -136,7 +133,15 @@ def test_submodular_incremental_eh_picks_what_full_recomputation_picks():
         return _views_around(rng.uniform(-6, 6, 3) * [1, 1, 0], dirs / np.linalg.norm(dirs, axis=1, keepdims=True), d)
 
     p0, R0 = views(3, 0.2)
-    pc, Rc = views(25, 0.6)
+    return cam, d, pts, nor, areas, (p0, R0), views(n_candidates, 0.6)
+
+
+def test_submodular_incremental_eh_picks_what_full_recomputation_picks():
+    """select() keeps EH up to date incrementally; a plain greedy that recomputes EH and H from
+    scratch after every pick chooses the same views in the same order."""
+    from sgpg.submodular import SubmodularConfig, gain, select
+
+    cam, d, pts, nor, areas, (p0, R0), (pc, Rc) = _selection_case(5, 25)
     t1 = visibility(pts, nor, p0, R0, cam, 2 * d, CFG)
     tc = visibility(pts, nor, pc, Rc, cam, 2 * d, CFG)
     H0 = h_values(t1, 2 * d, CFG)
@@ -161,19 +166,7 @@ def test_submodular_stop_rule_does_not_keep_the_idle_views_it_fired_on():
     the kept views give."""
     from sgpg.submodular import SubmodularConfig, select
 
-    rng = np.random.default_rng(7)
-    cam = get_camera("p4rtk_sim")
-    d = cam.distance_for_gsd(0.02)
-    pts = np.c_[rng.uniform(-8, 8, (300, 2)), np.zeros(300)]
-    nor = np.tile([0, 0, 1.0], (300, 1))
-    areas = rng.uniform(0.5, 2.0, 300)
-
-    def views(k, spread):
-        dirs = rng.normal(size=(k, 3)) * [spread, spread, 0] + [0, 0, 1]
-        return _views_around(rng.uniform(-6, 6, 3) * [1, 1, 0], dirs / np.linalg.norm(dirs, axis=1, keepdims=True), d)
-
-    p0, R0 = views(3, 0.2)
-    pc, Rc = views(60, 0.6)
+    cam, d, pts, nor, areas, (p0, R0), (pc, Rc) = _selection_case(7, 60)
     t1, tc = visibility(pts, nor, p0, R0, cam, 2 * d, CFG), visibility(pts, nor, pc, Rc, cam, 2 * d, CFG)
     H0 = h_values(t1, 2 * d, CFG)
     free, _ = select(H0, areas, t1, tc, len(pc), 2 * d, CFG, SubmodularConfig(lam=1.0, patience=1000))
