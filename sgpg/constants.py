@@ -24,8 +24,10 @@ MAX_SCENE_EXTENT_M = 20_000.0
 # line viewpoints at the asked overlap only, without the extra line views or the submodular point views,
 # so that the reconstructable share shows what the overlap alone achieves.
 # "sgpg-global" goes beyond the paper: SGP-G's views thinned by one reverse pass over all of them (sgpg.prune).
-PLANNERS = ("sgpg", "sgpg-v1", "sgpg-global", "oblique", "nadir")
-SGPG_PLANNERS = ("sgpg", "sgpg-v1", "sgpg-global")
+# "sgpg-share" goes beyond the paper: polygon targets shared over facades of coplanar neighbours, then one
+# selection over every other candidate (sgpg.share, sgpg.selection.share_viewpoints).
+PLANNERS = ("sgpg", "sgpg-v1", "sgpg-global", "sgpg-share", "oblique", "nadir")
+SGPG_PLANNERS = ("sgpg", "sgpg-v1", "sgpg-global", "sgpg-share")
 PROXIES = ("box", "coarse", "inter")
 
 DEFAULT_MARGIN_M = 2.0             # the safety margin around the proxy (the paper's SDSM margin)

@@ -12,7 +12,6 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-import trimesh
 
 from sgpg.camera import Camera, get_camera
 from sgpg.clearance import check_flight
@@ -30,10 +29,11 @@ from sgpg.prune import PruneConfig, prune_views
 from sgpg.raycast import Raycaster
 from sgpg.records import PlanRecord, SceneRecord, SortieRecord, ViewpointRecord
 from sgpg.route import Route, RouteConfig, solve_route
-from sgpg.sampling import KIND_NAMES, POINT
+from sgpg.sampling import KIND_NAMES, POINT, sample_visible_surface
 from sgpg.sdsm import SDSM
 from sgpg.segment import visible_mesh
-from sgpg.selection import cam_rotations, sgpg_viewpoints
+from sgpg.selection import cam_rotations, sgpg_viewpoints, share_viewpoints
+from sgpg.share import ShareConfig
 from sgpg.site import Site, build_site
 from sgpg.sorties import BatteryConfig, Piece, Tour, cut_sorties, joined_legs
 from sgpg.submodular import SubmodularConfig
@@ -43,7 +43,8 @@ log = logging.getLogger(__name__)
 
 PLANNER_HELP = ("planner: sgpg (the paper's method), sgpg-v1 (its polygon and line views only, the paper's "
                 "overlap study), sgpg-global (beyond the paper: sgpg's views less those no sample needs, the view "
-                "graph kept registrable), oblique (five-direction grid), nadir (one downward grid)")
+                "graph kept registrable), sgpg-share (beyond the paper: one target grid per facade of coplanar neighbouring "
+                "polygons, then one selection over every other candidate), oblique (five-direction grid), nadir (one downward grid)")
 USELESS_BELOW = 0.5            # a plan reconstructing less than this share of the surface is flagged
 
 
@@ -58,6 +59,7 @@ class PlanConfig:
     heuristic: HeuristicConfig = opt(factory=HeuristicConfig, help="reconstructability heuristic H")
     submodular: SubmodularConfig = opt(factory=SubmodularConfig, help="submodular selection (Eq. 5)")
     prune: PruneConfig = opt(factory=PruneConfig, help="sgpg-global's reverse pass")
+    share: ShareConfig = opt(factory=ShareConfig, help="sgpg-share's facades")
     route: RouteConfig = opt(factory=RouteConfig, help="route solver")
     compare: bool = opt(False, "also solve the route with OR-Tools and report its energy (about 10 s more)",
                         flag="compare", negate="no-compare")
@@ -100,13 +102,6 @@ class PlanResult:
     def plan(self) -> dict:
         """plan.json as a dict."""
         return self.record.to_dict()
-
-
-def sample_visible_surface(mesh: trimesh.Trimesh, per_m2: float, max_n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """Uniform surface samples (points, normals) of a mesh of visible faces, seeded."""
-    n = int(min(max_n, max(100, mesh.area * per_m2)))
-    pts, face = trimesh.sample.sample_surface(mesh, n, seed=seed)
-    return np.asarray(pts), mesh.face_normals[face]
 
 
 def evaluate_views(points: np.ndarray, normals: np.ndarray, vp: Viewpoints, camera: Camera, dmax: float,
@@ -175,6 +170,8 @@ def _viewpoints(site: Site, camera: Camera, cfg: PlanConfig, diag: dict, seconds
     t0 = time.perf_counter()
     if cfg.planner == "sgpg-v1":
         vp = geo.viewpoints.subset(geo.viewpoints.kind != POINT)
+    elif cfg.planner == "sgpg-share":
+        vp = share_viewpoints(geo, camera, cfg, diag, (lambda label: progress(5, 8, label)) if progress else None)
     else:
         step = (lambda label: progress(5, 8, label)) if progress else None
         vp = sgpg_viewpoints(geo, camera, cfg, diag, step)
@@ -363,6 +360,8 @@ def plan_record(cfg: PlanConfig, camera: Camera, vp: Viewpoints, route: Route, h
               "battery": asdict(cfg.battery)}
     if cfg.planner == "sgpg-global":
         config["prune"] = asdict(cfg.prune)
+    if cfg.planner == "sgpg-share":
+        config["share"] = asdict(cfg.share)
     return PlanRecord("scene", cfg.proxy, cfg.planner, cfg.seed, dict(camera.to_dict()), cfg.geometry.gsd_m,
                       (cfg.geometry.forward, cfg.geometry.side), home, views, tuple(o - 1 for o in route.order[1:]),
                       tuple(np.asarray(l).reshape(-1, 3) for l in route.legs), metrics, config, diag)

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
+import trimesh
 
 from sgpg.camera import Camera
 from sgpg.errors import InputError
@@ -66,7 +67,7 @@ class Samples:
         return {KIND_NAMES[k]: int((self.kind == k).sum()) for k in KIND_NAMES}
 
 
-def _grid(lo: float, hi: float, step: float) -> np.ndarray:
+def edge_grid(lo: float, hi: float, step: float) -> np.ndarray:
     """Points from lo to hi inclusive at a spacing of at most `step` (one centre point if hi - lo < step)."""
     if hi - lo < step:
         return np.array([(lo + hi) / 2])
@@ -80,7 +81,7 @@ def sample_primitives(prims: Primitives, camera: Camera, config: SamplingConfig)
     pos, nor, area, kind, pid, uax = [], [], [], [], [], []
     for p in prims.polygons:
         xmin, ymin, xmax, ymax = p.polygon.bounds
-        gu, gv = np.meshgrid(_grid(xmin, xmax, su), _grid(ymin, ymax, sv))
+        gu, gv = np.meshgrid(edge_grid(xmin, xmax, su), edge_grid(ymin, ymax, sv))
         uv = np.c_[gu.ravel(), gv.ravel()]
         uv = uv[shapely.intersects_xy(p.polygon.buffer(1e-6), uv[:, 0], uv[:, 1])]
         if len(uv) == 0:
@@ -95,7 +96,7 @@ def sample_primitives(prims: Primitives, camera: Camera, config: SamplingConfig)
         uax.append(np.tile(p.u, (k, 1)))
     for ln in prims.lines:
         L = ln.length
-        t = _grid(0.0, L, su)
+        t = edge_grid(0.0, L, su)
         d = (ln.p1 - ln.p0) / max(L, 1e-12)
         k = len(t)
         pos.append(ln.p0 + t[:, None] * d)
@@ -124,3 +125,10 @@ def drop_hidden(samples: Samples, raycaster) -> tuple[Samples, int]:
     runs under a building, which face-level hiding cannot split). Returns (kept, number dropped)."""
     hidden = raycaster.inside_solid(samples.position + samples.normal * 1e-3, samples.normal)
     return samples.subset(~hidden), int(hidden.sum())
+
+
+def sample_visible_surface(mesh: trimesh.Trimesh, per_m2: float, max_n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Uniform surface samples (points, normals) of a mesh of visible faces, seeded."""
+    n = int(min(max_n, max(100, mesh.area * per_m2)))
+    pts, face = trimesh.sample.sample_surface(mesh, n, seed=seed)
+    return np.asarray(pts), mesh.face_normals[face]

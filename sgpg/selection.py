@@ -18,7 +18,8 @@ from sgpg.geometry_stage import Geometry
 from sgpg.heuristic import h_values, visibility
 from sgpg.orientation import world_from_cam
 from sgpg.overlap import line_reconstructable_range
-from sgpg.sampling import KIND_NAMES, LINE, POINT, Samples
+from sgpg.sampling import KIND_NAMES, LINE, POINT, POLYGON, Samples
+from sgpg.share import shared_polygon_samples
 from sgpg.submodular import select
 from sgpg.viewpoints import Viewpoints, cone_directions, place_viewpoints
 
@@ -38,10 +39,12 @@ def _line_range(camera: Camera, forward: float, side: float) -> tuple[float, flo
     return line_reconstructable_range(camera, forward, side)
 
 
-def _extra_line_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, lo: float, hi: float) -> Viewpoints | None:
-    """Two more viewpoints per sample of a non-reconstructable line, along its polygons' normals."""
+def _extra_line_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, lo: float, hi: float,
+                           s: Samples | None = None) -> Viewpoints | None:
+    """Two more viewpoints per sample of a non-reconstructable line, along its polygons' normals
+    (samples s, the geometry's by default)."""
     lines = {l.id: l for l in geo.primitives.lines if not (lo < l.theta_deg < hi)}
-    s = geo.samples
+    s = geo.samples if s is None else s
     sel = np.flatnonzero((s.kind == LINE) & np.isin(s.primitive, list(lines)))
     if len(sel) == 0:
         return None
@@ -53,11 +56,12 @@ def _extra_line_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, lo: f
     return replace(vp, sample=idx[vp.sample], unplaceable=np.zeros(0, np.int64))
 
 
-def _alternative_candidates(geo: Geometry, camera: Camera, cfg: PlanConfig, rows: np.ndarray) -> Viewpoints | None:
+def _alternative_candidates(geo: Geometry, camera: Camera, cfg: PlanConfig, rows: np.ndarray,
+                            s: Samples | None = None) -> Viewpoints | None:
     """Candidates for unreconstructable polygon/line samples: views tilted alt_ring_deg around n."""
     if len(rows) == 0:
         return None
-    s = geo.samples
+    s = geo.samples if s is None else s
     vcfg = replace(cfg.geometry.viewpoints(), ring_step_deg=cfg.alt_ring_deg, max_angle_deg=cfg.alt_ring_deg,
                    n_azimuth=4)
     dirs = cone_directions(s.normal[rows], vcfg).reshape(-1, 3)
@@ -67,6 +71,47 @@ def _alternative_candidates(geo: Geometry, camera: Camera, cfg: PlanConfig, rows
     return replace(vp, sample=idx[vp.sample], normal=s.normal[idx[vp.sample]], unplaceable=np.zeros(0, np.int64))
 
 
+def _visibility(geo: Geometry, camera: Camera, cfg: PlanConfig, s: Samples, vp: Viewpoints):
+    dmax = cfg.heuristic.dmax_factor * camera.distance_for_gsd(cfg.geometry.gsd_m)
+    return visibility(s.position, s.normal, vp.position, cam_rotations(vp), camera, dmax, cfg.heuristic,
+                      geo.raycaster)
+
+
+def _select_more(geo: Geometry, camera: Camera, cfg: PlanConfig, s: Samples, v1: Viewpoints, t1, H1: np.ndarray,
+                 cands: list, diag: dict, step) -> Viewpoints:
+    """V1 and the views the submodular selection (Eq. 5) takes from the candidates for the samples
+    V1 leaves unreconstructed."""
+    cands = [c for c in cands if c is not None]
+    cand = Viewpoints.concat(cands) if cands else None
+    diag["candidates"] = 0 if cand is None else len(cand)
+    if cand is None or len(cand) == 0:
+        diag["submodular"] = {"selected": 0, "stop_reason": "no candidates"}
+        return v1
+    step("visibility of the candidates")
+    tc = _visibility(geo, camera, cfg, s, cand)
+    step("submodular selection")
+    dmax = cfg.heuristic.dmax_factor * camera.distance_for_gsd(cfg.geometry.gsd_m)
+    logbook, H = select(H1, s.area, t1, tc, len(cand), dmax, cfg.heuristic, cfg.submodular)
+    diag["submodular"] = {"selected": len(logbook.selected), "stop_reason": logbook.stop_reason,
+                          "idle_views_taken_back": logbook.dropped_idle,
+                          "eh": logbook.eh, "delta_h": logbook.delta_h, "recon_share": logbook.recon_share}
+    diag["samples_reconstructable_v1"] = float((H1 >= cfg.heuristic.ht).mean())
+    diag["samples_reconstructable_final"] = float((H >= cfg.heuristic.ht).mean())
+    v2 = cand.subset(np.array(logbook.selected, dtype=np.int64))
+    return Viewpoints.concat([v1, v2])
+
+
+def _v1_state(geo: Geometry, camera: Camera, cfg: PlanConfig, s: Samples, v1: Viewpoints, diag: dict, step):
+    """The visibility table and H of the samples for V1, and which samples it leaves unreconstructed."""
+    step("visibility of V1")
+    t1 = _visibility(geo, camera, cfg, s, v1)
+    H1 = h_values(t1, cfg.heuristic.dmax_factor * camera.distance_for_gsd(cfg.geometry.gsd_m), cfg.heuristic)
+    un = H1 < cfg.heuristic.ht
+    diag["samples"] = len(s)
+    diag["unrecon_after_v1"] = {KIND_NAMES[k]: int((un & (s.kind == k)).sum()) for k in KIND_NAMES}
+    return t1, H1, un
+
+
 def sgpg_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, diag: dict, step=None) -> Viewpoints:
     """V1 (polygons + lines, with extra line views) and V2 (submodular over point candidates).
 
@@ -74,8 +119,6 @@ def sgpg_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, diag: dict, 
     step = step or (lambda label: None)
     vp = geo.viewpoints
     s = geo.samples
-    hcfg = cfg.heuristic
-    dmax = hcfg.dmax_factor * camera.distance_for_gsd(cfg.geometry.gsd_m)
     lo, hi = _line_range(camera, cfg.geometry.forward, cfg.geometry.side)
     diag["line_theta_range_deg"] = [lo, hi]
     v1 = vp.subset(vp.kind != POINT)
@@ -83,29 +126,37 @@ def sgpg_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, diag: dict, 
     if extra is not None:
         v1 = Viewpoints.concat([v1, extra])
     diag["extra_line_viewpoints"] = 0 if extra is None else len(extra)
-    step("visibility of V1")
-    t1 = visibility(s.position, s.normal, v1.position, cam_rotations(v1), camera, dmax, hcfg, geo.raycaster)
-    H1 = h_values(t1, dmax, hcfg)
-    un = H1 < hcfg.ht
-    diag["samples"] = len(s)
-    diag["unrecon_after_v1"] = {KIND_NAMES[k]: int((un & (s.kind == k)).sum()) for k in KIND_NAMES}
-    cands = [vp.subset(vp.kind == POINT)]
+    t1, H1, un = _v1_state(geo, camera, cfg, s, v1, diag, step)
     alt = _alternative_candidates(geo, camera, cfg, np.flatnonzero(un & (s.kind != POINT)))
-    if alt is not None:
-        cands.append(alt)
-    cand = Viewpoints.concat(cands)
-    diag["candidates"] = len(cand)
-    if len(cand) == 0:
-        diag["submodular"] = {"selected": 0, "stop_reason": "no candidates"}
-        return v1
-    step("visibility of the candidates")
-    tc = visibility(s.position, s.normal, cand.position, cam_rotations(cand), camera, dmax, hcfg, geo.raycaster)
-    step("submodular selection")
-    logbook, H = select(H1, s.area, t1, tc, len(cand), dmax, hcfg, cfg.submodular)
-    diag["submodular"] = {"selected": len(logbook.selected), "stop_reason": logbook.stop_reason,
-                          "idle_views_taken_back": logbook.dropped_idle,
-                          "eh": logbook.eh, "delta_h": logbook.delta_h, "recon_share": logbook.recon_share}
-    diag["samples_reconstructable_v1"] = float((H1 >= hcfg.ht).mean())
-    diag["samples_reconstructable_final"] = float((H >= hcfg.ht).mean())
-    v2 = cand.subset(np.array(logbook.selected, dtype=np.int64))
-    return Viewpoints.concat([v1, v2])
+    return _select_more(geo, camera, cfg, s, v1, t1, H1, [vp.subset(vp.kind == POINT), alt], diag, step)
+
+
+def share_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, diag: dict, step=None) -> Viewpoints:
+    """sgpg-share: V1 is the views of the facades' shared polygon targets (sgpg.share); one submodular
+    selection then takes, for the samples V1 leaves unreconstructed, from every other candidate: the
+    line samples' own views, the extra views of lines the overlap model rejects, the point views, the
+    views of sample-only polygon points and the tilted alternatives."""
+    step = step or (lambda label: None)
+    poly, is_target, groups = shared_polygon_samples(geo.primitives, camera, cfg.geometry.sampling(), cfg.share)
+    hidden = geo.raycaster.inside_solid(poly.position + poly.normal * 1e-3, poly.normal)
+    poly, is_target = poly.subset(~hidden), is_target[~hidden]
+    rest = geo.samples.subset(geo.samples.kind != POLYGON)
+    s = Samples(*(np.concatenate([getattr(poly, f), getattr(rest, f)]) for f in Samples.__dataclass_fields__))
+    target = np.r_[is_target, np.zeros(len(rest), bool)]
+    diag["share"] = {"polygons": len(geo.primitives.polygons), "facades": len(groups),
+                     "largest_facade": max(len(f.members) for f in groups), "targets": int(target.sum()),
+                     "sample_only": int((~is_target).sum()), "hidden": int(hidden.sum())}
+    vcfg = cfg.geometry.viewpoints()
+    v1 = place_viewpoints(s, camera, geo.sdsm, geo.raycaster, vcfg, mask=target)
+    t1, H1, un = _v1_state(geo, camera, cfg, s, v1, diag, step)
+    lo, hi = _line_range(camera, cfg.geometry.forward, cfg.geometry.side)
+    diag["line_theta_range_deg"] = [lo, hi]
+    own = un & ~target & (s.kind != POINT)
+    cands = [place_viewpoints(s, camera, geo.sdsm, geo.raycaster, vcfg, mask=own) if own.any() else None,
+             _extra_line_viewpoints(geo, camera, cfg, lo, hi, s),
+             place_viewpoints(s, camera, geo.sdsm, geo.raycaster, vcfg, mask=s.kind == POINT)
+             if (s.kind == POINT).any() else None,
+             _alternative_candidates(geo, camera, cfg, np.flatnonzero(un & (s.kind != POINT)), s)]
+    cands = [c if c is None else replace(c, unplaceable=np.zeros(0, np.int64)) for c in cands]
+    vp = _select_more(geo, camera, cfg, s, v1, t1, H1, cands, diag, step)
+    return replace(vp, unplaceable=v1.unplaceable)

@@ -1,0 +1,115 @@
+"""sgpg-share's facades (sgpg.share): coplanar neighbours share one target grid, nothing else merges,
+every target lies on its own polygon, and the planner needs fewer views than the paper's."""
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import box
+
+from sgpg.camera import get_camera
+from sgpg.errors import InputError
+from sgpg.primitives import PolygonPrimitive
+from sgpg.sampling import edge_grid
+from sgpg.share import ShareConfig, centred_grid, facade_samples, facades
+
+CAM = get_camera("p4rtk_sim")
+
+
+def _wall(pid: int, x0: float, width: float, height: float, yaw_deg: float = 0.0, offset: float = 0.0,
+          start=(0.0, 0.0)) -> PolygonPrimitive:
+    """A vertical wall facing -y when yaw is 0 (turned by yaw about z through `start`), from x0 to
+    x0 + width along its u axis, `offset` metres in front of its plane through `start`."""
+    a = np.radians(yaw_deg)
+    u = np.array([np.cos(a), np.sin(a), 0.0])
+    normal = np.array([np.sin(a), -np.cos(a), 0.0])
+    v = np.cross(normal, u)
+    origin = np.array([start[0], start[1], 0.0]) + offset * normal
+    return PolygonPrimitive(pid, pid, box(x0, 0.0, x0 + width, height), origin, u, v, normal)
+
+
+def test_coplanar_neighbours_share_a_facade_and_other_polygons_do_not():
+    a, b = _wall(0, 0.0, 12.0, 8.0), _wall(1, 12.0, 6.0, 8.0)               # one facade split in two
+    far = _wall(2, 26.0, 6.0, 8.0)                                         # same plane, 8 m away
+    step = _wall(3, 18.0, 5.0, 8.0, offset=3.0)                            # a 3 m set-back, adjacent
+    turned = _wall(4, 0.0, 5.0, 8.0, yaw_deg=30.0, start=(18.0, 0.0))           # meets b at 30 deg
+    groups = facades([a, b, far, step, turned], ShareConfig())
+    members = sorted(sorted(p.id for p in f.members) for f in groups)
+    assert members == [[0, 1], [2], [3], [4]]
+    wide = facades([a, b, far], ShareConfig(max_gap_m=9.0))
+    assert [sorted(p.id for p in f.members) for f in wide] == [[0, 1, 2]]
+
+
+def test_a_curved_surface_does_not_chain_into_one_facade():
+    # facets turning 6 deg each: neighbours are within 10 deg, the chain is not
+    facets, xy = [], np.zeros(2)
+    for i in range(8):
+        facets.append(_wall(i, 0.0, 4.0, 8.0, yaw_deg=6.0 * i, start=tuple(xy)))
+        xy = xy + 4.0 * facets[-1].u[:2]
+    groups = facades(facets, ShareConfig(max_angle_deg=10.0, max_offset_m=10.0))
+    for f in groups:
+        cos = [float(m.normal @ f.seed.normal) for m in f.members]
+        assert min(cos) >= np.cos(np.radians(10.0)) - 1e-12
+    assert 1 < len(groups) < len(facets)
+    assert sorted(p.id for f in groups for p in f.members) == list(range(8))
+
+
+def test_a_facade_grid_needs_fewer_targets_and_each_lies_on_its_polygon():
+    su, sv = 9.4, 7.0
+    a, b = _wall(0, 0.0, 11.0, 6.0), _wall(1, 0.0, 11.0, 6.0, yaw_deg=4.0, start=(11.0, 0.0))
+    per_polygon = sum(len(edge_grid(0, 11.0, su)) * len(edge_grid(0, 6.0, sv)) for _ in (a, b))
+    [f] = facades([a, b], ShareConfig())
+    parts, target = facade_samples(f, su, sv)
+    assert target.all() and len(target) < per_polygon                      # 4 columns instead of 2 x 3
+    for (pos, nor, area, pid, _), m in zip(parts, f.members):
+        assert np.allclose((pos - m.origin) @ m.normal, 0.0, atol=1e-9)     # on the member's own plane
+        uv = np.c_[(pos - m.origin) @ m.u, (pos - m.origin) @ m.v]
+        assert shapely.intersects_xy(m.polygon.buffer(1e-6), uv[:, 0], uv[:, 1]).all()
+        assert np.allclose(nor, m.normal) and np.isclose(area.sum(), m.area)
+
+
+def test_a_member_without_a_grid_point_gets_a_sample_only_point():
+    big, small = _wall(0, 0.0, 20.0, 6.0), _wall(1, 20.0, 1.0, 6.0)
+    [f] = facades([big, small], ShareConfig())
+    parts, target = facade_samples(f, 9.4, 7.0, centred_grid)
+    ids = np.concatenate([p[3] for p in parts])
+    assert (ids[~target] == 1).all() and (~target).sum() == 1
+
+
+def test_centred_grid_covers_with_the_fewest_points():
+    for lo, hi, step in [(0, 10, 3), (0, 2, 5), (1, 9.4, 9.4), (0, 9.41, 9.4)]:
+        g = centred_grid(lo, hi, step)
+        assert len(g) == max(1, int(np.ceil((hi - lo) / step - 1e-9)))
+        assert g[0] - lo <= step / 2 + 1e-9 and hi - g[-1] <= step / 2 + 1e-9
+        assert np.all(np.diff(g) <= step + 1e-9)
+
+
+@pytest.mark.parametrize("kw", [{"max_angle_deg": 50.0}, {"max_angle_deg": -1.0}, {"max_offset_m": -0.1},
+                                {"max_gap_m": 11.0}, {"grid": "hex"}])
+def test_bad_share_settings_are_input_errors(kw):
+    with pytest.raises(InputError):
+        ShareConfig(**kw)
+
+
+def test_a_bad_share_setting_on_the_command_line_is_one_line_and_exit_2(tmp_path, capsys):
+    from eval.cli import main
+
+    rc = main(["-q", "plan", "--scene", "mini", "--planner", "sgpg-share", "--set",
+               "plan.planner.share.max_angle_deg=90", "--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and err == ["sgpg: error: share max_angle_deg must be in [0, 45], got 90.0"]
+
+
+def test_sgpg_share_plans_fewer_views_than_sgpg_and_is_deterministic(mini_scene):
+    from sgpg.geometry_stage import GeometryConfig
+    from sgpg.planner import PlanConfig, plan
+
+    geo = GeometryConfig(0.05, 0.53, 0.53)
+    paper = plan(mini_scene, PlanConfig(geo, planner="sgpg", timings=False))
+    share = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False))
+    again = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False))
+    assert share.metrics["n_viewpoints"] < 0.7 * paper.metrics["n_viewpoints"]
+    assert share.metrics["reconstructable_fraction"] >= paper.metrics["reconstructable_fraction"] - 0.05
+    assert share.plan["diagnostics"]["share"]["facades"] < share.plan["diagnostics"]["share"]["polygons"]
+    np.testing.assert_array_equal(share.viewpoints.position, again.viewpoints.position)
+    assert share.plan["config"]["share"] == {"max_angle_deg": 10.0, "max_offset_m": 1.0, "max_gap_m": 0.5,
+                                             "grid": "edge"}
