@@ -27,6 +27,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from scipy import sparse
 
 from eval.voxels import VoxelFusion
 from sgpg.options import opt
@@ -80,33 +81,44 @@ def cuda_available() -> bool:
         return False
 
 
+def _shared_points(obs: list[np.ndarray]) -> sparse.csr_matrix:
+    """(n, n) sparse counts of the 3D points each two images both observe (one sparse product; the
+    pairwise set intersections it replaces were quadratic in Python: minutes beyond 500 images)."""
+    rows = np.repeat(np.arange(len(obs)), [len(o) for o in obs])
+    cols = np.concatenate(obs) if obs else np.zeros(0, np.int64)
+    _, cols = np.unique(cols, return_inverse=True)
+    inc = sparse.csr_matrix((np.ones(len(rows), np.int32), (rows, cols)), shape=(len(obs), int(cols.max(initial=-1)) + 1))
+    return (inc @ inc.T).tocsr()
+
+
 def _pairs(rec, cfg: DenseConfig) -> dict[int, list[int]]:
-    """Best two neighbours per registered image."""
+    """Best neighbours (up to n_neighbours, at least min_agree) per registered image: images sharing at
+    least 30 sparse points, within the parallax and axis-angle ranges, not moving forward."""
     images = {i: im for i, im in rec.images.items() if im.has_pose}
-    obs = {i: {p.point3D_id for p in im.points2D if p.has_point3D()} for i, im in images.items()}
-    centres = {i: im.projection_center() for i, im in images.items()}
-    rots = {i: im.cam_from_world().rotation.matrix() for i, im in images.items()}
-    axes = {i: R[2] for i, R in rots.items()}
+    ids = list(images)
+    obs = [np.array(sorted({p.point3D_id for p in images[i].points2D if p.has_point3D()}), np.int64) for i in ids]
+    shared = _shared_points(obs)
+    centres = {i: images[i].projection_center() for i in ids}
+    rots = {i: images[i].cam_from_world().rotation.matrix() for i in ids}
     pts = {pid: p.xyz for pid, p in rec.points3D.items()}
     out = {}
-    for i in images:
-        if not obs[i]:
+    for a, i in enumerate(ids):
+        if not len(obs[a]):
             continue
-        focus = np.median(np.array([pts[p] for p in obs[i]]), axis=0)
+        focus = np.median(np.array([pts[p] for p in obs[a]]), axis=0)
+        row = shared.getrow(a)
         cands = []
-        for j in images:
-            if j == i:
+        for b, n in zip(row.indices, row.data):
+            j = ids[b]
+            if b == a or n < 30:
                 continue
-            shared = len(obs[i] & obs[j])
-            if shared < 30:
-                continue
-            a, b = centres[i] - focus, centres[j] - focus
-            par = np.degrees(np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b), -1, 1)))
-            ax = np.degrees(np.arccos(np.clip(axes[i] @ axes[j], -1, 1)))
+            u, w = centres[i] - focus, centres[j] - focus
+            par = np.degrees(np.arccos(np.clip(u @ w / np.linalg.norm(u) / np.linalg.norm(w), -1, 1)))
+            ax = np.degrees(np.arccos(np.clip(rots[i][2] @ rots[j][2], -1, 1)))
             base = rots[i] @ (centres[j] - centres[i])        # baseline in camera i
             sideways = abs(base[2]) <= 0.4 * np.linalg.norm(base)  # rectification degenerates for forward motion
             if cfg.min_parallax_deg <= par <= cfg.max_parallax_deg and ax <= cfg.max_axis_angle_deg and sideways:
-                cands.append((shared * min(par, 15.0), j))
+                cands.append((int(n) * min(par, 15.0), j))
         if len(cands) >= cfg.min_agree:
             out[i] = [j for _, j in sorted(cands, reverse=True)[:cfg.n_neighbours]]
     return out

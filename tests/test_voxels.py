@@ -25,3 +25,13 @@ def test_centroids_stay_in_their_voxel_and_weights_count():
     np.testing.assert_allclose(c[order][0], [0.025, 0.0325, 0.0])
     assert list(w[order]) == [4.0, 2.0]
     assert voxel_means(np.zeros((0, 3)), 0.1)[0].shape == (0, 3)
+
+
+def test_shared_point_counts_equal_the_set_intersections():
+    from eval.dense import _shared_points
+
+    rng = np.random.default_rng(3)
+    obs = [np.unique(rng.integers(0, 400, rng.integers(0, 120))) for _ in range(40)] + [np.zeros(0, np.int64)]
+    shared = _shared_points(obs).toarray()
+    want = np.array([[len(set(a) & set(b)) for b in obs] for a in obs])
+    np.testing.assert_array_equal(shared, want)
