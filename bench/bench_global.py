@@ -11,26 +11,13 @@ random. Writes bench/results/global_SCENE.json (images, registered, precision, r
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import write  # noqa: E402
-
-from eval.cli import main as sgpg  # noqa: E402
-
-
-def _run(root: Path, name: str, args: list[str]) -> dict:
-    run = root / name
-    rc = sgpg(["-q", "run", "--out", str(run), *args])
-    m = json.loads((run / "metrics.json").read_text()) if (run / "metrics.json").is_file() else {}
-    row = {"run": name, "rc": rc, "n_images": m.get("n_images"), "n_registered": m.get("n_registered"),
-           **{f"{k}_0.1": (m.get(k) or {}).get("0.1") for k in ("precision", "recall", "fscore")}}
-    print(json.dumps(row), flush=True)
-    return row
+from common import run_row as _run, write  # noqa: E402
 
 
 def main() -> None:

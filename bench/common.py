@@ -42,3 +42,16 @@ def write(name: str, payload: dict) -> Path:
     path.write_text(json.dumps(payload, indent=1))
     print(json.dumps(payload, indent=1))
     return path
+
+
+def run_row(root: Path, name: str, args: list[str]) -> dict:
+    """`sgpg run` into root/name with args; a row of images, registered and P/R/F at 0.1 m (printed)."""
+    from eval.cli import main as sgpg
+
+    run = root / name
+    rc = sgpg(["-q", "run", "--out", str(run), *args])
+    m = json.loads((run / "metrics.json").read_text()) if (run / "metrics.json").is_file() else {}
+    row = {"run": name, "rc": rc, "n_images": m.get("n_images"), "n_registered": m.get("n_registered"),
+           **{f"{k}_0.1": (m.get(k) or {}).get("0.1") for k in ("precision", "recall", "fscore")}}
+    print(json.dumps(row), flush=True)
+    return row

@@ -1,0 +1,77 @@
+"""Does sgpg-share (targets shared over facades, one selection over the rest) buy the same model with
+fewer images? End to end against the paper's planner and against random ablation to the same count.
+
+    python bench/bench_share.py [--scenes mini,town] [--gsd 0.05] [--out DIR]
+
+For each scene: `sgpg run` with `sgpg`, with `sgpg-share`, and with `sgpg` less as many views at random
+as sgpg-share saves (seed 1): a planner worth having beats the random cut. Also the planning-only
+numbers of sgpg-share against sgpg at 2 cm / 53% on town, school and campus (views, polygon + line
+views against the coverage bound of bench_economy, reconstructable fraction, planning seconds).
+Writes bench/results/share.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from common import run_row, write  # noqa: E402
+
+from scenes.build import write_scene  # noqa: E402
+from scenes.catalog import get_spec  # noqa: E402
+from sgpg.camera import get_camera  # noqa: E402
+from sgpg.geometry_stage import GeometryConfig  # noqa: E402
+from sgpg.planner import PlanConfig, plan  # noqa: E402
+
+PLAN_SCENES = ("town", "school", "campus")
+
+
+def planning_rows(root: Path, gsd: float = 0.02, overlap: float = 0.53) -> list[dict]:
+    cam = get_camera("p4rtk_sim")
+    cell = cam.width * gsd * cam.height * gsd * (1 - overlap) ** 2
+    rows = []
+    for name in PLAN_SCENES:
+        scene = root / "scenes" / name
+        write_scene(get_spec(name), scene)
+        for planner in ("sgpg", "sgpg-share"):
+            t0 = time.perf_counter()
+            r = plan(scene, PlanConfig(GeometryConfig(gsd, overlap, overlap), planner=planner))
+            seconds = time.perf_counter() - t0
+            by = r.plan["diagnostics"]["n_by_primitive"]
+            bound = sum(p.area for p in r.geometry.primitives.polygons) / cell
+            rows.append({"scene": name, "planner": planner, "gsd_m": gsd, "views": r.metrics["n_viewpoints"],
+                         "by_kind": by, "ratio_polygon_line": (by.get("polygon", 0) + by.get("line", 0)) / bound,
+                         "reconstructable": r.metrics["reconstructable_fraction"], "planning_s": seconds,
+                         "share": r.plan["diagnostics"].get("share")})
+            print(rows[-1], flush=True)
+    return rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenes", default="mini,town")
+    ap.add_argument("--gsd", type=float, default=0.05)
+    ap.add_argument("--out", type=Path, default=None)
+    args = ap.parse_args()
+    root = args.out or Path(tempfile.mkdtemp(prefix="bench_share_"))
+    rows = []
+    for scene in args.scenes.split(","):
+        base = ["--scene", scene, "--gsd", str(args.gsd)]
+        paper = run_row(root, f"{scene}_sgpg", [*base, "--planner", "sgpg"])
+        share = run_row(root, f"{scene}_share", [*base, "--planner", "sgpg-share"])
+        rows += [paper | {"scene": scene}, share | {"scene": scene}]
+        if paper["n_images"] and share["n_images"] and share["n_images"] < paper["n_images"]:
+            cut = round(1 - share["n_images"] / paper["n_images"], 4)
+            rnd = run_row(root, f"{scene}_random", [*base, "--planner", "sgpg", "--ablate-views", str(cut),
+                                                    "--ablate-seed", "1"])
+            rows.append(rnd | {"scene": scene, "ablated": cut})
+    write("share", {"gsd_m": args.gsd, "end_to_end": rows, "planning": planning_rows(root)})
+
+
+if __name__ == "__main__":
+    main()
