@@ -16,12 +16,12 @@ import numpy as np
 from sgpg.camera import Camera
 from sgpg.geometry_stage import Geometry
 from sgpg.heuristic import h_values, visibility
-from sgpg.orientation import world_from_cam
+from sgpg.orientation import world_from_cam, yaw_pitch_of
 from sgpg.overlap import line_reconstructable_range
 from sgpg.sampling import KIND_NAMES, LINE, POINT, POLYGON, Samples
 from sgpg.share import shared_polygon_samples
 from sgpg.submodular import select
-from sgpg.viewpoints import Viewpoints, cone_directions, place_viewpoints
+from sgpg.viewpoints import Viewpoints, cone_directions, place_viewpoints, valid_views
 
 if TYPE_CHECKING:
     from sgpg.planner import PlanConfig
@@ -159,4 +159,65 @@ def share_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, diag: dict,
              _alternative_candidates(geo, camera, cfg, np.flatnonzero(un & (s.kind != POINT)), s)]
     cands = [c if c is None else replace(c, unplaceable=np.zeros(0, np.int64)) for c in cands]
     vp = _select_more(geo, camera, cfg, s, v1, t1, H1, cands, diag, step)
+    if cfg.share.min_partners > 0:
+        step("stereo partners")
+        vp = _with_partners(geo, camera, cfg, s, vp, diag)
     return replace(vp, unplaceable=v1.unplaceable)
+
+
+def _turned(vp: Viewpoints, deg: float) -> np.ndarray:
+    """(n, 3) positions of the views turned by deg about their target, about each camera's up axis (so
+    the baseline runs along the image width, as a stereo pair wants)."""
+    sight = vp.target - vp.position
+    right = np.c_[np.cos(vp.yaw), -np.sin(vp.yaw), np.zeros(len(vp))]
+    axis = np.cross(right, sight)
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    r = vp.position - vp.target
+    a = np.radians(deg)
+    rot = (r * np.cos(a) + np.cross(axis, r) * np.sin(a)
+           + axis * np.einsum("ij,ij->i", axis, r)[:, None] * (1 - np.cos(a)))
+    return vp.target + rot
+
+
+def target_partners(t, vp: Viewpoints, pcfg) -> np.ndarray:
+    """(m,) per view, the other views that see its own target sample (table t over the samples vp.sample
+    points into) within the dense stage's pair rules: parallax at the target in [min, max]_parallax_deg
+    and optical axes within max_axis_angle_deg."""
+    rows = t.view[vp.sample]                                        # (m, K) views seeing each view's target
+    ok = (rows >= 0) & (rows != np.arange(len(vp))[:, None])
+    ray = vp.position - vp.target
+    ray /= np.linalg.norm(ray, axis=1, keepdims=True)
+    par = np.degrees(np.arccos(np.clip(np.einsum("mkj,mj->mk", t.dirs[vp.sample], ray), -1.0, 1.0)))
+    axes = vp.directions
+    ax = np.einsum("mkj,mj->mk", axes[np.where(ok, rows, 0)], axes)
+    ok &= (par >= pcfg.min_parallax_deg) & (par <= pcfg.max_parallax_deg)
+    ok &= ax >= np.cos(np.radians(pcfg.max_axis_angle_deg))
+    return ok.sum(axis=1)
+
+
+def _with_partners(geo: Geometry, camera: Camera, cfg: PlanConfig, s: Samples, vp: Viewpoints, diag: dict) -> Viewpoints:
+    """The views and, for each view with fewer than min_partners stereo partners on its own target
+    (target_partners), one more turned partner_deg about its target (the first side that is valid)."""
+    t = _visibility(geo, camera, cfg, s, vp)
+    partners = target_partners(t, vp, cfg.prune)
+    need = np.maximum(cfg.share.min_partners - partners, 0)
+    lonely = vp.subset(need > 0)
+    need = need[need > 0]
+    vcfg = cfg.geometry.viewpoints()
+    d = cfg.share.partner_deg
+    added = []
+    for deg in (d, -d, 2 * d, -2 * d):           # 2d keeps the widest pair of a view's two partners within 4 d
+        todo = np.flatnonzero(need > 0)
+        if len(todo) == 0:
+            break
+        cand = _turned(lonely.subset(todo), deg)
+        ok = valid_views(lonely.target[todo], cand, geo.sdsm, geo.raycaster, vcfg, lonely.normal[todo])
+        got = lonely.subset(todo[ok])
+        yaw, pitch = yaw_pitch_of(got.target - cand[ok], nadir_yaw=got.yaw)
+        added.append(replace(got, position=cand[ok], yaw=yaw, pitch=pitch, adjusted=np.ones(len(got), bool)))
+        need[todo[ok]] -= 1
+    add = Viewpoints.concat(added) if added else vp.subset(np.zeros(len(vp), bool))
+    diag["share"]["partners"] = {"lonely": len(lonely), "added": len(add), "still_short": int((need > 0).sum())}
+    log.info("sgpg-share: %d views had fewer than %d stereo partners, %d partners added", len(lonely),
+             cfg.share.min_partners, len(add))
+    return Viewpoints.concat([vp, add])

@@ -40,6 +40,10 @@ class ShareConfig:
                                "largest polygon share its targets, deg")
     max_offset_m: float = opt(1.0, "sgpg-share: ... with every corner at most this far from its plane, m")
     max_gap_m: float = opt(0.5, "sgpg-share: ... and an outline at most this far from the facade's, m")
+    min_partners: int = opt(2, "sgpg-share: a view with fewer stereo partners on its own target (the dense stage's "
+                            "pair rules; it keeps a depth where 2 agree) gets the views it lacks, turned "
+                            "+-partner_deg (then +-2 partner_deg) about its target")
+    partner_deg: float = opt(12.0, "sgpg-share: the parallax of an added stereo partner, deg")
     grid: str = opt("edge", "sgpg-share: facade grid: edge (first and last rows on the outline's borders, the "
                     "paper's) or centred (as few rows as the spacing allows, centred)", choices=("edge", "centred"))
 
@@ -50,6 +54,10 @@ class ShareConfig:
             raise InputError(f"share max_offset_m must be in [0, 10] m, got {self.max_offset_m}")
         if not 0.0 <= self.max_gap_m <= 10.0:
             raise InputError(f"share max_gap_m must be in [0, 10] m, got {self.max_gap_m}")
+        if not 0 <= self.min_partners <= 4:
+            raise InputError(f"share min_partners must be in [0, 4], got {self.min_partners}")
+        if not 2.0 <= self.partner_deg <= 35.0:
+            raise InputError(f"share partner_deg must be in [2, 35], got {self.partner_deg}")
         if self.grid not in ("edge", "centred"):
             raise InputError(f"share grid must be edge or centred, got {self.grid!r}")
 

@@ -1,6 +1,8 @@
 """sgpg-share's facades (sgpg.share): coplanar neighbours share one target grid, nothing else merges,
 every target lies on its own polygon, and the planner needs fewer views than the paper's."""
 
+from dataclasses import asdict
+
 import numpy as np
 import pytest
 import shapely
@@ -111,5 +113,46 @@ def test_sgpg_share_plans_fewer_views_than_sgpg_and_is_deterministic(mini_scene)
     assert share.metrics["reconstructable_fraction"] >= paper.metrics["reconstructable_fraction"] - 0.05
     assert share.plan["diagnostics"]["share"]["facades"] < share.plan["diagnostics"]["share"]["polygons"]
     np.testing.assert_array_equal(share.viewpoints.position, again.viewpoints.position)
-    assert share.plan["config"]["share"] == {"max_angle_deg": 10.0, "max_offset_m": 1.0, "max_gap_m": 0.5,
-                                             "grid": "edge"}
+    assert share.plan["config"]["share"] == asdict(ShareConfig())
+    partners = share.plan["diagnostics"]["share"]["partners"]
+    assert partners["added"] >= partners["lonely"] > partners["still_short"]
+
+
+def test_a_turned_partner_keeps_its_distance_and_moves_along_the_image_width():
+    from sgpg.orientation import yaw_pitch_of
+    from sgpg.selection import _turned
+    from sgpg.viewpoints import Viewpoints
+
+    targets = np.array([[0.0, 0.0, 5.0], [10.0, 3.0, 0.0], [2.0, -4.0, 1.0]])
+    positions = targets + np.array([[0.0, -30.0, 0.0], [0.0, 0.0, 40.0], [20.0, 10.0, 25.0]])   # level, nadir, oblique
+    yaw, pitch = yaw_pitch_of(targets - positions, nadir_yaw=np.radians(30.0))
+    n = len(targets)
+    vp = Viewpoints(positions, yaw, pitch, targets, np.tile([0.0, 0.0, 1.0], (n, 1)), np.zeros(n, int),
+                    np.zeros(n, int), np.arange(n), np.zeros(n, bool))
+    turned = _turned(vp, 12.0)
+    r0, r1 = positions - targets, turned - targets
+    np.testing.assert_allclose(np.linalg.norm(r1, axis=1), np.linalg.norm(r0, axis=1))
+    cos = np.einsum("ij,ij->i", r0, r1) / np.linalg.norm(r0, axis=1) ** 2
+    np.testing.assert_allclose(np.degrees(np.arccos(cos)), 12.0, atol=1e-9)
+    right = np.c_[np.cos(yaw), -np.sin(yaw), np.zeros(n)]
+    base = turned - positions
+    assert (np.abs(np.einsum("ij,ij->i", base, right)) / np.linalg.norm(base, axis=1) > 0.99).all()
+
+
+def test_target_partners_count_views_within_the_pair_rules():
+    from sgpg.heuristic import HeuristicConfig, visibility
+    from sgpg.orientation import yaw_pitch_of
+    from sgpg.prune import PruneConfig
+    from sgpg.selection import cam_rotations, target_partners
+    from sgpg.viewpoints import Viewpoints
+
+    target = np.array([[0.0, 0.0, 0.0]])
+    d = 30.0
+    angles = np.radians([0.0, 10.0, -10.0, 2.0, 50.0])       # partners of view 0: 10 and -10 (2 too close, 50 too far)
+    positions = np.c_[d * np.sin(angles), np.zeros(5), d * np.cos(angles)]
+    yaw, pitch = yaw_pitch_of(-positions, nadir_yaw=0.0)
+    vp = Viewpoints(positions, yaw, pitch, np.repeat(target, 5, axis=0), np.tile([0.0, 0.0, 1.0], (5, 1)),
+                    np.zeros(5, int), np.zeros(5, int), np.zeros(5, int), np.zeros(5, bool))
+    t = visibility(target, np.array([[0.0, 0.0, 1.0]]), positions, cam_rotations(vp), CAM, 100.0, HeuristicConfig())
+    count = target_partners(t, vp, PruneConfig())
+    assert count[0] == 2 and count[4] == 0
