@@ -44,6 +44,10 @@ class ShareConfig:
                             "pair rules; it keeps a depth where 2 agree) gets the views it lacks, turned "
                             "+-partner_deg (then +-2 partner_deg) about its target")
     partner_deg: float = opt(12.0, "sgpg-share: the parallax of an added stereo partner, deg")
+    bridge: bool = opt(True, "sgpg-share: join the pieces of the view graph SfM can match with tilted views",
+                       negate="no-share-bridge")
+    link_overlap: float = opt(0.3, "sgpg-share: two views match when each sees this share of the smaller footprint")
+    link_axis_deg: float = opt(30.0, "sgpg-share: ... and their optical axes are within this angle, deg")
     grid: str = opt("edge", "sgpg-share: facade grid: edge (first and last rows on the outline's borders, the "
                     "paper's) or centred (as few rows as the spacing allows, centred)", choices=("edge", "centred"))
 
@@ -58,6 +62,9 @@ class ShareConfig:
             raise InputError(f"share min_partners must be in [0, 4], got {self.min_partners}")
         if not 2.0 <= self.partner_deg <= 35.0:
             raise InputError(f"share partner_deg must be in [2, 35], got {self.partner_deg}")
+        if not 0.0 < self.link_overlap <= 1.0 or not 0.0 < self.link_axis_deg <= 90.0:
+            raise InputError(f"share link_overlap must be in (0, 1] and link_axis_deg in (0, 90], got "
+                             f"{self.link_overlap}, {self.link_axis_deg}")
         if self.grid not in ("edge", "centred"):
             raise InputError(f"share grid must be edge or centred, got {self.grid!r}")
 

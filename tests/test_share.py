@@ -156,3 +156,24 @@ def test_target_partners_count_views_within_the_pair_rules():
     t = visibility(target, np.array([[0.0, 0.0, 1.0]]), positions, cam_rotations(vp), CAM, 100.0, HeuristicConfig())
     count = target_partners(t, vp, PruneConfig())
     assert count[0] == 2 and count[4] == 0
+
+
+def test_the_match_graph_links_views_of_one_surface_and_not_a_level_view_with_a_nadir_one():
+    from sgpg.heuristic import HeuristicConfig, visibility
+    from sgpg.orientation import direction, yaw_pitch_of
+    from sgpg.selection import cam_rotations, match_graph
+    from sgpg.viewpoints import Viewpoints
+
+    rng = np.random.default_rng(0)
+    pts = np.c_[rng.uniform(-10, 10, 2000), rng.uniform(-10, 10, 2000), np.zeros(2000)]
+    pts = np.r_[pts, np.c_[rng.uniform(-10, 10, 2000), np.full(2000, -10.0), rng.uniform(0, 10, 2000)]]
+    nor = np.r_[np.tile([0.0, 0.0, 1.0], (2000, 1)), np.tile([0.0, -1.0, 0.0], (2000, 1))]
+    positions = np.array([[0.0, 0.0, 30.0], [6.0, 0.0, 30.0], [0.0, -40.0, 5.0], [5.0, -40.0, 5.0]])
+    targets = np.array([[0.0, 0.0, 0.0], [6.0, 0.0, 0.0], [0.0, -10.0, 5.0], [5.0, -10.0, 5.0]])
+    yaw, pitch = yaw_pitch_of(targets - positions, nadir_yaw=0.0)
+    vp = Viewpoints(positions, yaw, pitch, targets, np.zeros((4, 3)), np.zeros(4, int), np.zeros(4, int),
+                    np.zeros(4, int), np.zeros(4, bool))
+    t = visibility(pts, nor, positions, cam_rotations(vp), CAM, 100.0, HeuristicConfig())
+    g = match_graph(t, np.ones(len(pts)), direction(yaw, pitch), 0.3, 30.0).toarray()
+    assert g[0, 1] and g[1, 0] and g[2, 3] and g[3, 2]
+    assert not g[0, 2] and not g[2, 0] and not g[1, 3]
