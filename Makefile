@@ -16,14 +16,17 @@ demo: setup
 
 # Two tiers: the fast one (unit and integration tests, well under 3 minutes) first, then the heavy
 # one (SfM, pybullet flights, rendering, client servers, the end-to-end smoke run).
+# The fast tier runs on two pytest-xdist workers (its tests are single-threaded); the heavy one in one
+# process (SfM, dense stereo and the flights use both cores themselves).
 test: setup
-	@set -e; for tier in "not slow and not bench" "slow and not bench"; do \
-	  echo "== pytest -m '$$tier'"; set +e; $(PY) -m pytest -q -m "$$tier"; rc=$$?; set -e; \
+	@set -e; for tier in "not slow and not bench|-n 2" "slow and not bench|"; do \
+	  sel=$${tier%%|*}; par=$${tier#*|}; echo "== pytest -m '$$sel' $$par"; \
+	  set +e; $(PY) -m pytest -q -m "$$sel" $$par; rc=$$?; set -e; \
 	  if [ $$rc -eq 5 ]; then echo "no tests in this tier"; rc=0; fi; [ $$rc -eq 0 ] || exit $$rc; \
 	done
 
 test-fast: setup
-	$(PY) -m pytest -q -m "not slow and not bench"
+	$(PY) -m pytest -q -m "not slow and not bench" -n 2
 
 # The self-contained benchmarks (bench_real_site.py wants your site file; bench_speed.py --old wants an
 # older checkout: run those by hand). The flights of bench_energy and bench_sensitivity take most of it.
