@@ -16,12 +16,13 @@ import numpy as np
 from sgpg.camera import Camera
 from sgpg.geometry_stage import Geometry
 from sgpg.heuristic import h_values, visibility
-from sgpg.orientation import world_from_cam, yaw_pitch_of
+from sgpg.orientation import world_from_cam
 from sgpg.overlap import line_reconstructable_range
 from sgpg.sampling import KIND_NAMES, LINE, POINT, POLYGON, Samples
 from sgpg.share import shared_polygon_samples
+from sgpg.stereo import bridged, with_partners
 from sgpg.submodular import select
-from sgpg.viewpoints import Viewpoints, cone_directions, place_viewpoints, valid_views
+from sgpg.viewpoints import Viewpoints, cone_directions, place_viewpoints
 
 if TYPE_CHECKING:
     from sgpg.planner import PlanConfig
@@ -161,131 +162,8 @@ def share_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, diag: dict,
     vp = _select_more(geo, camera, cfg, s, v1, t1, H1, cands, diag, step)
     if cfg.share.min_partners > 0:
         step("stereo partners")
-        vp = _with_partners(geo, camera, cfg, s, vp, diag)
+        vp = with_partners(geo, cfg, s, vp, _visibility(geo, camera, cfg, s, vp), diag)
     if cfg.share.bridge:
         step("view graph")
-        vp = _bridged(geo, camera, cfg, s, vp, diag)
+        vp = bridged(geo, cfg, s, vp, lambda views: _visibility(geo, camera, cfg, s, views), diag)
     return replace(vp, unplaceable=v1.unplaceable)
-
-
-def match_graph(t, areas: np.ndarray, axes: np.ndarray, min_overlap: float, max_axis_deg: float):
-    """(m, m) sparse bool: views that SfM can match: they see at least min_overlap of the smaller one's
-    footprint (area of the samples each sees, table t) and their optical axes are within max_axis_deg."""
-    from scipy import sparse
-
-    r, k = np.nonzero(t.valid)
-    inc = sparse.csr_matrix((areas[r], (r, t.view[r, k])), shape=(len(areas), len(axes)))
-    shared = (inc.T @ (inc > 0)).tocoo()                     # shared[v, w] = area of v's samples w also sees
-    foot = np.asarray(inc.sum(axis=0)).ravel()
-    v, w = shared.row, shared.col
-    ok = (v != w) & (shared.data >= min_overlap * np.minimum(foot[v], foot[w]))
-    ok &= np.einsum("ij,ij->i", axes[v], axes[w]) >= np.cos(np.radians(max_axis_deg))
-    return sparse.csr_matrix((np.ones(int(ok.sum()), bool), (v[ok], w[ok])), shape=(len(axes), len(axes)))
-
-
-def _bridge_candidates(geo: Geometry, cfg: PlanConfig, vp: Viewpoints) -> Viewpoints:
-    """Views of vp tilted +-20 and +-40 deg about their camera's right axis (about the target), valid ones."""
-    vcfg = cfg.geometry.viewpoints()
-    out = []
-    for deg in (40.0, -40.0, 20.0, -20.0):
-        cand = _turned(vp, deg, about="right")
-        ok = valid_views(vp.target, cand, geo.sdsm, geo.raycaster, vcfg, vp.normal)
-        got = vp.subset(ok)
-        yaw, pitch = yaw_pitch_of(got.target - cand[ok], nadir_yaw=got.yaw)
-        out.append(replace(got, position=cand[ok], yaw=yaw, pitch=pitch, adjusted=np.ones(len(got), bool)))
-    return Viewpoints.concat(out)
-
-
-def _bridged(geo: Geometry, camera: Camera, cfg: PlanConfig, s: Samples, vp: Viewpoints, diag: dict,
-             rounds: int = 50) -> Viewpoints:
-    """The views and, while the match graph (match_graph) falls into pieces, the tilted view of a smaller
-    piece that matches views of both it and the largest piece (most matches first)."""
-    from scipy.sparse.csgraph import connected_components
-
-    sh = cfg.share
-    added = []
-    for _ in range(rounds):
-        t = _visibility(geo, camera, cfg, s, vp)
-        n_comp, label = connected_components(match_graph(t, s.area, vp.directions, sh.link_overlap, sh.link_axis_deg),
-                                             directed=False)
-        if n_comp == 1:
-            break
-        main = np.bincount(label).argmax()
-        small = vp.subset(label != main)
-        cand = _bridge_candidates(geo, cfg, small)
-        if len(cand) == 0:
-            break
-        both = Viewpoints.concat([vp, cand])
-        g = match_graph(_visibility(geo, camera, cfg, s, both), s.area, both.directions, sh.link_overlap,
-                        sh.link_axis_deg).tocsr()[len(vp):, :len(vp)]
-        g = g.tocoo()
-        to_main = np.bincount(g.row, weights=label[g.col] == main, minlength=len(cand))
-        to_own = np.bincount(g.row, weights=label[g.col] != main, minlength=len(cand))
-        score = np.where((to_main > 0) & (to_own > 0), to_main + to_own, 0)
-        if score.max() <= 0:
-            break
-        best = cand.subset(np.array([int(np.argmax(score))]))
-        added.append(best)
-        vp = Viewpoints.concat([vp, best])
-    diag["share"]["bridges"] = {"added": len(added), "pieces_left": int(n_comp)}
-    log.info("sgpg-share: %d bridge views, %d piece(s) of the match graph left", len(added), n_comp)
-    return vp
-
-
-def _turned(vp: Viewpoints, deg: float, about: str = "up") -> np.ndarray:
-    """(n, 3) positions of the views turned by deg about their target, about each camera's up axis (the
-    baseline runs along the image width, as a stereo pair wants) or its right axis (the view tilts
-    between facing its surface and looking down or up at it)."""
-    sight = vp.target - vp.position
-    right = np.c_[np.cos(vp.yaw), -np.sin(vp.yaw), np.zeros(len(vp))]
-    axis = np.cross(right, sight) if about == "up" else right
-    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
-    r = vp.position - vp.target
-    a = np.radians(deg)
-    rot = (r * np.cos(a) + np.cross(axis, r) * np.sin(a)
-           + axis * np.einsum("ij,ij->i", axis, r)[:, None] * (1 - np.cos(a)))
-    return vp.target + rot
-
-
-def target_partners(t, vp: Viewpoints, pcfg) -> np.ndarray:
-    """(m,) per view, the other views that see its own target sample (table t over the samples vp.sample
-    points into) within the dense stage's pair rules: parallax at the target in [min, max]_parallax_deg
-    and optical axes within max_axis_angle_deg."""
-    rows = t.view[vp.sample]                                        # (m, K) views seeing each view's target
-    ok = (rows >= 0) & (rows != np.arange(len(vp))[:, None])
-    ray = vp.position - vp.target
-    ray /= np.linalg.norm(ray, axis=1, keepdims=True)
-    par = np.degrees(np.arccos(np.clip(np.einsum("mkj,mj->mk", t.dirs[vp.sample], ray), -1.0, 1.0)))
-    axes = vp.directions
-    ax = np.einsum("mkj,mj->mk", axes[np.where(ok, rows, 0)], axes)
-    ok &= (par >= pcfg.min_parallax_deg) & (par <= pcfg.max_parallax_deg)
-    ok &= ax >= np.cos(np.radians(pcfg.max_axis_angle_deg))
-    return ok.sum(axis=1)
-
-
-def _with_partners(geo: Geometry, camera: Camera, cfg: PlanConfig, s: Samples, vp: Viewpoints, diag: dict) -> Viewpoints:
-    """The views and, for each view with fewer than min_partners stereo partners on its own target
-    (target_partners), one more turned partner_deg about its target (the first side that is valid)."""
-    t = _visibility(geo, camera, cfg, s, vp)
-    partners = target_partners(t, vp, cfg.prune)
-    need = np.maximum(cfg.share.min_partners - partners, 0)
-    lonely = vp.subset(need > 0)
-    need = need[need > 0]
-    vcfg = cfg.geometry.viewpoints()
-    d = cfg.share.partner_deg
-    added = []
-    for deg in (d, -d, 2 * d, -2 * d):           # 2d keeps the widest pair of a view's two partners within 4 d
-        todo = np.flatnonzero(need > 0)
-        if len(todo) == 0:
-            break
-        cand = _turned(lonely.subset(todo), deg)
-        ok = valid_views(lonely.target[todo], cand, geo.sdsm, geo.raycaster, vcfg, lonely.normal[todo])
-        got = lonely.subset(todo[ok])
-        yaw, pitch = yaw_pitch_of(got.target - cand[ok], nadir_yaw=got.yaw)
-        added.append(replace(got, position=cand[ok], yaw=yaw, pitch=pitch, adjusted=np.ones(len(got), bool)))
-        need[todo[ok]] -= 1
-    add = Viewpoints.concat(added) if added else vp.subset(np.zeros(len(vp), bool))
-    diag["share"]["partners"] = {"lonely": len(lonely), "added": len(add), "still_short": int((need > 0).sum())}
-    log.info("sgpg-share: %d views had fewer than %d stereo partners, %d partners added", len(lonely),
-             cfg.share.min_partners, len(add))
-    return Viewpoints.concat([vp, add])

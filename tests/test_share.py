@@ -120,7 +120,7 @@ def test_sgpg_share_plans_fewer_views_than_sgpg_and_is_deterministic(mini_scene)
 
 def test_a_turned_partner_keeps_its_distance_and_moves_along_the_image_width():
     from sgpg.orientation import yaw_pitch_of
-    from sgpg.selection import _turned
+    from sgpg.stereo import turned as turn
     from sgpg.viewpoints import Viewpoints
 
     targets = np.array([[0.0, 0.0, 5.0], [10.0, 3.0, 0.0], [2.0, -4.0, 1.0]])
@@ -129,7 +129,7 @@ def test_a_turned_partner_keeps_its_distance_and_moves_along_the_image_width():
     n = len(targets)
     vp = Viewpoints(positions, yaw, pitch, targets, np.tile([0.0, 0.0, 1.0], (n, 1)), np.zeros(n, int),
                     np.zeros(n, int), np.arange(n), np.zeros(n, bool))
-    turned = _turned(vp, 12.0)
+    turned = turn(vp, 12.0)
     r0, r1 = positions - targets, turned - targets
     np.testing.assert_allclose(np.linalg.norm(r1, axis=1), np.linalg.norm(r0, axis=1))
     cos = np.einsum("ij,ij->i", r0, r1) / np.linalg.norm(r0, axis=1) ** 2
@@ -143,7 +143,8 @@ def test_target_partners_count_views_within_the_pair_rules():
     from sgpg.heuristic import HeuristicConfig, visibility
     from sgpg.orientation import yaw_pitch_of
     from sgpg.prune import PruneConfig
-    from sgpg.selection import cam_rotations, target_partners
+    from sgpg.selection import cam_rotations
+    from sgpg.stereo import target_partners
     from sgpg.viewpoints import Viewpoints
 
     target = np.array([[0.0, 0.0, 0.0]])
@@ -161,7 +162,8 @@ def test_target_partners_count_views_within_the_pair_rules():
 def test_the_match_graph_links_views_of_one_surface_and_not_a_level_view_with_a_nadir_one():
     from sgpg.heuristic import HeuristicConfig, visibility
     from sgpg.orientation import direction, yaw_pitch_of
-    from sgpg.selection import cam_rotations, match_graph
+    from sgpg.selection import cam_rotations
+    from sgpg.stereo import match_graph
     from sgpg.viewpoints import Viewpoints
 
     rng = np.random.default_rng(0)

@@ -1,0 +1,150 @@
+"""Stereo partners and the match graph of the `sgpg-share` planner (beyond the paper).
+
+The reconstructability heuristic H counts view pairs at any parallax; the dense stage keeps a depth
+only where a reference image has at least two stereo partners (parallax within [min, max]_parallax_deg,
+optical axes within max_axis_angle_deg: sgpg.prune's PruneConfig holds the same rules), and SfM
+registers only images that a chain of matchable images ties to the rest. Two passes on the selected
+views make a plan meet both:
+- `with_partners`: a view with fewer than `min_partners` partners on its own target gets the ones it
+  lacks, turned +-partner_deg (then +-2 partner_deg) about the target around the camera's up axis, so
+  that the baseline runs along the image width;
+- `bridged`: while the match graph (`match_graph`: footprint overlap and axis angle) falls into
+  pieces, the view of a smaller piece tilted 20 or 40 deg about its right axis that matches views of
+  both that piece and the largest one is added.
+Every added view passes the viewpoint validity checks (sgpg.viewpoints.valid_views).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy import sparse
+from scipy.sparse.csgraph import connected_components
+
+from sgpg.orientation import yaw_pitch_of
+from sgpg.viewpoints import Viewpoints, valid_views
+
+if TYPE_CHECKING:
+    from sgpg.geometry_stage import Geometry
+    from sgpg.planner import PlanConfig
+    from sgpg.sampling import Samples
+
+log = logging.getLogger(__name__)
+
+
+def turned(vp: Viewpoints, deg: float, about: str = "up") -> np.ndarray:
+    """(n, 3) positions of the views turned by deg about their target, about each camera's up axis (the
+    baseline runs along the image width, as a stereo pair wants) or its right axis (the view tilts
+    between facing its surface and looking down or up at it)."""
+    sight = vp.target - vp.position
+    right = np.c_[np.cos(vp.yaw), -np.sin(vp.yaw), np.zeros(len(vp))]
+    axis = np.cross(right, sight) if about == "up" else right
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    r = vp.position - vp.target
+    a = np.radians(deg)
+    rot = (r * np.cos(a) + np.cross(axis, r) * np.sin(a)
+           + axis * np.einsum("ij,ij->i", axis, r)[:, None] * (1 - np.cos(a)))
+    return vp.target + rot
+
+
+def turned_views(geo: Geometry, cfg: PlanConfig, vp: Viewpoints, deg: float, about: str) -> tuple[Viewpoints, np.ndarray]:
+    """The valid views of vp turned by deg (see turned), looking at their targets, and which of vp they are."""
+    pos = turned(vp, deg, about)
+    ok = valid_views(vp.target, pos, geo.sdsm, geo.raycaster, cfg.geometry.viewpoints(), vp.normal)
+    got = vp.subset(ok)
+    yaw, pitch = yaw_pitch_of(got.target - pos[ok], nadir_yaw=got.yaw)
+    return replace(got, position=pos[ok], yaw=yaw, pitch=pitch, adjusted=np.ones(len(got), bool)), ok
+
+
+def target_partners(t, vp: Viewpoints, pcfg) -> np.ndarray:
+    """(m,) per view, the other views that see its own target sample (table t over the samples vp.sample
+    points into) within the dense stage's pair rules: parallax at the target in [min, max]_parallax_deg
+    and optical axes within max_axis_angle_deg."""
+    rows = t.view[vp.sample]                                        # (m, K) views seeing each view's target
+    ok = (rows >= 0) & (rows != np.arange(len(vp))[:, None])
+    ray = vp.position - vp.target
+    ray /= np.linalg.norm(ray, axis=1, keepdims=True)
+    par = np.degrees(np.arccos(np.clip(np.einsum("mkj,mj->mk", t.dirs[vp.sample], ray), -1.0, 1.0)))
+    axes = vp.directions
+    ax = np.einsum("mkj,mj->mk", axes[np.where(ok, rows, 0)], axes)
+    ok &= (par >= pcfg.min_parallax_deg) & (par <= pcfg.max_parallax_deg)
+    ok &= ax >= np.cos(np.radians(pcfg.max_axis_angle_deg))
+    return ok.sum(axis=1)
+
+
+def with_partners(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, table, diag: dict) -> Viewpoints:
+    """The views and, for each view with fewer than min_partners stereo partners on its own target
+    (target_partners over the visibility table of s for vp), the turned views it lacks."""
+    need = np.maximum(cfg.share.min_partners - target_partners(table, vp, cfg.prune), 0)
+    lonely = vp.subset(need > 0)
+    need = need[need > 0]
+    d = cfg.share.partner_deg
+    added = []
+    for deg in (d, -d, 2 * d, -2 * d):           # 2d keeps the widest pair of a view's two partners within 4 d
+        todo = np.flatnonzero(need > 0)
+        if len(todo) == 0:
+            break
+        views, ok = turned_views(geo, cfg, lonely.subset(todo), deg, "up")
+        added.append(views)
+        need[todo[ok]] -= 1
+    add = Viewpoints.concat(added) if added else vp.subset(np.zeros(len(vp), bool))
+    diag["share"]["partners"] = {"lonely": len(lonely), "added": len(add), "still_short": int((need > 0).sum())}
+    log.info("sgpg-share: %d views had fewer than %d stereo partners, %d partners added", len(lonely),
+             cfg.share.min_partners, len(add))
+    return Viewpoints.concat([vp, add])
+
+
+def match_graph(t, areas: np.ndarray, axes: np.ndarray, min_overlap: float, max_axis_deg: float):
+    """(m, m) sparse bool: views that SfM can match: they see at least min_overlap of the smaller one's
+    footprint (area of the samples each sees, table t) and their optical axes are within max_axis_deg."""
+    r, k = np.nonzero(t.valid)
+    inc = sparse.csr_matrix((areas[r], (r, t.view[r, k])), shape=(len(areas), len(axes)))
+    shared = (inc.T @ (inc > 0)).tocoo()                     # shared[v, w] = area of v's samples w also sees
+    foot = np.asarray(inc.sum(axis=0)).ravel()
+    v, w = shared.row, shared.col
+    ok = (v != w) & (shared.data >= min_overlap * np.minimum(foot[v], foot[w]))
+    ok &= np.einsum("ij,ij->i", axes[v], axes[w]) >= np.cos(np.radians(max_axis_deg))
+    return sparse.csr_matrix((np.ones(int(ok.sum()), bool), (v[ok], w[ok])), shape=(len(axes), len(axes)))
+
+
+def bridge_candidates(geo: Geometry, cfg: PlanConfig, vp: Viewpoints) -> Viewpoints:
+    """Views of vp tilted +-40 and +-20 deg about their camera's right axis (about the target), valid ones."""
+    return Viewpoints.concat([turned_views(geo, cfg, vp, deg, "right")[0] for deg in (40.0, -40.0, 20.0, -20.0)])
+
+
+def bridged(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibility_of, diag: dict,
+            rounds: int = 50) -> Viewpoints:
+    """The views and, while the match graph (match_graph) falls into pieces, the tilted view of a smaller
+    piece that matches views of both it and the largest piece (most matches first; at most `rounds`).
+    visibility_of(views): the visibility table of the samples s for those views."""
+    sh = cfg.share
+    added, n_comp = [], 1
+    for _ in range(rounds):
+        t = visibility_of(vp)
+        n_comp, label = connected_components(match_graph(t, s.area, vp.directions, sh.link_overlap, sh.link_axis_deg),
+                                             directed=False)
+        if n_comp == 1:
+            break
+        main = np.bincount(label).argmax()
+        small = vp.subset(label != main)
+        cand = bridge_candidates(geo, cfg, small)
+        if len(cand) == 0:
+            break
+        both = Viewpoints.concat([vp, cand])
+        g = match_graph(visibility_of(both), s.area, both.directions, sh.link_overlap,
+                        sh.link_axis_deg).tocsr()[len(vp):, :len(vp)]
+        g = g.tocoo()
+        to_main = np.bincount(g.row, weights=label[g.col] == main, minlength=len(cand))
+        to_own = np.bincount(g.row, weights=label[g.col] != main, minlength=len(cand))
+        score = np.where((to_main > 0) & (to_own > 0), to_main + to_own, 0)
+        if score.max() <= 0:
+            break
+        best = cand.subset(np.array([int(np.argmax(score))]))
+        added.append(best)
+        vp = Viewpoints.concat([vp, best])
+    diag["share"]["bridges"] = {"added": len(added), "pieces_left": int(n_comp)}
+    log.info("sgpg-share: %d bridge views, %d piece(s) of the match graph left", len(added), n_comp)
+    return vp
