@@ -119,6 +119,36 @@ def harness_rows() -> list[tuple[str, str, str, str, str]]:
                          for k, r in pairs if r)
         out.append(("global", "mini: sgpg-global vs random ablation to the same image count, F", "beats random", text,
                     _yes(all(rows[k]["fscore_0.1"] > r["fscore_0.1"] for k, r in pairs if r))))
+    return out + share_rows()
+
+
+def share_rows() -> list[tuple[str, str, str, str, str]]:
+    """sgpg-share end to end against sgpg (issue 15: town <= 250 images, F >= 89.5%) and its planning ratios."""
+    sh = _load("share")
+    if not sh:
+        return []
+    out = []
+    runs = {(r["scene"], r["run"].split("_", 1)[1]): r for r in sh["end_to_end"]}
+    for scene in sorted({s for s, _ in runs}):
+        paper, share, rnd = (runs.get((scene, k)) for k in ("sgpg", "share", "random"))
+        if not (paper and share):
+            continue
+        text = (f"{share['n_images']} images ({share['n_registered']} registered) F {100 * share['fscore_0.1']:.2f}% vs "
+                f"sgpg {paper['n_images']} F {100 * paper['fscore_0.1']:.2f}%"
+                + (f", random cut to {rnd['n_images']} F {100 * rnd['fscore_0.1']:.2f}%" if rnd else ""))
+        target, met = ("F within 0.5 pt of sgpg with fewer images", share["fscore_0.1"] >= paper["fscore_0.1"] - 0.005)
+        if scene == "town":
+            target, met = ("<= 250 images, F >= 89.5%", share["n_images"] <= 250 and share["fscore_0.1"] >= 0.895)
+        out.append(("share", f"{scene} at {100 * sh['gsd_m']:g} cm: sgpg-share end to end", target, text, _yes(met)))
+    plan = {(r["scene"], r["planner"]): r for r in sh["planning"]}
+    for scene in sorted({s for s, _ in plan}):
+        p, s = plan.get((scene, "sgpg")), plan.get((scene, "sgpg-share"))
+        if p and s:
+            bound = 1.3 if scene == "campus" else 1.6
+            out.append(("share", f"{scene} at 2 cm: polygon + line views / coverage bound, sgpg-share", f"<= {bound}x",
+                        f"{s['ratio_polygon_line']:.2f}x (sgpg {p['ratio_polygon_line']:.2f}x); all views {s['views']} vs "
+                        f"{p['views']}; reconstructable {100 * s['reconstructable']:.1f}% vs {100 * p['reconstructable']:.1f}%; "
+                        f"planning {s['planning_s']:.0f} s", _yes(s["ratio_polygon_line"] <= bound)))
     return out
 
 
