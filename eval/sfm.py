@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from sgpg.camera import Camera
+from sgpg.errors import InputError
 from sgpg.files import redirect_fd
 from sgpg.options import opt
 from sgpg.records import CaptureRecord
@@ -49,6 +50,13 @@ class SfMConfig:
     min_registered_fraction: float = opt(0.5, "aerial triangulation fails below this share of registered images")
     prior_sigma_m: tuple[float, float, float] = opt((0.02, 0.02, 0.03), "1-sigma of the position priors, m")
     seed: int = opt(0, "mapper's random seed")
+    ba_global_ratio: float = opt(1.4, "incremental mapping runs a global bundle adjustment each time the model grows by "
+                                 "this factor (COLMAP's default 1.1; with position priors 1.4 gave the same model of "
+                                 "zhlp's 520 images at 2 cm in 70% of the mapping time)")
+
+    def __post_init__(self):
+        if not 1.0 < self.ba_global_ratio <= 10.0:
+            raise InputError(f"ba_global_ratio must be in (1, 10], got {self.ba_global_ratio}")
 
 
 @dataclass
@@ -159,6 +167,8 @@ def map_images(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logfile:
     popt.ba_refine_extra_params = False
     popt.random_seed = cfg.seed
     popt.multiple_models = False
+    popt.ba_global_frames_ratio = cfg.ba_global_ratio
+    popt.ba_global_points_ratio = cfg.ba_global_ratio
     try:
         with colmap_log(logfile):
             models = pycolmap.incremental_mapping(db, image_dir, sparse, popt)

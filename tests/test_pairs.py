@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from eval.pairs import footprint_pairs, spatial_pairs, write_pairs
 
@@ -28,3 +29,12 @@ def test_footprint_pairs_join_views_of_the_same_surface_not_their_neighbours():
 def test_write_pairs_names_each_pair_once(tmp_path):
     write_pairs(tmp_path / "p.txt", ["a.png", "b.png", "c.png"], {(1, 2), (0, 1)})
     assert (tmp_path / "p.txt").read_text() == "a.png b.png\nb.png c.png\n"
+
+
+@pytest.mark.parametrize("ratio", [1.0, 0.5, 11.0])
+def test_a_bad_global_adjustment_ratio_is_one_line_and_exit_2(tmp_path, capsys, ratio):
+    from eval.cli import main
+
+    rc = main(["-q", "reconstruct", "--run", str(tmp_path / "run"), "--set", f"reconstruct.sfm.ba_global_ratio={ratio}"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and err == [f"sgpg: error: ba_global_ratio must be in (1, 10], got {float(ratio)}"]
