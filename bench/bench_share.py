@@ -1,13 +1,14 @@
 """Does sgpg-share (targets shared over facades, one selection over the rest) buy the same model with
 fewer images? End to end against the paper's planner and against random ablation to the same count.
 
-    python bench/bench_share.py [--scenes mini,town] [--gsd 0.05] [--out DIR]
+    python bench/bench_share.py [--scenes mini,town] [--gsd 0.05] [--out DIR] [--collect]
 
 For each scene: `sgpg run` with `sgpg`, with `sgpg-share`, and with `sgpg` less as many views at random
 as sgpg-share saves (seed 1): a planner worth having beats the random cut. Also the planning-only
 numbers of sgpg-share against sgpg at 2 cm / 53% on town, school and campus (views, polygon + line
 views against the coverage bound of bench_economy, reconstructable fraction, planning seconds).
-Writes bench/results/share.json.
+Writes bench/results/share.json. --collect reads the end-to-end rows from the finished runs in --out
+(their metrics.json) instead of running them again.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import run_row, write  # noqa: E402
+from common import collect_row, run_row, write  # noqa: E402
 
 from scenes.build import write_scene  # noqa: E402
 from scenes.catalog import get_spec  # noqa: E402
@@ -57,17 +58,21 @@ def main() -> None:
     ap.add_argument("--scenes", default="mini,town")
     ap.add_argument("--gsd", type=float, default=0.05)
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--collect", action="store_true", help="rows from the finished runs in --out, nothing re-run")
     args = ap.parse_args()
+    if args.collect and not args.out:
+        ap.error("--collect needs --out")
     root = args.out or Path(tempfile.mkdtemp(prefix="bench_share_"))
     rows = []
     for scene in args.scenes.split(","):
         base = ["--scene", scene, "--gsd", str(args.gsd)]
-        paper = run_row(root, f"{scene}_sgpg", [*base, "--planner", "sgpg"])
-        share = run_row(root, f"{scene}_share", [*base, "--planner", "sgpg-share"])
+        run = collect_row if args.collect else run_row
+        paper = run(root, f"{scene}_sgpg", [*base, "--planner", "sgpg"])
+        share = run(root, f"{scene}_share", [*base, "--planner", "sgpg-share"])
         rows += [paper | {"scene": scene}, share | {"scene": scene}]
         if paper["n_images"] and share["n_images"] and share["n_images"] < paper["n_images"]:
             cut = round(1 - share["n_images"] / paper["n_images"], 4)
-            rnd = run_row(root, f"{scene}_random", [*base, "--planner", "sgpg", "--ablate-views", str(cut),
+            rnd = run(root, f"{scene}_random", [*base, "--planner", "sgpg", "--ablate-views", str(cut),
                                                     "--ablate-seed", "1"])
             rows.append(rnd | {"scene": scene, "ablated": cut})
     write("share", {"gsd_m": args.gsd, "end_to_end": rows, "planning": planning_rows(root)})

@@ -48,10 +48,15 @@ def run_row(root: Path, name: str, args: list[str]) -> dict:
     """`sgpg run` into root/name with args; a row of images, registered and P/R/F at 0.1 m (printed)."""
     from eval.cli import main as sgpg
 
+    rc = sgpg(["-q", "run", "--out", str(root / name), *args])
+    return collect_row(root, name, args, rc)
+
+
+def collect_row(root: Path, name: str, args: list[str], rc: int | None = None) -> dict:
+    """The row of a finished run root/name (its metrics.json; args are recorded as given)."""
     run = root / name
-    rc = sgpg(["-q", "run", "--out", str(run), *args])
     m = json.loads((run / "metrics.json").read_text()) if (run / "metrics.json").is_file() else {}
-    row = {"run": name, "rc": rc, "n_images": m.get("n_images"), "n_registered": m.get("n_registered"),
+    row = {"run": name, "rc": rc, "args": args, "n_images": m.get("n_images"), "n_registered": m.get("n_registered"),
            **{f"{k}_0.1": (m.get(k) or {}).get("0.1") for k in ("precision", "recall", "fscore")}}
     print(json.dumps(row), flush=True)
     return row
