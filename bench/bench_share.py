@@ -38,7 +38,8 @@ def planning_rows(root: Path, gsd: float = 0.02, overlap: float = 0.53) -> list[
     rows = []
     for name in PLAN_SCENES:
         scene = root / "scenes" / name
-        write_scene(get_spec(name), scene)
+        if not (scene / "scene.json").is_file():
+            write_scene(get_spec(name), scene)
         for planner in ("sgpg", "sgpg-share"):
             t0 = time.perf_counter()
             r = plan(scene, PlanConfig(GeometryConfig(gsd, overlap, overlap), planner=planner))
