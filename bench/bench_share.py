@@ -7,13 +7,15 @@ For each scene: `sgpg run` with `sgpg`, with `sgpg-share`, and with `sgpg` less 
 as sgpg-share saves (seed 1): a planner worth having beats the random cut. Also the planning-only
 numbers of sgpg-share against sgpg at 2 cm / 53% on town, school and campus (views, polygon + line
 views against the coverage bound of bench_economy, reconstructable fraction, planning seconds).
-Writes bench/results/share.json. --collect reads the end-to-end rows from the finished runs in --out
+Writes bench/results/share.json and, with the oblique and nadir runs of bench/results/pareto_town.csv,
+the town fronts in bench/results/pareto_town_share/ (pareto.md, pareto.csv, sweep_pareto.png). --collect reads the end-to-end rows from the finished runs in --out
 (their metrics.json) instead of running them again.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import tempfile
 import time
@@ -21,7 +23,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import collect_row, run_row, write  # noqa: E402
+from common import RESULTS, collect_row, run_row, write  # noqa: E402
 
 from scenes.build import write_scene  # noqa: E402
 from scenes.catalog import get_spec  # noqa: E402
@@ -54,6 +56,30 @@ def planning_rows(root: Path, gsd: float = 0.02, overlap: float = 0.53) -> list[
     return rows
 
 
+def pareto_rows(root: Path, scene: str = "town") -> list[dict]:
+    """The town Pareto runs of bench/results/pareto_town.csv (the oblique and nadir grids, measured by
+    `sgpg pareto`) with this bench's sgpg and sgpg-share runs of the scene: images, Eq. 6 and flown energy, F."""
+    import csv
+
+    rows: dict[str, dict] = {}
+    src = RESULTS / f"pareto_{scene}.csv"
+    if src.is_file():
+        with open(src, newline="") as f:
+            for r in csv.DictReader(f):
+                if r["group"] not in ("sgpg", "sgpg-share"):
+                    row = rows.setdefault(r["run"], {"name": r["run"], "planner": r["group"]})
+                    row[r["cost"]], row[r["quality"]] = float(r["cost_value"]), float(r["quality_value"])
+    for planner, run in (("sgpg", f"{scene}_sgpg"), ("sgpg-share", f"{scene}_share")):
+        folder = root / run
+        if (folder / "metrics.json").is_file():
+            m = json.loads((folder / "metrics.json").read_text())
+            plan_m = json.loads((folder / "plan.json").read_text())["metrics"]
+            flown = json.loads((folder / "flight" / "summary.json").read_text())
+            rows[run] = {"name": run, "planner": planner, "n_images": m["n_images"], "fscore_0.1": m["fscore"]["0.1"],
+                         "energy_j": plan_m["energy_j"], "energy_flown_j": flown["energy_j"]}
+    return list(rows.values())
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", default="mini,town")
@@ -76,7 +102,13 @@ def main() -> None:
             rnd = run(root, f"{scene}_random", [*base, "--planner", "sgpg", "--ablate-views", str(cut),
                                                     "--ablate-seed", "1"])
             rows.append(rnd | {"scene": scene, "ablated": cut})
-    write("share", {"gsd_m": args.gsd, "end_to_end": rows, "planning": planning_rows(root)})
+    from eval.pareto import write as write_pareto
+
+    out = RESULTS / "pareto_town_share"
+    out.mkdir(parents=True, exist_ok=True)
+    fronts = pareto_rows(root)
+    write_pareto(out, fronts)
+    write("share", {"gsd_m": args.gsd, "end_to_end": rows, "pareto_town": fronts, "planning": planning_rows(root)})
 
 
 if __name__ == "__main__":
