@@ -50,9 +50,9 @@ class SfMConfig:
     min_registered_fraction: float = opt(0.5, "aerial triangulation fails below this share of registered images")
     prior_sigma_m: tuple[float, float, float] = opt((0.02, 0.02, 0.03), "1-sigma of the position priors, m")
     seed: int = opt(0, "mapper's random seed")
-    ba_global_ratio: float = opt(1.4, "incremental mapping runs a global bundle adjustment each time the model grows by "
-                                 "this factor (COLMAP's default 1.1; with position priors 1.4 gave the same model of "
-                                 "zhlp's 520 images at 2 cm in 70% of the mapping time)")
+    ba_global_ratio: float = opt(1.1, "incremental mapping runs a global bundle adjustment each time the model grows by "
+                                 "this factor (COLMAP's 1.1; 1.4 maps zhlp's 520 images at 2 cm in 70% of the time "
+                                 "but cost town at 5 cm 1.2 points of F: kept at 1.1)")
 
     def __post_init__(self):
         if not 1.0 < self.ba_global_ratio <= 10.0:
