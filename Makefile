@@ -16,10 +16,10 @@ demo: setup
 
 # Two tiers: the fast one (unit and integration tests, well under 3 minutes) first, then the heavy
 # one (SfM, pybullet flights, rendering, client servers, the end-to-end smoke run).
-# The fast tier runs on two pytest-xdist workers (its tests are single-threaded); the heavy one in one
-# process (SfM, dense stereo and the flights use both cores themselves).
+# Both run on two pytest-xdist workers; the heavy one a file per worker (--dist loadfile), so that a file's
+# shared fixtures (the SfM model) are built once: 217 s against 360 s in one process on 2 cores.
 test: setup
-	@set -e; for tier in "not slow and not bench|-n 2" "slow and not bench|"; do \
+	@set -e; for tier in "not slow and not bench|-n 2" "slow and not bench|-n 2 --dist loadfile"; do \
 	  sel=$${tier%%|*}; par=$${tier#*|}; echo "== pytest -m '$$sel' $$par"; \
 	  set +e; $(PY) -m pytest -q -m "$$sel" $$par; rc=$$?; set -e; \
 	  if [ $$rc -eq 5 ]; then echo "no tests in this tier"; rc=0; fi; [ $$rc -eq 0 ] || exit $$rc; \
