@@ -56,9 +56,7 @@ def turned_views(geo: Geometry, cfg: PlanConfig, vp: Viewpoints, deg: float, abo
     ok = valid_views(vp.target, pos, geo.sdsm, geo.raycaster, cfg.geometry.viewpoints(), vp.normal)
     got = vp.subset(ok)
     yaw, pitch = yaw_pitch_of(got.target - pos[ok], nadir_yaw=got.yaw)
-    # no unplaceable ids: they belong to the plan's own views, and concat() would repeat them per part
-    return replace(got, position=pos[ok], yaw=yaw, pitch=pitch, adjusted=np.ones(len(got), bool),
-                   unplaceable=np.zeros(0, np.int64)), ok
+    return replace(got, position=pos[ok], yaw=yaw, pitch=pitch, adjusted=np.ones(len(got), bool)), ok
 
 
 def target_partners(t, vp: Viewpoints, pcfg) -> np.ndarray:
@@ -92,7 +90,7 @@ def with_partners(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, ta
         views, ok = turned_views(geo, cfg, lonely.subset(todo), deg, "up")
         added.append(views)
         need[todo[ok]] -= 1
-    add = Viewpoints.concat(added) if added else replace(vp.subset(np.zeros(len(vp), bool)), unplaceable=np.zeros(0, np.int64))
+    add = Viewpoints.concat(added) if added else vp.subset(np.zeros(len(vp), bool))
     diag["share"]["partners"] = {"lonely": len(lonely), "added": len(add), "still_short": int((need > 0).sum())}
     log.info("sgpg-share: %d views had fewer than %d stereo partners, %d partners added", len(lonely),
              cfg.share.min_partners, len(add))

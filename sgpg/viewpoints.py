@@ -68,8 +68,9 @@ class Viewpoints:
     @staticmethod
     def concat(parts: list["Viewpoints"]) -> "Viewpoints":
         names = [f for f in Viewpoints.__dataclass_fields__ if f != "unplaceable"]
+        # parts cut from one set carry its unplaceable ids each: keep every id once
         return Viewpoints(*(np.concatenate([getattr(p, f) for p in parts]) for f in names),
-                          unplaceable=np.concatenate([p.unplaceable for p in parts]))
+                          unplaceable=np.unique(np.concatenate([p.unplaceable for p in parts])))
 
 
 def cone_directions(normals: np.ndarray, cfg: ViewpointConfig) -> np.ndarray:

@@ -179,3 +179,15 @@ def test_the_match_graph_links_views_of_one_surface_and_not_a_level_view_with_a_
     g = match_graph(t, np.ones(len(pts)), direction(yaw, pitch), 0.3, 30.0).toarray()
     assert g[0, 1] and g[1, 0] and g[2, 3] and g[3, 2]
     assert not g[0, 2] and not g[2, 0] and not g[1, 3]
+
+
+def test_views_cut_from_one_set_keep_each_unplaceable_id_once():
+    from sgpg.viewpoints import Viewpoints
+
+    n = 4
+    vp = Viewpoints(np.zeros((n, 3)), np.zeros(n), np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n, int),
+                    np.zeros(n, int), np.arange(n), np.zeros(n, bool), unplaceable=np.array([3, 7]))
+    grown = vp
+    for _ in range(30):                      # the bridging rounds: concat of the set and a part of it
+        grown = Viewpoints.concat([grown, grown.subset(np.arange(len(grown)) < 1)])
+    assert grown.unplaceable.tolist() == [3, 7] and len(grown) == n + 30
