@@ -23,7 +23,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
-from common import write  # noqa: E402
+from common import image_new_area, polygon_line_ratio, write  # noqa: E402
 
 from scenes.build import write_scene  # noqa: E402
 from scenes.catalog import get_spec  # noqa: E402
@@ -37,8 +37,7 @@ TARGET = 1.15
 
 
 def main() -> None:
-    cam = get_camera("p4rtk_sim")
-    cell = cam.width * GSD * cam.height * GSD * (1 - OVERLAP) ** 2
+    cell = image_new_area(get_camera("p4rtk_sim"), GSD, OVERLAP)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name in SCENES:
@@ -57,7 +56,7 @@ def main() -> None:
                         "polygon_area_m2": poly_area, "visible_area_m2": float(geo.segmentation.mesh.area),
                         "polygon_line_views": by.get("polygon", 0) + by.get("line", 0), "point_views": by.get("point", 0),
                         "bound_polygons": poly_area / cell, "bound_visible": float(geo.segmentation.mesh.area) / cell})
-                    row["ratio_polygon_line"] = row["polygon_line_views"] / row["bound_polygons"]
+                    row["ratio_polygon_line"] = polygon_line_ratio(r, cell)
                     row["ratio_polygon_only"] = by.get("polygon", 0) / row["bound_polygons"]
                     row["polygons"] = len(geo.primitives.polygons)
                     row["median_polygon_m2"] = float(np.median([p.area for p in geo.primitives.polygons]))

@@ -8,8 +8,9 @@ as sgpg-share saves (seed 1): a planner worth having beats the random cut. Also 
 numbers of sgpg-share against sgpg at 2 cm / 53% on town, school and campus (views, polygon + line
 views against the coverage bound of bench_economy, reconstructable fraction, planning seconds).
 Writes bench/results/share.json and, with the oblique and nadir runs of bench/results/pareto_town.csv,
-the town fronts in bench/results/pareto_town_share/ (pareto.md, pareto.csv, sweep_pareto.png). --collect reads the end-to-end rows from the finished runs in --out
-(their metrics.json) instead of running them again.
+the town fronts in bench/results/pareto_town_share/ (pareto.md, pareto.csv, sweep_pareto.png).
+--collect reads the end-to-end rows from the finished runs in --out (their metrics.json) instead of
+running them again.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import RESULTS, collect_row, run_row, write  # noqa: E402
+from common import RESULTS, collect_row, image_new_area, polygon_line_ratio, run_row, write  # noqa: E402
 
 from scenes.build import write_scene  # noqa: E402
 from scenes.catalog import get_spec  # noqa: E402
@@ -35,8 +36,7 @@ PLAN_SCENES = ("town", "school", "campus")
 
 
 def planning_rows(root: Path, gsd: float = 0.02, overlap: float = 0.53) -> list[dict]:
-    cam = get_camera("p4rtk_sim")
-    cell = cam.width * gsd * cam.height * gsd * (1 - overlap) ** 2
+    cell = image_new_area(get_camera("p4rtk_sim"), gsd, overlap)
     rows = []
     for name in PLAN_SCENES:
         scene = root / "scenes" / name
@@ -46,10 +46,8 @@ def planning_rows(root: Path, gsd: float = 0.02, overlap: float = 0.53) -> list[
             t0 = time.perf_counter()
             r = plan(scene, PlanConfig(GeometryConfig(gsd, overlap, overlap), planner=planner))
             seconds = time.perf_counter() - t0
-            by = r.plan["diagnostics"]["n_by_primitive"]
-            bound = sum(p.area for p in r.geometry.primitives.polygons) / cell
             rows.append({"scene": name, "planner": planner, "gsd_m": gsd, "views": r.metrics["n_viewpoints"],
-                         "by_kind": by, "ratio_polygon_line": (by.get("polygon", 0) + by.get("line", 0)) / bound,
+                         "by_kind": r.plan["diagnostics"]["n_by_primitive"], "ratio_polygon_line": polygon_line_ratio(r, cell),
                          "reconstructable": r.metrics["reconstructable_fraction"], "planning_s": seconds,
                          "share": r.plan["diagnostics"].get("share")})
             print(rows[-1], flush=True)
@@ -91,9 +89,9 @@ def main() -> None:
         ap.error("--collect needs --out")
     root = args.out or Path(tempfile.mkdtemp(prefix="bench_share_"))
     rows = []
+    run = collect_row if args.collect else run_row
     for scene in args.scenes.split(","):
         base = ["--scene", scene, "--gsd", str(args.gsd)]
-        run = collect_row if args.collect else run_row
         paper = run(root, f"{scene}_sgpg", [*base, "--planner", "sgpg"])
         share = run(root, f"{scene}_share", [*base, "--planner", "sgpg-share"])
         rows += [paper | {"scene": scene}, share | {"scene": scene}]

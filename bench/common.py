@@ -60,3 +60,15 @@ def collect_row(root: Path, name: str, args: list[str], rc: int | None = None) -
            **{f"{k}_0.1": (m.get(k) or {}).get("0.1") for k in ("precision", "recall", "fscore")}}
     print(json.dumps(row), flush=True)
     return row
+
+
+def image_new_area(camera, gsd: float, overlap: float) -> float:
+    """m^2 of new surface one image adds at this GSD and overlap (forward = side): the coverage bound's cell."""
+    return camera.width * gsd * camera.height * gsd * (1 - overlap) ** 2
+
+
+def polygon_line_ratio(result, cell: float) -> float:
+    """A plan's polygon + line viewpoints against the coverage bound of its polygon primitives' area."""
+    by = result.plan["diagnostics"]["n_by_primitive"]
+    bound = sum(p.area for p in result.geometry.primitives.polygons) / cell
+    return (by.get("polygon", 0) + by.get("line", 0)) / bound

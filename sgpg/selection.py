@@ -72,9 +72,13 @@ def _alternative_candidates(geo: Geometry, camera: Camera, cfg: PlanConfig, rows
     return replace(vp, sample=idx[vp.sample], normal=s.normal[idx[vp.sample]], unplaceable=np.zeros(0, np.int64))
 
 
+def _dmax(camera: Camera, cfg: PlanConfig) -> float:
+    """The largest view distance H counts (dmax_factor times the shooting distance of the GSD)."""
+    return cfg.heuristic.dmax_factor * camera.distance_for_gsd(cfg.geometry.gsd_m)
+
+
 def _visibility(geo: Geometry, camera: Camera, cfg: PlanConfig, s: Samples, vp: Viewpoints):
-    dmax = cfg.heuristic.dmax_factor * camera.distance_for_gsd(cfg.geometry.gsd_m)
-    return visibility(s.position, s.normal, vp.position, cam_rotations(vp), camera, dmax, cfg.heuristic,
+    return visibility(s.position, s.normal, vp.position, cam_rotations(vp), camera, _dmax(camera, cfg), cfg.heuristic,
                       geo.raycaster)
 
 
@@ -91,8 +95,7 @@ def _select_more(geo: Geometry, camera: Camera, cfg: PlanConfig, s: Samples, v1:
     step("visibility of the candidates")
     tc = _visibility(geo, camera, cfg, s, cand)
     step("submodular selection")
-    dmax = cfg.heuristic.dmax_factor * camera.distance_for_gsd(cfg.geometry.gsd_m)
-    logbook, H = select(H1, s.area, t1, tc, len(cand), dmax, cfg.heuristic, cfg.submodular)
+    logbook, H = select(H1, s.area, t1, tc, len(cand), _dmax(camera, cfg), cfg.heuristic, cfg.submodular)
     diag["submodular"] = {"selected": len(logbook.selected), "stop_reason": logbook.stop_reason,
                           "idle_views_taken_back": logbook.dropped_idle,
                           "eh": logbook.eh, "delta_h": logbook.delta_h, "recon_share": logbook.recon_share}
@@ -106,7 +109,7 @@ def _v1_state(geo: Geometry, camera: Camera, cfg: PlanConfig, s: Samples, v1: Vi
     """The visibility table and H of the samples for V1, and which samples it leaves unreconstructed."""
     step("visibility of V1")
     t1 = _visibility(geo, camera, cfg, s, v1)
-    H1 = h_values(t1, cfg.heuristic.dmax_factor * camera.distance_for_gsd(cfg.geometry.gsd_m), cfg.heuristic)
+    H1 = h_values(t1, _dmax(camera, cfg), cfg.heuristic)
     un = H1 < cfg.heuristic.ht
     diag["samples"] = len(s)
     diag["unrecon_after_v1"] = {KIND_NAMES[k]: int((un & (s.kind == k)).sum()) for k in KIND_NAMES}
@@ -152,11 +155,16 @@ def share_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, diag: dict,
     t1, H1, un = _v1_state(geo, camera, cfg, s, v1, diag, step)
     lo, hi = _line_range(camera, cfg.geometry.forward, cfg.geometry.side)
     diag["line_theta_range_deg"] = [lo, hi]
-    own = un & ~target & (s.kind != POINT)
-    cands = [place_viewpoints(s, camera, geo.sdsm, geo.raycaster, vcfg, mask=own) if own.any() else None,
+    # the line and point samples' own views were placed by the geometry stage: reuse them, renumbered
+    # into s (rest follows the polygon samples); only the sample-only polygon points are placed here
+    rest_row = np.cumsum(geo.samples.kind != POLYGON) - 1 + len(poly)
+    placed = replace(geo.viewpoints.subset(geo.viewpoints.kind != POLYGON), unplaceable=np.zeros(0, np.int64))
+    placed = replace(placed, sample=rest_row[placed.sample])
+    lone = un & ~target & (s.kind == POLYGON)
+    cands = [place_viewpoints(s, camera, geo.sdsm, geo.raycaster, vcfg, mask=lone) if lone.any() else None,
+             placed.subset((placed.kind == LINE) & un[placed.sample]),
              _extra_line_viewpoints(geo, camera, cfg, lo, hi, s),
-             place_viewpoints(s, camera, geo.sdsm, geo.raycaster, vcfg, mask=s.kind == POINT)
-             if (s.kind == POINT).any() else None,
+             placed.subset(placed.kind == POINT),
              _alternative_candidates(geo, camera, cfg, np.flatnonzero(un & (s.kind != POINT)), s)]
     cands = [c if c is None else replace(c, unplaceable=np.zeros(0, np.int64)) for c in cands]
     vp = _select_more(geo, camera, cfg, s, v1, t1, H1, cands, diag, step)
