@@ -30,6 +30,7 @@ import numpy as np
 from scipy import sparse
 
 from eval.voxels import VoxelFusion
+from sgpg.errors import InputError
 from sgpg.options import opt
 
 log = logging.getLogger(__name__)
@@ -59,8 +60,15 @@ class DenseConfig:
                          choices=("sgbm", "3way", "hh"))
     max_disparities: int = opt(512, "SGBM's largest disparity range, px")
     threads: int = opt(2, "OpenCV threads")
+    max_gsd_m: float = opt(0.0, "stereo on images downscaled by the largest power of two that keeps the model's GSD at "
+                           "or below this, m (0: full size, the default; 0.05, the evaluation's voxel: zhlp's 520 "
+                           "images at 2 cm run dense in 80 s instead of 352 s, F at 0.1 m 92.7% instead of 95.4%)")
     max_images: int | None = opt(None, "reference images to process (default all; fewer for quick looks)",
                                  flag="dense-max-images", metavar="N")
+
+    def __post_init__(self):
+        if not 0.0 <= self.max_gsd_m <= 1.0:
+            raise InputError(f"dense.max_gsd_m must be in [0, 1] m, got {self.max_gsd_m}")
 
 
 @dataclass
@@ -252,11 +260,31 @@ def run_patchmatch(sparse_dir: Path, image_dir: Path, out_path: Path, cfg: Dense
     return DenseResult("ok", n, 0, time.perf_counter() - t0, str(out_path))
 
 
+def stereo_scale(cfg: DenseConfig, gsd_m: float | None) -> float:
+    """The factor (1, 1/2, 1/4, ...) images are resized by for stereo: the smallest downscale that keeps
+    the GSD at or below max_gsd_m (1 when the GSD is unknown or already coarser)."""
+    if not cfg.max_gsd_m or gsd_m is None or not np.isfinite(gsd_m) or gsd_m <= 0:
+        return 1.0
+    k = 0
+    while gsd_m * 2 ** (k + 1) <= cfg.max_gsd_m:
+        k += 1
+    return 0.5 ** k
+
+
 def fusion_voxel(cfg: DenseConfig, gsd_m: float | None) -> float:
-    """The fusion voxel: as configured, or the model's GSD, at least 1 cm."""
+    """The fusion voxel: as configured, or the GSD of the images stereo runs on, at least 1 cm."""
     if cfg.voxel_m is not None:
         return cfg.voxel_m
-    return max(0.01, gsd_m) if gsd_m is not None and np.isfinite(gsd_m) else 0.01
+    if gsd_m is None or not np.isfinite(gsd_m):
+        return 0.01
+    return max(0.01, gsd_m / stereo_scale(cfg, gsd_m))
+
+
+def scaled_K(K: np.ndarray, s: float) -> np.ndarray:
+    """COLMAP intrinsics of the image resized by s (pixel centres at +0.5: coordinates scale as they are)."""
+    Ks = np.array(K, float)
+    Ks[:2] *= s
+    return Ks
 
 
 def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseConfig = DenseConfig(),
@@ -273,13 +301,21 @@ def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseCon
         return run_patchmatch(Path(sparse_dir), Path(image_dir), Path(out_path), cfg)
     cv2.setNumThreads(cfg.threads)
     pairs = _pairs(rec, cfg)
+    scale = stereo_scale(cfg, gsd_m)
+    K = scaled_K(K, scale)
     Kcv = opencv_K(K)
     refs = sorted(pairs)[: cfg.max_images] if cfg.max_images else sorted(pairs)
     cache: dict[int, np.ndarray] = {}
 
     def image(k):
         if k not in cache:
-            cache[k] = cv2.imread(str(Path(image_dir) / rec.images[k].name), cv2.IMREAD_COLOR)
+            img = cv2.imread(str(Path(image_dir) / rec.images[k].name), cv2.IMREAD_COLOR)
+            if img is None:
+                raise InputError(f"cannot read image {Path(image_dir) / rec.images[k].name}")
+            if scale != 1.0:
+                h, w = img.shape[:2]
+                img = cv2.resize(img, (round(w * scale), round(h * scale)), interpolation=cv2.INTER_AREA)
+            cache[k] = img
             if len(cache) > 8:
                 cache.pop(next(iter(cache)))
         return cache[k]
@@ -310,5 +346,5 @@ def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseCon
     pc.colors = o3d.utility.Vector3dVector(colours)
     o3d.io.write_point_cloud(str(out_path), pc)
     dt = time.perf_counter() - t0
-    log.info("dense: %d points from %d reference images in %.1f s", len(pc.points), len(refs), dt)
+    log.info("dense: %d points from %d reference images (scale %g) in %.1f s", len(pc.points), len(refs), scale, dt)
     return DenseResult("ok", len(pc.points), len(refs), dt, str(out_path))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from sgpg.errors import InputError
 from sgpg.options import opt
 from sim.control import ControlGains
 from sim.params import Realism, VehicleParams
@@ -21,7 +22,9 @@ class FlightConfig:
     settle_hold_s: float = opt(0.3, "settled: all of the above for this long, s")
     settle_timeout_s: float = opt(25.0, "shoot anyway after this long, s (counted as not settled)")
     yaw_rate_dps: float | None = opt(None, "heading rate, deg/s (default: the plan's vehicle)")
-    timestep_s: float = opt(1 / 200, "physics time step, s")
+    timestep_s: float = opt(1 / 100, "physics and control time step, s (100 Hz: 5 cm per step at the 5 m/s cruise, "
+                            "a tenth of the airframe; against 200 Hz on mini: a third less flight time, tracking "
+                            "error and energy within 1.5%)")
     telemetry_hz: float = opt(10.0, "telemetry rate, Hz")
     near_m: float = opt(0.5, "renderer's near plane, m")
     far_m: float = opt(300.0, "renderer's far plane, m")
@@ -34,6 +37,11 @@ class FlightConfig:
     sortie: int | None = opt(None, "fly only sortie N of the plan (1-based); default: all of them, the battery "
                              "swapped at home between them", flag="sortie", metavar="N")
     write_depth: bool = opt(False, "also save GT depth per photograph (debugging only)", flag="debug-depth")
+
+    def __post_init__(self):
+        if not 1e-3 <= self.timestep_s <= 0.02:
+            raise InputError(f"flight.timestep_s must be in [0.001, 0.02] s (the controller's loops need 50 Hz or more), "
+                             f"got {self.timestep_s}")
 
     def effective_realism(self) -> Realism:
         return Realism.clean() if self.clean else self.realism

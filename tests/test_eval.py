@@ -218,3 +218,40 @@ def test_consistent_depth_takes_the_median_of_the_largest_agreeing_group():
     maps = np.stack([np.full((2, 2), 10.0), np.full((2, 2), 10.05), np.full((2, 2), 9.98), np.full((2, 2), 20.0)])
     z, ok = consistent_depth(maps.astype(np.float32), 0.01, 2)
     assert ok.all() and np.allclose(z, 10.0)
+
+
+def test_stereo_scale_halves_only_what_stays_at_or_below_the_limit():
+    from eval.dense import DenseConfig, fusion_voxel, scaled_K, stereo_scale
+
+    cfg = DenseConfig(max_gsd_m=0.05)
+    assert [stereo_scale(cfg, g) for g in (0.05, 0.03, 0.022, 0.02, 0.01, 0.013)] == [1.0, 1.0, 0.5, 0.5, 0.25, 0.5]
+    assert stereo_scale(DenseConfig(), 0.01) == 1.0 and stereo_scale(cfg, None) == 1.0 and stereo_scale(cfg, float("nan")) == 1.0
+    assert fusion_voxel(cfg, 0.02) == pytest.approx(0.04) and fusion_voxel(DenseConfig(), 0.02) == pytest.approx(0.02)
+    K = np.array([[800.0, 0, 512], [0, 800, 384], [0, 0, 1]])
+    # a pixel's continuous coordinate scales with the image: the centre of the image stays its centre
+    assert np.allclose(scaled_K(K, 0.5) @ [0, 0, 1], [256, 192, 1]) and np.allclose(scaled_K(K, 0.5)[0, 0], 400)
+    with pytest.raises(Exception, match="max_gsd_m"):
+        DenseConfig(max_gsd_m=-0.1)
+
+
+@pytest.mark.slow
+def test_dense_on_half_size_images_lands_on_the_surface(small_run, mini_scene):
+    """The downscaled stereo path: depth maps from half-size images, back-projected with the scaled
+    intrinsics, lie on the building as the full-size ones do (a wrong K would miss it by metres)."""
+    import pycolmap
+
+    from eval.dense import DenseConfig, run_dense
+    from eval.evaluate import _read_ply
+    from eval.metrics import evaluated_gt_mesh, sample_gt
+    from sgpg.records import SceneRecord
+
+    rec = pycolmap.Reconstruction(small_run / "recon" / "sparse")
+    K = get_camera("p4rtk_sim").K
+    gt = sample_gt(evaluated_gt_mesh(mini_scene, SceneRecord.from_folder(mini_scene)), 400.0, 2_000_000, 0)
+    scores = {}
+    for name, cfg in (("full", DenseConfig(max_images=3)), ("half", DenseConfig(max_images=3, max_gsd_m=0.05))):
+        res = run_dense(rec, small_run / "flight" / "images", K, small_run / f"dense_{name}.ply", cfg, gsd_m=0.025)
+        pts = _read_ply(small_run / f"dense_{name}.ply")
+        scores[name] = (compare(pts, gt, MetricsConfig())["precision"]["0.1"], res.n_points)
+    assert scores["half"][0] > 0.8 and scores["full"][0] > 0.8
+    assert scores["half"][1] < 0.5 * scores["full"][1]       # a quarter of the pixels, a 5 cm voxel

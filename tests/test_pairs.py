@@ -38,3 +38,15 @@ def test_a_bad_global_adjustment_ratio_is_one_line_and_exit_2(tmp_path, capsys, 
     rc = main(["-q", "reconstruct", "--run", str(tmp_path / "run"), "--set", f"reconstruct.sfm.ba_global_ratio={ratio}"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and err == [f"sgpg: error: ba_global_ratio must be in (1, 10], got {float(ratio)}"]
+
+
+@pytest.mark.parametrize("command,setting,message", [
+    ("reconstruct", "reconstruct.dense.max_gsd_m=-0.01", "dense.max_gsd_m must be in [0, 1] m, got -0.01"),
+    ("fly", "flight.timestep_s=0.05", "flight.timestep_s must be in [0.001, 0.02] s"),
+])
+def test_a_bad_stereo_scale_or_flight_step_is_one_line_and_exit_2(tmp_path, capsys, command, setting, message):
+    from eval.cli import main
+
+    rc = main(["-q", command, "--run", str(tmp_path / "run"), "--set", setting])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and err[0].startswith(f"sgpg: error: {message}")
