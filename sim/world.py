@@ -13,6 +13,7 @@ from pathlib import Path
 
 from sgpg.files import redirect_fd
 from sgpg.records import SceneRecord
+from sim.config import FlightConfig
 
 log = logging.getLogger(__name__)
 
@@ -22,7 +23,8 @@ class SimError(RuntimeError):
 
 
 class World:
-    def __init__(self, scene_dir: Path, timestep: float = 1 / 200, egl: bool = True, collision: bool = True):
+    def __init__(self, scene_dir: Path, timestep: float = FlightConfig.timestep_s, egl: bool = True,
+                 collision: bool = True):
         with redirect_fd(2):          # pybullet prints its build time on import
             import pybullet as p
 

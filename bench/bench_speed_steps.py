@@ -1,0 +1,101 @@
+"""Two speed settings of issue 16, each against its old value in the same process, on a finished run:
+
+    python bench/bench_speed_steps.py flight --run RUN [--steps 0.005,0.01]
+    python bench/bench_speed_steps.py dense --run RUN [--scales 1,0.75,0.5]
+
+- flight: flies RUN's plan again at each physics step (s) into a scratch folder; wall time, flown
+  time and energy, tracking errors, unsettled captures. Writes bench/results/flight_step_SCENE.json.
+- dense: dense stereo on RUN's sparse model with the images resized by each factor (1 = the default,
+  full size; the rest is what `reconstruct.dense.max_gsd_m` chooses for fine GSDs), then precision,
+  recall and F at 0.1 m against the GT as the evaluate stage scores them. Writes
+  bench/results/dense_scale_SCENE.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from common import write  # noqa: E402
+
+
+def flight(run: Path, steps: list[float]) -> list[dict]:
+    from sgpg.records import PlanRecord
+    from sim.config import FlightConfig
+    from sim.flight import fly
+
+    plan = PlanRecord.from_json(run / "plan.json")
+    rows = []
+    for dt in steps:
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            fly(plan, run / "scene", Path(tmp) / "flight", FlightConfig(timestep_s=dt))
+            wall = time.perf_counter() - t0
+            s = json.loads((Path(tmp) / "flight" / "summary.json").read_text())
+        rows.append({"timestep_s": dt, "wall_s": wall, **{k: s[k] for k in (
+            "status", "captures", "flight_time_s", "energy_j", "max_tracking_error_m", "mean_tracking_error_m",
+            "not_settled", "real_time_factor")}})
+        print(rows[-1], flush=True)
+    return rows
+
+
+def dense(run: Path, scales: list[float]) -> list[dict]:
+    import pycolmap
+    from scipy.spatial import cKDTree
+
+    import eval.dense as ed
+    from eval.evaluate import _read_ply
+    from eval.metrics import MetricsConfig, compare, evaluated_gt_mesh, sample_gt
+    from sgpg.camera import Camera
+    from sgpg.paths import RunPaths
+    from sgpg.records import PlanRecord, SceneRecord, read_json_file
+
+    paths = RunPaths(run)
+    camera = Camera.from_dict(PlanRecord.from_json(paths.plan_json).camera)
+    rec = pycolmap.Reconstruction(paths.sparse)
+    gsd = read_json_file(paths.recon_summary)["sfm"]["mean_gsd_m"]
+    mc = MetricsConfig()
+    gt = sample_gt(evaluated_gt_mesh(paths.scene, SceneRecord.from_folder(paths.scene)), mc.gt_density,
+                   mc.max_gt_points, mc.seed)
+    tree = cKDTree(gt)
+    rows = []
+    for s in scales:
+        # the factor is forced here (max_gsd_m picks only powers of two); the voxel follows it as in the stage
+        cfg = ed.DenseConfig(voxel_m=max(0.01, gsd / s))
+        original, ed.stereo_scale = ed.stereo_scale, (lambda c, g, s=s: s)
+        try:
+            with tempfile.TemporaryDirectory() as tmp:
+                res = ed.run_dense(rec, paths.images, camera.K, Path(tmp) / "dense.ply", cfg, gsd_m=gsd)
+                m = compare(_read_ply(Path(tmp) / "dense.ply"), gt, mc, tree)
+        finally:
+            ed.stereo_scale = original
+        rows.append({"scale": s, "dense_s": res.seconds, "n_points": res.n_points, "n_references": res.n_references,
+                     **{f"{k}_0.1": m[k]["0.1"] for k in ("precision", "recall", "fscore")}})
+        print(rows[-1], flush=True)
+    return rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("what", choices=("flight", "dense"))
+    ap.add_argument("--run", type=Path, required=True, help="a finished run folder")
+    ap.add_argument("--steps", default="0.005,0.01", help="flight: physics steps, s")
+    ap.add_argument("--scales", default="1,0.75,0.5", help="dense: image scales")
+    a = ap.parse_args()
+    scene = json.loads((a.run / "scene" / "scene.json").read_text()).get("name", a.run.name)
+    if a.what == "flight":
+        rows = flight(a.run, [float(x) for x in a.steps.split(",")])
+        write(f"flight_step_{scene}", {"run": str(a.run), "rows": rows})
+    else:
+        rows = dense(a.run, [float(x) for x in a.scales.split(",")])
+        write(f"dense_scale_{scene}", {"run": str(a.run), "rows": rows})
+
+
+if __name__ == "__main__":
+    main()
