@@ -44,8 +44,10 @@ class SfMConfig:
     exhaustive_below: int = opt(30, "fewer images than this are matched exhaustively")
     max_pair_distance_m: float = opt(40.0, "spatial matching: largest distance between matched images, m")
     max_neighbours: int = opt(15, "spatial matching: neighbours per image")
-    pairing: str = opt("plan", "image pairs to match: spatial (nearest centres) or plan (those and the images whose "
-                       "footprints around the plan's targets overlap, eval.pairs)", choices=("spatial", "plan"))
+    pairing: str = opt("footprint", "image pairs to match: footprint (the images whose footprints around the plan's "
+                       "targets overlap, eval.pairs; the default: on town 37% fewer pairs than plan, F 91.0% vs "
+                       "90.8%, 377/378 registered either way), spatial (nearest centres) or plan (both)",
+                       choices=("spatial", "footprint", "plan"))
     footprint_axis_deg: float = opt(60.0, "plan pairing: largest angle between the optical axes of footprint partners, deg")
     min_registered_fraction: float = opt(0.5, "aerial triangulation fails below this share of registered images")
     prior_sigma_m: tuple[float, float, float] = opt((0.02, 0.02, 0.03), "1-sigma of the position priors, m")
@@ -118,7 +120,8 @@ def priors(db_path: Path, by_name: dict[str, CaptureRecord], cfg: SfMConfig) -> 
 
 def match(db: Path, caps: list[CaptureRecord], cfg: SfMConfig, logfile: Path, camera: Camera | None = None,
           targets: dict[int, np.ndarray] | None = None) -> None:
-    """Exhaustive below `exhaustive_below` images; else spatial, or spatial and footprint pairs (plan)."""
+    """Exhaustive below `exhaustive_below` images; else footprint pairs, spatial ones or both (plan); spatial
+    when the plan's targets are not known."""
     import pycolmap
 
     mopt = pycolmap.FeatureMatchingOptions()
@@ -127,7 +130,7 @@ def match(db: Path, caps: list[CaptureRecord], cfg: SfMConfig, logfile: Path, ca
     with colmap_log(logfile):
         if len(caps) < cfg.exhaustive_below:
             pycolmap.match_exhaustive(db, matching_options=mopt, device=pycolmap.Device.cpu)
-        elif cfg.pairing == "plan" and targets and camera is not None:
+        elif cfg.pairing in ("plan", "footprint") and targets and camera is not None:
             pairing = pycolmap.ImportedPairingOptions()
             pairing.match_list_path = str(_plan_pairs(db.parent / "pairs.txt", caps, camera, cfg, targets))
             pycolmap.match_image_pairs(db, matching_options=mopt, pairing_options=pairing, device=pycolmap.Device.cpu)
@@ -146,7 +149,7 @@ def _plan_pairs(path: Path, caps: list[CaptureRecord], camera: Camera, cfg: SfMC
     centres = np.array([c.position_reported for c in caps], float)
     tg = np.array([targets.get(c.viewpoint_id, c.position_reported) for c in caps], float)
     half_fov = float(np.arctan(camera.width / (2.0 * camera.fx)))
-    pairs = spatial_pairs(centres, cfg.max_neighbours, cfg.max_pair_distance_m)
+    pairs = spatial_pairs(centres, cfg.max_neighbours, cfg.max_pair_distance_m) if cfg.pairing == "plan" else set()
     spatial = len(pairs)
     pairs |= footprint_pairs(centres, np.array([c.yaw_deg for c in caps]), np.array([c.pitch_deg for c in caps]), tg,
                              half_fov, cfg.max_neighbours, cfg.footprint_axis_deg)

@@ -50,3 +50,24 @@ def test_a_bad_stereo_scale_or_flight_step_is_one_line_and_exit_2(tmp_path, caps
     rc = main(["-q", command, "--run", str(tmp_path / "run"), "--set", setting])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and err[0].startswith(f"sgpg: error: {message}")
+
+
+@pytest.mark.parametrize("pairing,want", [("plan", {"a.png b.png", "a.png c.png", "b.png c.png"}),
+                                           ("footprint", {"a.png b.png"})])
+def test_plan_pairing_adds_the_nearest_centres_and_footprint_pairing_does_not(tmp_path, pairing, want):
+    from eval.sfm import SfMConfig, _plan_pairs
+    from sgpg.camera import get_camera
+    from sgpg.records import CaptureRecord
+
+    # as above: a and b see one wall from 40 m apart, c sits beside a and looks the other way
+    centres = [[0.0, 0, 3], [40, 0, 3], [2, 0, 3]]
+    targets = {0: np.array([15.0, 40, 3]), 1: np.array([25.0, 40, 3]), 2: np.array([2.0, -40, 3])}
+    caps = []
+    for k, (name, c) in enumerate(zip("abc", centres)):
+        d = targets[k] - c
+        yaw = float(np.degrees(np.arctan2(d[0], d[1])))
+        caps.append(CaptureRecord(f"images/{name}.png", k, np.array(c), np.array(c), np.array(c), np.eye(3, 4), yaw,
+                                  0.0, float(k), 0.0))
+    cfg = SfMConfig(pairing=pairing, max_neighbours=2, max_pair_distance_m=50.0)
+    path = _plan_pairs(tmp_path / "pairs.txt", caps, get_camera("p4rtk_sim"), cfg, targets)
+    assert set(path.read_text().splitlines()) == want
