@@ -1,7 +1,7 @@
 """Does sgpg-share (targets shared over facades, one selection over the rest) buy the same model with
 fewer images? End to end against the paper's planner and against random ablation to the same count.
 
-    python bench/bench_share.py [--scenes mini,town] [--gsd 0.05] [--out DIR] [--collect]
+    python bench/bench_share.py [--scenes mini,town] [--gsd 0.05] [--out DIR] [--collect] [--lam 0.5,0.3]
 
 For each scene: `sgpg run` with `sgpg`, with `sgpg-share`, and with `sgpg` less as many views at random
 as sgpg-share saves (seed 1): a planner worth having beats the random cut. Also the planning-only
@@ -10,7 +10,9 @@ views against the coverage bound of bench_economy, reconstructable fraction, pla
 Writes bench/results/share.json and, with the oblique and nadir runs of bench/results/pareto_town.csv,
 the town fronts in bench/results/pareto_town_share/ (pareto.md, pareto.csv, sweep_pareto.png).
 --collect reads the end-to-end rows from the finished runs in --out (their metrics.json) instead of
-running them again.
+running them again. --lam runs only `sgpg` and sgpg-share with its submodular selection stopped at each
+given share of the unreconstructed samples (`plan.planner.submodular.lam`, 0.9 by default) and writes
+bench/results/share_lam.json: how many images the selection's stop buys, and what it costs.
 """
 
 from __future__ import annotations
@@ -78,18 +80,35 @@ def pareto_rows(root: Path, scene: str = "town") -> list[dict]:
     return list(rows.values())
 
 
+def lam_rows(root: Path, scenes: list[str], gsd: float, lams: list[float], run) -> list[dict]:
+    rows = []
+    for scene in scenes:
+        base = ["--scene", scene, "--gsd", str(gsd)]
+        rows.append(run(root, f"{scene}_sgpg", [*base, "--planner", "sgpg"]) | {"scene": scene})
+        for lam in lams:
+            rows.append(run(root, f"{scene}_share_lam{lam:g}", [*base, "--planner", "sgpg-share", "--set",
+                                                               f"plan.planner.submodular.lam={lam:g}"])
+                        | {"scene": scene, "lam": lam})
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", default="mini,town")
     ap.add_argument("--gsd", type=float, default=0.05)
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--collect", action="store_true", help="rows from the finished runs in --out, nothing re-run")
+    ap.add_argument("--lam", default=None, help="only the selection-stop study at these lambdas (comma-separated)")
     args = ap.parse_args()
     if args.collect and not args.out:
         ap.error("--collect needs --out")
     root = args.out or Path(tempfile.mkdtemp(prefix="bench_share_"))
     rows = []
     run = collect_row if args.collect else run_row
+    if args.lam:
+        lams = [float(x) for x in args.lam.split(",")]
+        write("share_lam", {"gsd_m": args.gsd, "end_to_end": lam_rows(root, args.scenes.split(","), args.gsd, lams, run)})
+        return
     for scene in args.scenes.split(","):
         base = ["--scene", scene, "--gsd", str(args.gsd)]
         paper = run(root, f"{scene}_sgpg", [*base, "--planner", "sgpg"])

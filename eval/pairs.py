@@ -7,10 +7,10 @@ images are footprint partners when the discs they cover around their targets ove
 radius is the half-width of the image at the target's distance) and their optical axes are within
 `max_axis_angle_deg`; each image takes its `max_neighbours` closest partners (by target distance over
 the radii's sum). Only what a real flight has is used: the reported positions (RTK), the gimbal's yaw
-and pitch, and the plan's targets. SfMConfig.pairing takes the footprint pairs (the default), the
-spatial ones, or their union (`plan`). The union's extra pairs are mostly wasted: of the 2,361 pairs
-only the nearest centres gave on zhlp at 2 cm, 24% verified, and on town and mini dropping them
-changed F by +0.2 and +0.1 points with the same images registered.
+and pitch, and the plan's targets. SfMConfig.pairing takes their union (`plan`, the default), or one
+kind alone. Most of the spatial pairs the footprints do not give are wasted (on zhlp at 2 cm 24% of
+2,361 verified; on town's sgpg plan dropping them kept 377/378 registered), but not all: on mini's
+sparse sgpg-share plan the footprint pairs alone registered 35 of 48 images against 42.
 """
 
 from __future__ import annotations

@@ -44,9 +44,10 @@ class SfMConfig:
     exhaustive_below: int = opt(30, "fewer images than this are matched exhaustively")
     max_pair_distance_m: float = opt(40.0, "spatial matching: largest distance between matched images, m")
     max_neighbours: int = opt(15, "spatial matching: neighbours per image")
-    pairing: str = opt("footprint", "image pairs to match: footprint (the images whose footprints around the plan's "
-                       "targets overlap, eval.pairs; the default: on town 37% fewer pairs than plan, F 91.0% vs "
-                       "90.8%, 377/378 registered either way), spatial (nearest centres) or plan (both)",
+    pairing: str = opt("plan", "image pairs to match: plan (the images whose footprints around the plan's targets "
+                       "overlap, eval.pairs, and the nearest centres), footprint (the first alone: on town's sgpg "
+                       "plan 37% fewer pairs for the same 377/378 registered, but mini's sgpg-share plan then "
+                       "registers 35 of 48 images instead of 42) or spatial (the second alone)",
                        choices=("spatial", "footprint", "plan"))
     footprint_axis_deg: float = opt(60.0, "plan pairing: largest angle between the optical axes of footprint partners, deg")
     min_registered_fraction: float = opt(0.5, "aerial triangulation fails below this share of registered images")
@@ -120,8 +121,8 @@ def priors(db_path: Path, by_name: dict[str, CaptureRecord], cfg: SfMConfig) -> 
 
 def match(db: Path, caps: list[CaptureRecord], cfg: SfMConfig, logfile: Path, camera: Camera | None = None,
           targets: dict[int, np.ndarray] | None = None) -> None:
-    """Exhaustive below `exhaustive_below` images; else footprint pairs, spatial ones or both (plan); spatial
-    when the plan's targets are not known."""
+    """Exhaustive below `exhaustive_below` images; else footprint and spatial pairs (plan), one kind alone;
+    spatial when the plan's targets are not known."""
     import pycolmap
 
     mopt = pycolmap.FeatureMatchingOptions()
