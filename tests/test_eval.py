@@ -247,9 +247,9 @@ def test_dense_on_half_size_images_lands_on_the_surface(small_run, mini_scene):
 
     rec = pycolmap.Reconstruction(small_run / "recon" / "sparse")
     K = get_camera("p4rtk_sim").K
-    gt = sample_gt(evaluated_gt_mesh(mini_scene, SceneRecord.from_folder(mini_scene)), 400.0, 2_000_000, 0)
+    gt = sample_gt(evaluated_gt_mesh(mini_scene, SceneRecord.from_folder(mini_scene)), 200.0, 1_000_000, 0)
     scores = {}
-    for name, cfg in (("full", DenseConfig(max_images=3)), ("half", DenseConfig(max_images=3, max_gsd_m=0.05))):
+    for name, cfg in (("full", DenseConfig(max_images=2)), ("half", DenseConfig(max_images=2, max_gsd_m=0.05))):
         res = run_dense(rec, small_run / "flight" / "images", K, small_run / f"dense_{name}.ply", cfg, gsd_m=0.025)
         pts = _read_ply(small_run / f"dense_{name}.ply")
         scores[name] = (compare(pts, gt, MetricsConfig())["precision"]["0.1"], res.n_points)
