@@ -229,21 +229,21 @@ def _masked_median(maps: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
 
 def consistent_depth(maps: np.ndarray, tol: float, min_agree: int) -> tuple[np.ndarray, np.ndarray]:
-    """Median depth of the largest group of maps (k, h, w) within `tol` (relative) of each other, and
-    the mask of pixels where that group has at least `min_agree` members."""
+    """Median depth of the largest group of maps (k, h, w) within `tol` (relative) of one member (the
+    first such member on ties), and the mask of pixels where that group has at least `min_agree` members.
+    The group is found first and its median taken once (one sort instead of one per member)."""
     k = len(maps)
     best_n = np.zeros(maps.shape[1:], np.int32)
-    best_z = np.full(maps.shape[1:], np.nan, np.float32)
+    best_a = np.zeros(maps.shape[1:], np.int64)
     with np.errstate(invalid="ignore"):
         for a in range(k):
-            close = np.abs(maps - maps[a]) <= tol * maps[a]          # (k, h, w), NaN compares False
-            n = close.sum(axis=0)
+            n = (np.abs(maps - maps[a]) <= tol * maps[a]).sum(axis=0)     # NaN compares False
             better = n > best_n
-            if better.any():
-                z = _masked_median(maps, close)
-                best_z = np.where(better, z, best_z)
-                best_n = np.where(better, n, best_n)
-    return best_z, best_n >= min_agree
+            best_a = np.where(better, a, best_a)
+            best_n = np.where(better, n, best_n)
+        centre = np.take_along_axis(maps, best_a[None], axis=0)[0]
+        z = _masked_median(maps, np.abs(maps - centre) <= tol * centre)
+    return np.where(best_n > 0, z, np.nan).astype(maps.dtype), best_n >= min_agree
 
 
 def run_patchmatch(sparse_dir: Path, image_dir: Path, out_path: Path, cfg: DenseConfig) -> DenseResult:

@@ -255,3 +255,25 @@ def test_dense_on_half_size_images_lands_on_the_surface(small_run, mini_scene):
         scores[name] = (compare(pts, gt, MetricsConfig())["precision"]["0.1"], res.n_points)
     assert scores["half"][0] > 0.8 and scores["full"][0] > 0.8
     assert scores["half"][1] < 0.5 * scores["full"][1]       # a quarter of the pixels, a 5 cm voxel
+
+
+def test_consistent_depth_equals_the_median_of_each_members_group():
+    """The one-sort version against the definition: per pixel, the members within tol of member a for
+    the first a with the most such members, and their median."""
+    from eval.dense import consistent_depth
+
+    rng = np.random.default_rng(11)
+    for k in (2, 4, 5):
+        maps = rng.choice([10.0, 10.05, 10.2, 30.0], size=(k, 40, 50)).astype(np.float32)
+        maps[rng.random(maps.shape) < 0.2] = np.nan
+        z, ok = consistent_depth(maps, 0.01, 2)
+        for v, u in zip(*np.nonzero(np.ones((40, 50)))):
+            col = maps[:, v, u]
+            with np.errstate(invalid="ignore"):
+                groups = [np.abs(col - col[a]) <= 0.01 * col[a] for a in range(k)]
+            sizes = [int(g.sum()) for g in groups]
+            if max(sizes) == 0:
+                assert np.isnan(z[v, u]) and not ok[v, u]
+                continue
+            g = groups[int(np.argmax(sizes))]
+            assert z[v, u] == pytest.approx(float(np.median(col[g])), rel=1e-6) and ok[v, u] == (max(sizes) >= 2)
