@@ -141,9 +141,16 @@ def opencv_K(K: np.ndarray) -> np.ndarray:
     return Kc
 
 
-def _depth_from_pair(rec, i: int, j: int, img_i, img_j, K, cfg: DenseConfig) -> np.ndarray:
+def seen_points(rec, i: int) -> np.ndarray:
+    """(n, 3) world positions of the sparse points image i observes."""
+    ids = [p.point3D_id for p in rec.images[i].points2D if p.has_point3D()]
+    return np.array([rec.points3D[k].xyz for k in ids]).reshape(-1, 3)
+
+
+def _depth_from_pair(rec, i: int, j: int, img_i, img_j, K, cfg: DenseConfig, X: np.ndarray | None = None) -> np.ndarray:
     """Depth map (h, w) in reference camera i from the rectified pair (i, j); NaN where unknown.
-    K is in OpenCV's pixel convention (see opencv_K); pixel (u, v) of the result is at index [v, u]."""
+    K is in OpenCV's pixel convention (see opencv_K); pixel (u, v) of the result is at index [v, u].
+    X: seen_points(rec, i), when the caller has it already (one reference has several pairs)."""
     h, w = img_i.shape[:2]
     Pi, Pj = rec.images[i].cam_from_world().matrix(), rec.images[j].cam_from_world().matrix()
     Ri, ti, Rj, tj = Pi[:, :3], Pi[:, 3], Pj[:, :3], Pj[:, 3]
@@ -168,8 +175,7 @@ def _depth_from_pair(rec, i: int, j: int, img_i, img_j, K, cfg: DenseConfig) -> 
     if vertical:
         ri, rj = np.ascontiguousarray(ri.T), np.ascontiguousarray(rj.T)
     # disparity range from the sparse points the reference image sees
-    ids = [p.point3D_id for p in rec.images[i].points2D if p.has_point3D()]
-    X = np.array([rec.points3D[k].xyz for k in ids]).reshape(-1, 3)
+    X = seen_points(rec, i) if X is None else X
     z = ((X @ Ri.T + ti) @ R1.T)[:, 2]
     z = z[z > 0]
     if len(z) < 20 or B < 1e-6:
@@ -324,7 +330,8 @@ def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseCon
     fusion = VoxelFusion(fusion_voxel(cfg, gsd_m))
     for n, i in enumerate(refs):
         ref = image(i)
-        maps = np.stack([_depth_from_pair(rec, i, j, ref, image(j), Kcv, cfg) for j in pairs[i]])   # (k, h, w)
+        X = seen_points(rec, i)
+        maps = np.stack([_depth_from_pair(rec, i, j, ref, image(j), Kcv, cfg, X) for j in pairs[i]])   # (k, h, w)
         z, agree = consistent_depth(maps, cfg.consistency, cfg.min_agree)
         if cfg.pixel_step > 1:                 # every pixel_step-th row and column: overlapping views fill in
             keep = np.zeros_like(agree)
