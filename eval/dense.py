@@ -62,7 +62,7 @@ class DenseConfig:
     threads: int = opt(2, "OpenCV threads")
     max_gsd_m: float = opt(0.0, "stereo on images downscaled by the largest power of two that keeps the model's GSD at "
                            "or below this, m (0: full size, the default; 0.05, the evaluation's voxel: zhlp's 520 "
-                           "images at 2 cm run dense in 81 s instead of 365 s, F at 0.1 m 92.7% instead of 95.4%, "
+                           "images at 2 cm run dense in 56 s instead of 269 s, F at 0.1 m 92.7% instead of 95.4%, "
                            "bench/bench_speed_steps.py)")
     max_images: int | None = opt(None, "reference images to process (default all; fewer for quick looks)",
                                  flag="dense-max-images", metavar="N")
