@@ -1,4 +1,4 @@
-"""CI smoke: the whole pipeline on `mini` (about 2.5 minutes on 2 cores), gated by baselines/mini.json."""
+"""CI smoke: the whole pipeline on `mini` (about 1.5 minutes on 2 cores), gated by baselines/mini.json."""
 
 import json
 from pathlib import Path
