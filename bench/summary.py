@@ -119,7 +119,31 @@ def harness_rows() -> list[tuple[str, str, str, str, str]]:
                          for k, r in pairs if r)
         out.append(("global", "mini: sgpg-global vs random ablation to the same image count, F", "beats random", text,
                     _yes(all(rows[k]["fscore_0.1"] > r["fscore_0.1"] for k, r in pairs if r))))
-    return out + share_rows()
+    return out + share_rows() + step_rows()
+
+
+def step_rows() -> list[tuple[str, str, str, str, str]]:
+    """sgpg-share's selection stop (bench_share --lam), the flight step and the dense image scale."""
+    out = []
+    lam = _load("share_lam")
+    if lam:
+        for r in lam["end_to_end"]:
+            if "lam" in r:
+                town = r["scene"] == "town"
+                met = (r["n_images"] <= 250 and r["fscore_0.1"] >= 0.895) if town else None
+                out.append(("share", f"{r['scene']} at {100 * lam['gsd_m']:g} cm: sgpg-share, lam {r['lam']:g}",
+                            "<= 250 images, F >= 89.5%" if town else "-",
+                            f"{r['n_images']} images ({r['n_registered']} registered) F {100 * r['fscore_0.1']:.2f}%",
+                            _yes(met)))
+    for name, key, unit in (("flight_step_mini", "timestep_s", "step {:g} s"), ("dense_scale_zhlp", "scale", "scale {:g}")):
+        d = _load(name)
+        if d:
+            text = "; ".join(f"{unit.format(r[key])}: {r.get('wall_s', r.get('dense_s')):.0f} s, "
+                             + (f"energy {r['energy_j'] / 1e3:.0f} kJ" if "energy_j" in r else f"F {100 * r['fscore_0.1']:.2f}%")
+                             for r in d["rows"])
+            out.append(("speed", "mini: flying 87 views" if key == "timestep_s" else "zhlp 2 cm 45-45: dense stereo",
+                        "-", text, "-"))
+    return out
 
 
 def share_rows() -> list[tuple[str, str, str, str, str]]:
