@@ -23,7 +23,7 @@ class FlightConfig:
     settle_timeout_s: float = opt(25.0, "shoot anyway after this long, s (counted as not settled)")
     yaw_rate_dps: float | None = opt(None, "heading rate, deg/s (default: the plan's vehicle)")
     timestep_s: float = opt(1 / 100, "physics and control time step, s (100 Hz: 5 cm per step at the 5 m/s cruise, "
-                            "a tenth of the airframe; against 200 Hz on mini: a third less flight time, tracking "
+                            "well under the airframe's size; against 200 Hz on mini: a third less flight time, tracking "
                             "error and energy within 1.5%)")
     telemetry_hz: float = opt(10.0, "telemetry rate, Hz")
     near_m: float = opt(0.5, "renderer's near plane, m")
