@@ -48,6 +48,9 @@ class ShareConfig:
                        negate="no-share-bridge")
     link_overlap: float = opt(0.3, "sgpg-share: two views match when each sees this share of the smaller footprint")
     link_axis_deg: float = opt(30.0, "sgpg-share: ... and their optical axes are within this angle, deg")
+    links: int = opt(1, "sgpg-share: the bridges join the view graph until every piece is tied to the rest by at "
+                     "least this many links (1: connected; 2: no link is the only one, so one pair SIFT fails "
+                     "to match cannot cut a piece off)")
     grid: str = opt("edge", "sgpg-share: facade grid: edge (first and last rows on the outline's borders, the "
                     "paper's) or centred (as few rows as the spacing allows, centred)", choices=("edge", "centred"))
 
@@ -65,6 +68,8 @@ class ShareConfig:
         if not 0.0 < self.link_overlap <= 1.0 or not 0.0 < self.link_axis_deg <= 90.0:
             raise InputError(f"share link_overlap must be in (0, 1] and link_axis_deg in (0, 90], got "
                              f"{self.link_overlap}, {self.link_axis_deg}")
+        if self.links not in (1, 2):
+            raise InputError(f"share links must be 1 or 2, got {self.links}")
         if self.grid not in ("edge", "centred"):
             raise InputError(f"share grid must be edge or centred, got {self.grid!r}")
 

@@ -10,7 +10,8 @@ views make a plan meet both:
   that the baseline runs along the image width;
 - `bridged`: while the match graph (`match_graph`: footprint overlap and axis angle) falls into
   pieces, the view of a smaller piece tilted 20 or 40 deg about its right axis that matches views of
-  both that piece and the largest one is added.
+  both that piece and the largest one is added. With share.links 2 a piece that one link alone ties
+  to the rest counts as apart (a bridge of the graph): SIFT fails on some pairs the model links.
 Every added view passes the viewpoint validity checks (sgpg.viewpoints.valid_views).
 """
 
@@ -20,6 +21,7 @@ import logging
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
+import networkx as nx
 import numpy as np
 from scipy import sparse
 from scipy.sparse.csgraph import connected_components
@@ -110,6 +112,22 @@ def match_graph(t, areas: np.ndarray, axes: np.ndarray, min_overlap: float, max_
     return sparse.csr_matrix((np.ones(int(ok.sum()), bool), (v[ok], w[ok])), shape=(len(axes), len(axes)))
 
 
+def pieces(g, links: int) -> tuple[int, np.ndarray]:
+    """(count, label per view) of the pieces of the match graph g: its connected components (links 1) or
+    its 2-edge-connected components (links 2: pieces that no single link holds to the rest)."""
+    if links == 1:
+        return connected_components(g, directed=False)
+    g = g.tocoo()
+    graph = nx.Graph()
+    graph.add_nodes_from(range(g.shape[0]))
+    graph.add_edges_from(zip(g.row.tolist(), g.col.tolist()))
+    label = np.zeros(g.shape[0], np.int64)
+    comps = sorted((sorted(c) for c in nx.k_edge_components(graph, 2)), key=lambda c: c[0])
+    for k, comp in enumerate(comps):
+        label[comp] = k
+    return len(comps), label
+
+
 def bridge_candidates(geo: Geometry, cfg: PlanConfig, vp: Viewpoints) -> Viewpoints:
     """Views of vp tilted +-40 and +-20 deg about their camera's right axis (about the target), valid ones."""
     return Viewpoints.concat([turned_views(geo, cfg, vp, deg, "right")[0] for deg in (40.0, -40.0, 20.0, -20.0)])
@@ -124,8 +142,7 @@ def bridged(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibili
     added, n_comp = [], 1
     for _ in range(rounds):
         t = visibility_of(vp)
-        n_comp, label = connected_components(match_graph(t, s.area, vp.directions, sh.link_overlap, sh.link_axis_deg),
-                                             directed=False)
+        n_comp, label = pieces(match_graph(t, s.area, vp.directions, sh.link_overlap, sh.link_axis_deg), sh.links)
         if n_comp == 1:
             break
         main = np.bincount(label).argmax()

@@ -86,7 +86,7 @@ def test_centred_grid_covers_with_the_fewest_points():
 
 
 @pytest.mark.parametrize("kw", [{"max_angle_deg": 50.0}, {"max_angle_deg": -1.0}, {"max_offset_m": -0.1},
-                                {"max_gap_m": 11.0}, {"grid": "hex"}])
+                                {"max_gap_m": 11.0}, {"grid": "hex"}, {"links": 3}, {"links": 0}])
 def test_bad_share_settings_are_input_errors(kw):
     with pytest.raises(InputError):
         ShareConfig(**kw)
@@ -179,6 +179,23 @@ def test_the_match_graph_links_views_of_one_surface_and_not_a_level_view_with_a_
     g = match_graph(t, np.ones(len(pts)), direction(yaw, pitch), 0.3, 30.0).toarray()
     assert g[0, 1] and g[1, 0] and g[2, 3] and g[3, 2]
     assert not g[0, 2] and not g[2, 0] and not g[1, 3]
+
+
+def test_a_piece_one_link_holds_is_apart_when_two_links_are_asked():
+    from scipy import sparse
+
+    from sgpg.stereo import pieces
+
+    # two triangles of views and a tail of one view, each joined to the rest by a single link
+    edges = [(0, 1), (1, 2), (0, 2), (3, 4), (4, 5), (3, 5), (2, 3), (5, 6)]
+    a, b = np.array(edges).T
+    g = sparse.csr_matrix((np.ones(2 * len(edges), bool), (np.r_[a, b], np.r_[b, a])), shape=(7, 7))
+    n1, l1 = pieces(g, 1)
+    n2, l2 = pieces(g, 2)
+    assert n1 == 1 and (l1 == 0).all()
+    assert n2 == 3 and len(set(l2[:3])) == 1 and len(set(l2[3:6])) == 1 and len({l2[0], l2[3], l2[6]}) == 3
+    cycle = sparse.csr_matrix(g + sparse.csr_matrix((np.ones(2, bool), ([0, 4], [4, 0])), shape=(7, 7)))
+    assert pieces(cycle, 2)[0] == 2                   # a second link between the triangles joins them; the tail stays
 
 
 def test_views_cut_from_one_set_keep_each_unplaceable_id_once():
