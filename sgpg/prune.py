@@ -46,6 +46,9 @@ class PruneConfig:
     max_axis_angle_deg: float = opt(40.0, "sgpg-global: a neighbour's optical axis is within this angle, deg")
     min_parallax_deg: float = opt(4.0, "sgpg-global: a neighbour sees the view's target at least this parallax, deg")
     max_parallax_deg: float = opt(35.0, "sgpg-global: ... and at most this parallax, deg")
+    max_forward: float = opt(1.0, "sgpg-share: a stereo partner's baseline runs at most this share along the view's "
+                             "optical axis (1: no limit, the default; 0.4 is the dense stage's rectification rule, "
+                             "which turns sgpg-share with links 2 on mini and town at 5 cm to 70 and 424 views)")
     max_match_view_angle_deg: float = opt(60.0, "sgpg-global: footprints count the surface a view sees within this "
                                           "angle of its normal, deg (grazing surface does not match)")
     agree: int = opt(2, "sgpg-global: stereo partners that must also see a sample for a view to give it a depth")
@@ -56,6 +59,8 @@ class PruneConfig:
     def __post_init__(self):
         if not 0.0 < self.min_overlap <= 1.0:
             raise InputError(f"min_overlap takes a share in (0, 1], got {self.min_overlap}")
+        if not 0.0 < self.max_forward <= 1.0:
+            raise InputError(f"max_forward takes a share in (0, 1], got {self.max_forward}")
         if self.min_neighbours < 0:
             raise InputError(f"min_neighbours must be >= 0, got {self.min_neighbours}")
         if not 0.0 < self.max_axis_angle_deg <= 180.0:

@@ -152,6 +152,9 @@ def share_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, diag: dict,
                      "sample_only": int((~is_target).sum()), "hidden": int(hidden.sum())}
     vcfg = cfg.geometry.viewpoints()
     v1 = place_viewpoints(s, camera, geo.sdsm, geo.raycaster, vcfg, mask=target)
+    if cfg.share.min_partners > 0 and cfg.share.early_partners:
+        step("stereo partners of V1")
+        v1 = with_partners(geo, cfg, s, v1, _visibility(geo, camera, cfg, s, v1), diag, "partners_v1")
     t1, H1, un = _v1_state(geo, camera, cfg, s, v1, diag, step)
     lo, hi = _line_range(camera, cfg.geometry.forward, cfg.geometry.side)
     diag["line_theta_range_deg"] = [lo, hi]
@@ -167,7 +170,8 @@ def share_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, diag: dict,
              placed.subset(placed.kind == POINT),
              _alternative_candidates(geo, camera, cfg, np.flatnonzero(un & (s.kind != POINT)), s)]
     cands = [c if c is None else replace(c, unplaceable=np.zeros(0, np.int64)) for c in cands]
-    vp = _select_more(geo, camera, cfg, s, v1, t1, H1, cands, diag, step)
+    own_stop = replace(cfg, submodular=replace(cfg.submodular, lam=cfg.share.lam))
+    vp = _select_more(geo, camera, own_stop, s, v1, t1, H1, cands, diag, step)
     if cfg.share.min_partners > 0:
         step("stereo partners")
         vp = with_partners(geo, cfg, s, vp, _visibility(geo, camera, cfg, s, vp), diag)

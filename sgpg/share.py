@@ -43,11 +43,15 @@ class ShareConfig:
     min_partners: int = opt(2, "sgpg-share: a view with fewer stereo partners on its own target (the dense stage's "
                             "pair rules; it keeps a depth where 2 agree) gets the views it lacks, turned "
                             "+-partner_deg (then +-2 partner_deg) about its target")
+    early_partners: bool = opt(False, "sgpg-share: V1's views get their stereo partners before the selection, so that "
+                               "it counts what they see (then the selected views get theirs)")
     partner_deg: float = opt(12.0, "sgpg-share: the parallax of an added stereo partner, deg")
     bridge: bool = opt(True, "sgpg-share: join the pieces of the view graph SfM can match with tilted views",
                        negate="no-share-bridge")
     link_overlap: float = opt(0.3, "sgpg-share: two views match when each sees this share of the smaller footprint")
     link_axis_deg: float = opt(30.0, "sgpg-share: ... and their optical axes are within this angle, deg")
+    lam: float = opt(0.9, "sgpg-share: its one selection stops when this share of the samples the facade views leave "
+                     "unreconstructed is reconstructable (sgpg's own is plan.planner.submodular.lam)")
     links: int = opt(1, "sgpg-share: the bridges join the view graph until every piece is tied to the rest by at "
                      "least this many links (1: connected; 2: no link is the only one, so one pair SIFT fails "
                      "to match cannot cut a piece off)")
@@ -68,6 +72,8 @@ class ShareConfig:
         if not 0.0 < self.link_overlap <= 1.0 or not 0.0 < self.link_axis_deg <= 90.0:
             raise InputError(f"share link_overlap must be in (0, 1] and link_axis_deg in (0, 90], got "
                              f"{self.link_overlap}, {self.link_axis_deg}")
+        if not 0.0 < self.lam <= 1.0:
+            raise InputError(f"share lam must be in (0, 1], got {self.lam}")
         if self.links not in (1, 2):
             raise InputError(f"share links must be 1 or 2, got {self.links}")
         if self.grid not in ("edge", "centred"):

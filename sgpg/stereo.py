@@ -63,8 +63,9 @@ def turned_views(geo: Geometry, cfg: PlanConfig, vp: Viewpoints, deg: float, abo
 
 def target_partners(t, vp: Viewpoints, pcfg) -> np.ndarray:
     """(m,) per view, the other views that see its own target sample (table t over the samples vp.sample
-    points into) within the dense stage's pair rules: parallax at the target in [min, max]_parallax_deg
-    and optical axes within max_axis_angle_deg."""
+    points into) within the dense stage's pair rules: parallax at the target in [min, max]_parallax_deg,
+    optical axes within max_axis_angle_deg and a baseline mostly across the view (at most max_forward of
+    it along the optical axis: rectification degenerates for forward motion)."""
     rows = t.view[vp.sample]                                        # (m, K) views seeing each view's target
     ok = (rows >= 0) & (rows != np.arange(len(vp))[:, None])
     ray = vp.position - vp.target
@@ -74,10 +75,14 @@ def target_partners(t, vp: Viewpoints, pcfg) -> np.ndarray:
     ax = np.einsum("mkj,mj->mk", axes[np.where(ok, rows, 0)], axes)
     ok &= (par >= pcfg.min_parallax_deg) & (par <= pcfg.max_parallax_deg)
     ok &= ax >= np.cos(np.radians(pcfg.max_axis_angle_deg))
+    base = vp.position[np.where(ok, rows, 0)] - vp.position[:, None, :]
+    along = np.abs(np.einsum("mkj,mj->mk", base, axes))
+    ok &= along <= pcfg.max_forward * np.linalg.norm(base, axis=2)
     return ok.sum(axis=1)
 
 
-def with_partners(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, table, diag: dict) -> Viewpoints:
+def with_partners(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, table, diag: dict,
+                  key: str = "partners") -> Viewpoints:
     """The views and, for each view with fewer than min_partners stereo partners on its own target
     (target_partners over the visibility table of s for vp), the turned views it lacks."""
     need = np.maximum(cfg.share.min_partners - target_partners(table, vp, cfg.prune), 0)
@@ -93,7 +98,7 @@ def with_partners(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, ta
         added.append(views)
         need[todo[ok]] -= 1
     add = Viewpoints.concat(added) if added else vp.subset(np.zeros(len(vp), bool))
-    diag["share"]["partners"] = {"lonely": len(lonely), "added": len(add), "still_short": int((need > 0).sum())}
+    diag["share"][key] = {"lonely": len(lonely), "added": len(add), "still_short": int((need > 0).sum())}
     log.info("sgpg-share: %d views had fewer than %d stereo partners, %d partners added", len(lonely),
              cfg.share.min_partners, len(add))
     return Viewpoints.concat([vp, add])

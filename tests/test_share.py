@@ -86,7 +86,8 @@ def test_centred_grid_covers_with_the_fewest_points():
 
 
 @pytest.mark.parametrize("kw", [{"max_angle_deg": 50.0}, {"max_angle_deg": -1.0}, {"max_offset_m": -0.1},
-                                {"max_gap_m": 11.0}, {"grid": "hex"}, {"links": 3}, {"links": 0}])
+                                {"max_gap_m": 11.0}, {"grid": "hex"}, {"links": 3}, {"links": 0}, {"lam": 0.0},
+                                {"lam": 1.5}])
 def test_bad_share_settings_are_input_errors(kw):
     with pytest.raises(InputError):
         ShareConfig(**kw)
@@ -151,12 +152,14 @@ def test_target_partners_count_views_within_the_pair_rules():
     d = 30.0
     angles = np.radians([0.0, 10.0, -10.0, 2.0, 50.0])       # partners of view 0: 10 and -10 (2 too close, 50 too far)
     positions = np.c_[d * np.sin(angles), np.zeros(5), d * np.cos(angles)]
+    positions = np.r_[positions, [[6.0, 0.0, 10.0]]]          # parallax 31 deg, but 96% of the baseline along the axis
     yaw, pitch = yaw_pitch_of(-positions, nadir_yaw=0.0)
-    vp = Viewpoints(positions, yaw, pitch, np.repeat(target, 5, axis=0), np.tile([0.0, 0.0, 1.0], (5, 1)),
-                    np.zeros(5, int), np.zeros(5, int), np.zeros(5, int), np.zeros(5, bool))
+    vp = Viewpoints(positions, yaw, pitch, np.repeat(target, 6, axis=0), np.tile([0.0, 0.0, 1.0], (6, 1)),
+                    np.zeros(6, int), np.zeros(6, int), np.zeros(6, int), np.zeros(6, bool))
     t = visibility(target, np.array([[0.0, 0.0, 1.0]]), positions, cam_rotations(vp), CAM, 100.0, HeuristicConfig())
-    count = target_partners(t, vp, PruneConfig())
+    count = target_partners(t, vp, PruneConfig(max_forward=0.4))
     assert count[0] == 2 and count[4] == 0
+    assert target_partners(t, vp, PruneConfig())[0] == 3
 
 
 def test_the_match_graph_links_views_of_one_surface_and_not_a_level_view_with_a_nadir_one():
