@@ -45,6 +45,9 @@ class ShareConfig:
                             "+-partner_deg (then +-2 partner_deg) about its target")
     early_partners: bool = opt(False, "sgpg-share: V1's views get their stereo partners before the selection, so that "
                                "it counts what they see (then the selected views get theirs)")
+    shared_partners: bool = opt(False, "sgpg-share: the partners are the fewest turned views that give every lonely "
+                                "view what it lacks (a greedy cover: one turned view serves each view whose target it "
+                                "sees within the pair rules) instead of each view's own")
     partner_deg: float = opt(12.0, "sgpg-share: the parallax of an added stereo partner, deg")
     bridge: bool = opt(True, "sgpg-share: join the pieces of the view graph SfM can match with tilted views",
                        negate="no-share-bridge")

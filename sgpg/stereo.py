@@ -81,27 +81,77 @@ def target_partners(t, vp: Viewpoints, pcfg) -> np.ndarray:
     return ok.sum(axis=1)
 
 
-def with_partners(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, table, diag: dict,
+def with_partners(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibility_of, diag: dict,
                   key: str = "partners") -> Viewpoints:
     """The views and, for each view with fewer than min_partners stereo partners on its own target
-    (target_partners over the visibility table of s for vp), the turned views it lacks."""
-    need = np.maximum(cfg.share.min_partners - target_partners(table, vp, cfg.prune), 0)
+    (target_partners), the turned views it lacks: each lonely view's own (share.shared_partners off),
+    or the fewest turned views that give every lonely view what it lacks, one serving all the views
+    whose targets it sees within the pair rules (greedy cover). visibility_of(views): the visibility
+    table of the samples s for those views."""
+    need = np.maximum(cfg.share.min_partners - target_partners(visibility_of(vp), vp, cfg.prune), 0)
     lonely = vp.subset(need > 0)
     need = need[need > 0]
     d = cfg.share.partner_deg
-    added = []
-    for deg in (d, -d, 2 * d, -2 * d):           # 2d keeps the widest pair of a view's two partners within 4 d
-        todo = np.flatnonzero(need > 0)
-        if len(todo) == 0:
-            break
-        views, ok = turned_views(geo, cfg, lonely.subset(todo), deg, "up")
-        added.append(views)
-        need[todo[ok]] -= 1
-    add = Viewpoints.concat(added) if added else vp.subset(np.zeros(len(vp), bool))
+    if cfg.share.shared_partners:
+        add, need = _shared_partners(geo, cfg, lonely, need, visibility_of)
+    else:
+        added = []
+        for deg in (d, -d, 2 * d, -2 * d):       # 2d keeps the widest pair of a view's two partners within 4 d
+            todo = np.flatnonzero(need > 0)
+            if len(todo) == 0:
+                break
+            views, ok = turned_views(geo, cfg, lonely.subset(todo), deg, "up")
+            added.append(views)
+            need[todo[ok]] -= 1
+        add = Viewpoints.concat(added) if added else vp.subset(np.zeros(len(vp), bool))
     diag["share"][key] = {"lonely": len(lonely), "added": len(add), "still_short": int((need > 0).sum())}
     log.info("sgpg-share: %d views had fewer than %d stereo partners, %d partners added", len(lonely),
              cfg.share.min_partners, len(add))
     return Viewpoints.concat([vp, add])
+
+
+def partner_matrix(t, cand: Viewpoints, views: Viewpoints, pcfg) -> np.ndarray:
+    """(len(cand), len(views)) bool: candidate c is a stereo partner of view v on v's own target (it sees
+    the target sample, table t of the candidates, within the pair rules of target_partners)."""
+    rows = t.view[views.sample]                                     # (n, K) candidates seeing each target
+    ok = rows >= 0
+    r = np.where(ok, rows, 0)
+    ray = views.position - views.target
+    ray /= np.linalg.norm(ray, axis=1, keepdims=True)
+    other = cand.position[r] - views.target[:, None, :]
+    par = np.degrees(np.arccos(np.clip(np.einsum("nkj,nj->nk", other, ray) / np.linalg.norm(other, axis=2), -1, 1)))
+    ok &= (par >= pcfg.min_parallax_deg) & (par <= pcfg.max_parallax_deg)
+    ok &= np.einsum("nkj,nj->nk", cand.directions[r], views.directions) >= np.cos(np.radians(pcfg.max_axis_angle_deg))
+    base = cand.position[r] - views.position[:, None, :]
+    ok &= np.abs(np.einsum("nkj,nj->nk", base, views.directions)) <= pcfg.max_forward * np.linalg.norm(base, axis=2)
+    m = np.zeros((len(cand), len(views)), bool)
+    n_idx, k_idx = np.nonzero(ok)
+    m[rows[n_idx, k_idx], n_idx] = True
+    return m
+
+
+def _shared_partners(geo: Geometry, cfg: PlanConfig, lonely: Viewpoints, need: np.ndarray, visibility_of):
+    """Greedy cover: of the lonely views' turned views (+-partner_deg, +-2 partner_deg about their targets),
+    the one that is a partner of the most views still short goes next (ties: the first), until none is short
+    or no candidate helps. Returns the chosen views and what each lonely view still lacks."""
+    d = cfg.share.partner_deg
+    parts = [turned_views(geo, cfg, lonely, deg, "up")[0] for deg in (d, -d, 2 * d, -2 * d)]
+    cand = Viewpoints.concat(parts)
+    need = need.copy()
+    if len(cand) == 0:
+        return cand, need
+    m = partner_matrix(visibility_of(cand), cand, lonely, cfg.prune)
+    free = np.ones(len(cand), bool)
+    chosen = []
+    while (need > 0).any():
+        score = np.where(free, m[:, need > 0].sum(axis=1), 0)
+        best = int(np.argmax(score))
+        if score[best] == 0:
+            break
+        chosen.append(best)
+        free[best] = False
+        need[m[best]] -= 1
+    return cand.subset(np.array(chosen, np.int64)), need
 
 
 def match_graph(t, areas: np.ndarray, axes: np.ndarray, min_overlap: float, max_axis_deg: float):

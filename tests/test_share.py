@@ -184,6 +184,41 @@ def test_the_match_graph_links_views_of_one_surface_and_not_a_level_view_with_a_
     assert not g[0, 2] and not g[2, 0] and not g[1, 3]
 
 
+def test_the_partner_matrix_applies_the_pair_rules_of_target_partners():
+    from sgpg.heuristic import HeuristicConfig, visibility
+    from sgpg.orientation import yaw_pitch_of
+    from sgpg.prune import PruneConfig
+    from sgpg.selection import cam_rotations
+    from sgpg.stereo import partner_matrix, target_partners
+    from sgpg.viewpoints import Viewpoints
+
+    target, d = np.array([[0.0, 0.0, 0.0]]), 30.0
+    angles = np.radians([0.0, 10.0, -10.0, 2.0, 50.0])
+    positions = np.r_[np.c_[d * np.sin(angles), np.zeros(5), d * np.cos(angles)], [[6.0, 0.0, 10.0]]]
+    yaw, pitch = yaw_pitch_of(-positions, nadir_yaw=0.0)
+    n = len(positions)
+    vp = Viewpoints(positions, yaw, pitch, np.repeat(target, n, axis=0), np.tile([0.0, 0.0, 1.0], (n, 1)),
+                    np.zeros(n, int), np.zeros(n, int), np.zeros(n, int), np.zeros(n, bool))
+    t = visibility(target, np.array([[0.0, 0.0, 1.0]]), positions, cam_rotations(vp), CAM, 100.0, HeuristicConfig())
+    rules = PruneConfig(max_forward=0.4)
+    m = partner_matrix(t, vp, vp.subset(np.arange(n) == 0), rules)
+    assert m[:, 0].tolist() == [False, True, True, False, False, False]      # view 0 is not its own partner: 0 deg
+    assert m[:, 0].sum() == target_partners(t, vp, rules)[0]
+
+
+def test_shared_partners_give_every_lonely_view_its_partners_with_fewer_views(mini_scene):
+    from sgpg.geometry_stage import GeometryConfig
+    from sgpg.planner import PlanConfig, plan
+
+    geo = GeometryConfig(0.05, 0.53, 0.53)
+    own = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False, share=ShareConfig(min_partners=3)))
+    shared = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False,
+                                         share=ShareConfig(min_partners=3, shared_partners=True)))
+    a, b = own.plan["diagnostics"]["share"]["partners"], shared.plan["diagnostics"]["share"]["partners"]
+    assert a["lonely"] == b["lonely"] > 0
+    assert b["added"] < a["added"] and b["still_short"] <= a["still_short"]
+
+
 def test_a_piece_one_link_holds_is_apart_when_two_links_are_asked():
     from scipy import sparse
 
