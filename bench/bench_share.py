@@ -1,7 +1,7 @@
 """Does sgpg-share (targets shared over facades, one selection over the rest) buy the same model with
 fewer images? End to end against the paper's planner and against random ablation to the same count.
 
-    python bench/bench_share.py [--scenes mini,town] [--gsd 0.05] [--out DIR] [--collect] [--lam 0.5,0.3]
+    python bench/bench_share.py [--scenes mini,town] [--gsd 0.05] [--out DIR] [--collect] [--lam 0.5,0.3] [--variants]
 
 For each scene: `sgpg run` with `sgpg`, with `sgpg-share`, and with `sgpg` less as many views at random
 as sgpg-share saves (seed 1): a planner worth having beats the random cut. Also the planning-only
@@ -11,8 +11,11 @@ Writes bench/results/share.json and, with the oblique and nadir runs of bench/re
 the town fronts in bench/results/pareto_town_share/ (pareto.md, pareto.csv, sweep_pareto.png).
 --collect reads the end-to-end rows from the finished runs in --out (their metrics.json) instead of
 running them again. --lam runs only `sgpg` and sgpg-share with its submodular selection stopped at each
-given share of the unreconstructed samples (`plan.planner.submodular.lam`, 0.9 by default) and writes
-bench/results/share_lam.json: how many images the selection's stop buys, and what it costs.
+given share of the unreconstructed samples (`plan.planner.submodular.lam`, 0.9 by default; sgpg-share has its
+own since, `plan.planner.share.lam`) and writes bench/results/share_lam.json: how many images the selection's
+stop buys, and what it costs. --variants runs `sgpg` and the sgpg-share variants of VARIANTS (its options for
+registration and dense stereo) end to end on the first scene and plans each on town, and writes
+bench/results/share_variants.json.
 """
 
 from __future__ import annotations
@@ -32,6 +35,9 @@ from scenes.build import write_scene  # noqa: E402
 from scenes.catalog import get_spec  # noqa: E402
 from sgpg.camera import get_camera  # noqa: E402
 from sgpg.geometry_stage import GeometryConfig  # noqa: E402
+from eval.cli.options import apply_set  # noqa: E402
+from eval.config import RunConfig  # noqa: E402
+from sgpg.options import set_path  # noqa: E402
 from sgpg.planner import PlanConfig, plan  # noqa: E402
 
 PLAN_SCENES = ("town", "school", "campus")
@@ -87,8 +93,37 @@ def lam_rows(root: Path, scenes: list[str], gsd: float, lams: list[float], run) 
         rows.append(run(root, f"{scene}_sgpg", [*base, "--planner", "sgpg"]) | {"scene": scene})
         for lam in lams:
             rows.append(run(root, f"{scene}_share_lam{lam:g}", [*base, "--planner", "sgpg-share", "--set",
-                                                               f"plan.planner.submodular.lam={lam:g}"])
+                                                               f"plan.planner.share.lam={lam:g}"])
                         | {"scene": scene, "lam": lam})
+    return rows
+
+
+# sgpg-share's options that bear on registration and dense stereo (plan.planner.share.* / prune.*), end to end
+VARIANTS = {
+    "share": [],
+    "links2": ["share.links=2"],
+    "links2_p3": ["share.links=2", "share.min_partners=3"],
+    "links2_p3_lam0.5": ["share.links=2", "share.min_partners=3", "share.lam=0.5"],
+    "links2_forward0.4": ["share.links=2", "prune.max_forward=0.4"],
+    "links2_early": ["share.links=2", "share.early_partners=true"],
+    "links2_p3_shared": ["share.links=2", "share.min_partners=3", "share.shared_partners=true"],
+}
+
+
+def variant_rows(root: Path, scene: str, gsd: float, run) -> list[dict]:
+    """`sgpg` and each sgpg-share variant end to end on scene, with its plan's view count on town (planning only)."""
+    base = ["--scene", scene, "--gsd", str(gsd)]
+    rows = [run(root, f"{scene}_sgpg", [*base, "--planner", "sgpg"]) | {"scene": scene, "variant": "sgpg"}]
+    town = root / "scenes" / "town"
+    if not (town / "scene.json").is_file():
+        write_scene(get_spec("town"), town)
+    for name, sets in VARIANTS.items():
+        args = [*base, "--planner", "sgpg-share", *[a for x in sets for a in ("--set", f"plan.planner.{x}")]]
+        cfg = set_path(set_path(RunConfig(), "plan.planner.planner", "sgpg-share"), "plan.planner.geometry.gsd_m", gsd)
+        for x in sets:
+            cfg = apply_set(cfg, f"plan.planner.{x}")
+        town_views = plan(town, cfg.plan.planner).metrics["n_viewpoints"]
+        rows.append(run(root, f"{scene}_{name}", args) | {"scene": scene, "variant": name, "town_views": town_views})
     return rows
 
 
@@ -99,12 +134,18 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--collect", action="store_true", help="rows from the finished runs in --out, nothing re-run")
     ap.add_argument("--lam", default=None, help="only the selection-stop study at these lambdas (comma-separated)")
+    ap.add_argument("--variants", action="store_true", help="only sgpg and the sgpg-share variants (VARIANTS) on the "
+                    "first scene, with each plan's view count on town")
     args = ap.parse_args()
     if args.collect and not args.out:
         ap.error("--collect needs --out")
     root = args.out or Path(tempfile.mkdtemp(prefix="bench_share_"))
     rows = []
     run = collect_row if args.collect else run_row
+    if args.variants:
+        scene = args.scenes.split(",")[0]
+        write("share_variants", {"gsd_m": args.gsd, "variants": VARIANTS, "end_to_end": variant_rows(root, scene, args.gsd, run)})
+        return
     if args.lam:
         lams = [float(x) for x in args.lam.split(",")]
         write("share_lam", {"gsd_m": args.gsd, "end_to_end": lam_rows(root, args.scenes.split(","), args.gsd, lams, run)})
