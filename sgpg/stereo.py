@@ -63,22 +63,10 @@ def turned_views(geo: Geometry, cfg: PlanConfig, vp: Viewpoints, deg: float, abo
 
 def target_partners(t, vp: Viewpoints, pcfg) -> np.ndarray:
     """(m,) per view, the other views that see its own target sample (table t over the samples vp.sample
-    points into) within the dense stage's pair rules: parallax at the target in [min, max]_parallax_deg,
-    optical axes within max_axis_angle_deg and a baseline mostly across the view (at most max_forward of
-    it along the optical axis: rectification degenerates for forward motion)."""
-    rows = t.view[vp.sample]                                        # (m, K) views seeing each view's target
-    ok = (rows >= 0) & (rows != np.arange(len(vp))[:, None])
-    ray = vp.position - vp.target
-    ray /= np.linalg.norm(ray, axis=1, keepdims=True)
-    par = np.degrees(np.arccos(np.clip(np.einsum("mkj,mj->mk", t.dirs[vp.sample], ray), -1.0, 1.0)))
-    axes = vp.directions
-    ax = np.einsum("mkj,mj->mk", axes[np.where(ok, rows, 0)], axes)
-    ok &= (par >= pcfg.min_parallax_deg) & (par <= pcfg.max_parallax_deg)
-    ok &= ax >= np.cos(np.radians(pcfg.max_axis_angle_deg))
-    base = vp.position[np.where(ok, rows, 0)] - vp.position[:, None, :]
-    along = np.abs(np.einsum("mkj,mj->mk", base, axes))
-    ok &= along <= pcfg.max_forward * np.linalg.norm(base, axis=2)
-    return ok.sum(axis=1)
+    points into) within the dense stage's pair rules (partner_matrix of the views with themselves)."""
+    m = partner_matrix(t, vp, vp, pcfg)
+    np.fill_diagonal(m, False)
+    return m.sum(axis=0)
 
 
 def with_partners(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibility_of, diag: dict,
@@ -111,8 +99,11 @@ def with_partners(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, vi
 
 
 def partner_matrix(t, cand: Viewpoints, views: Viewpoints, pcfg) -> np.ndarray:
-    """(len(cand), len(views)) bool: candidate c is a stereo partner of view v on v's own target (it sees
-    the target sample, table t of the candidates, within the pair rules of target_partners)."""
+    """(len(cand), len(views)) bool: candidate c is a stereo partner of view v on v's own target: it sees
+    the target sample (table t of the candidates) within the dense stage's pair rules: parallax at the
+    target in [min, max]_parallax_deg, optical axes within max_axis_angle_deg and a baseline mostly
+    across the view (at most max_forward of it along v's optical axis: rectification degenerates for
+    forward motion)."""
     rows = t.view[views.sample]                                     # (n, K) candidates seeing each target
     ok = rows >= 0
     r = np.where(ok, rows, 0)
