@@ -135,6 +135,21 @@ def step_rows() -> list[tuple[str, str, str, str, str]]:
                             "<= 250 images, F >= 89.5%" if town else "-",
                             f"{r['n_images']} images ({r['n_registered']} registered) F {100 * r['fscore_0.1']:.2f}%",
                             _yes(met)))
+    var = _load("share_variants")
+    if var:
+        rows = {r["variant"]: r for r in var["end_to_end"]}
+        paper = rows.get("sgpg")
+        town = next((r["n_images"] for r in (_load("share") or {}).get("end_to_end", []) if r["run"] == "town_sgpg"), None)
+        for name, r in rows.items():
+            if name == "sgpg" or not paper or town is None:
+                continue
+            met = (r["n_images"] < paper["n_images"] and r["fscore_0.1"] >= paper["fscore_0.1"] - 0.005
+                   and r["town_views"] < town)
+            out.append(("share", f"mini at {100 * var['gsd_m']:g} cm: sgpg-share {name}",
+                        "fewer images than sgpg on mini and town, F within 0.5 pt",
+                        f"{r['n_images']} images ({r['n_registered']} registered) F {100 * r['fscore_0.1']:.2f}% vs sgpg "
+                        f"{paper['n_images']} F {100 * paper['fscore_0.1']:.2f}%; town {r['town_views']} views vs sgpg's {town}",
+                        _yes(met)))
     for name, key, unit in (("flight_step_mini", "timestep_s", "step {:g} s"), ("dense_scale_zhlp", "scale", "scale {:g}")):
         d = _load(name)
         if d:
