@@ -147,10 +147,10 @@ def seen_points(rec, i: int) -> np.ndarray:
     return np.array([rec.points3D[k].xyz for k in ids]).reshape(-1, 3)
 
 
-def _depth_from_pair(rec, i: int, j: int, img_i, img_j, K, cfg: DenseConfig, X: np.ndarray | None = None) -> np.ndarray:
+def _depth_from_pair(rec, i: int, j: int, img_i, img_j, K, cfg: DenseConfig, X: np.ndarray) -> np.ndarray:
     """Depth map (h, w) in reference camera i from the rectified pair (i, j); NaN where unknown.
     K is in OpenCV's pixel convention (see opencv_K); pixel (u, v) of the result is at index [v, u].
-    X: seen_points(rec, i), when the caller has it already (one reference has several pairs)."""
+    X: seen_points(rec, i), gathered once by the caller for all of the reference's pairs."""
     h, w = img_i.shape[:2]
     Pi, Pj = rec.images[i].cam_from_world().matrix(), rec.images[j].cam_from_world().matrix()
     Ri, ti, Rj, tj = Pi[:, :3], Pi[:, 3], Pj[:, :3], Pj[:, 3]
@@ -175,7 +175,6 @@ def _depth_from_pair(rec, i: int, j: int, img_i, img_j, K, cfg: DenseConfig, X: 
     if vertical:
         ri, rj = np.ascontiguousarray(ri.T), np.ascontiguousarray(rj.T)
     # disparity range from the sparse points the reference image sees
-    X = seen_points(rec, i) if X is None else X
     z = ((X @ Ri.T + ti) @ R1.T)[:, 2]
     z = z[z > 0]
     if len(z) < 20 or B < 1e-6:
