@@ -28,9 +28,9 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 
+import networkx as nx
 import numpy as np
 from scipy import sparse
-from scipy.sparse.csgraph import connected_components
 
 from sgpg.errors import InputError
 from sgpg.heuristic import HeuristicConfig, ViewTable, pair_terms
@@ -124,37 +124,40 @@ def overlap_graph(table: ViewTable, areas: np.ndarray, centres: np.ndarray, axes
 
 
 class _Graph:
-    """The view graph as the pass removes views: neighbour counts and connectivity."""
+    """The view graph as the pass removes views: neighbour counts and connectivity. Taking a view out adds
+    a piece to the graph exactly when the view is an articulation point of its live part (a cut vertex):
+    one linear-time search per removal instead of a component count per candidate."""
 
     def __init__(self, nb: sparse.csr_matrix, min_neighbours: int):
         self.nb = nb                                   # nb[v, w]: w is a neighbour of v
         self.by = nb.T.tocsr()                         # by[v, u]: v is a neighbour of u
-        self.sym = (nb + nb.T).astype(bool).tocsr()
+        sym = (nb + nb.T).astype(bool).tocoo()
+        self.sym = nx.Graph()
+        self.sym.add_nodes_from(range(nb.shape[0]))
+        self.sym.add_edges_from(zip(sym.row.tolist(), sym.col.tolist()))
         self.alive = np.ones(nb.shape[0], bool)
         self.count = np.asarray(nb.sum(axis=1)).ravel().astype(int)
         self.need = min_neighbours
-        self.components = self._components(self.alive)
+        self._cut: set[int] | None = None
 
-    def _components(self, alive: np.ndarray) -> int:
-        idx = np.flatnonzero(alive)
-        if len(idx) == 0:
-            return 0
-        return connected_components(self.sym[idx][:, idx], directed=False)[0]
+    def _cut_vertices(self) -> set[int]:
+        if self._cut is None:
+            self._cut = set(nx.articulation_points(self.sym))
+        return self._cut
 
     def may_remove(self, v: int) -> bool:
         users = self.by.indices[self.by.indptr[v]:self.by.indptr[v + 1]]
         users = users[self.alive[users]]
         if (self.count[users] - 1 < self.need).any():
             return False
-        alive = self.alive.copy()
-        alive[v] = False
-        return self._components(alive) <= self.components
+        return v not in self._cut_vertices()
 
     def remove(self, v: int) -> None:
         users = self.by.indices[self.by.indptr[v]:self.by.indptr[v + 1]]
         self.count[users] -= 1
         self.alive[v] = False
-        self.components = self._components(self.alive)
+        self.sym.remove_node(v)
+        self._cut = None
 
 
 class _DenseCover:
@@ -212,6 +215,13 @@ def prune_views(table: ViewTable, areas: np.ndarray, centres: np.ndarray, axes: 
     rows, cols = np.nonzero(valid)
     order: list[int] = []
     ht = hcfg.ht * cfg.h_keep
+    refused: dict[int, bool] = {}      # the dense cover's answer per view, kept until a removal touches its samples
+
+    def covered(c: int) -> bool:
+        if c not in refused:
+            refused[c] = cover.may_remove(c, *cells[c])
+        return refused[c]
+
     while True:
         live = valid[rows, cols]
         r, k, v = rows[live], cols[live], table.view[rows[live], cols[live]]
@@ -220,9 +230,11 @@ def prune_views(table: ViewTable, areas: np.ndarray, centres: np.ndarray, axes: 
         score = np.bincount(v, weights=areas[r] * contrib[r, k], minlength=m)
         cand = np.flatnonzero(graph.alive & ~blocked)
         cand = cand[np.lexsort((-cand, score[cand]))]
-        chosen = next((int(c) for c in cand if graph.may_remove(int(c)) and cover.may_remove(int(c), *cells[c])), None)
+        chosen = next((int(c) for c in cand if graph.may_remove(int(c)) and covered(int(c))), None)
         if chosen is None:
             break
+        for u in np.unique(table.view[cells[chosen][0]]):   # the views whose samples this removal touches
+            refused.pop(int(u), None)
         cover.remove(chosen, *cells[chosen])
         _remove(table, contrib, valid, H, chosen, cells[chosen], dmax, hcfg)
         graph.remove(chosen)

@@ -8,7 +8,9 @@ from sgpg.camera import get_camera
 from sgpg.errors import InputError
 from sgpg.heuristic import HeuristicConfig, h_values, visibility
 from sgpg.orientation import direction, world_from_cam
-from sgpg.prune import PruneConfig, _DenseCover, contributions, overlap_graph, prune_views
+from scipy import sparse
+
+from sgpg.prune import PruneConfig, _DenseCover, _Graph, contributions, overlap_graph, prune_views
 
 CFG = HeuristicConfig()
 CAM = get_camera("p4rtk_sim")
@@ -61,6 +63,24 @@ def test_reverse_pass_keeps_every_reconstructable_sample_and_a_connected_graph()
     # every sample keeps min_depth_views views whose stereo partners also see it (or all it had)
     depth_views = lambda tab, g: _DenseCover(tab.view, tab.valid, g, cfg.agree, 10**9).floor  # noqa: E731
     assert (depth_views(t2, nb) >= np.minimum(depth_views(t, before), cfg.min_depth_views)).all()
+
+
+def test_a_removal_is_refused_exactly_when_it_adds_a_piece_to_the_graph():
+    """The pass's cut-vertex rule against its definition: a component count of the live views with and without v."""
+    rng = np.random.default_rng(3)
+    for trial in range(8):
+        m = 24
+        nb = sparse.csr_matrix(rng.random((m, m)) < rng.uniform(0.03, 0.12))
+        nb.setdiag(False)
+        nb.eliminate_zeros()
+        g = _Graph(nb, 0)
+        sym = (nb + nb.T).astype(bool).tocsr()
+        for step in range(8):
+            alive = np.flatnonzero(g.alive)
+            pieces = lambda keep: connected_components(sym[keep][:, keep], directed=False)[0]  # noqa: E731
+            for v in alive:
+                assert g.may_remove(int(v)) == (pieces(alive[alive != v]) <= pieces(alive)), (trial, step, v)
+            g.remove(int(rng.choice([v for v in alive if g.may_remove(int(v))] or alive)))
 
 
 def test_stricter_settings_keep_more_views():
