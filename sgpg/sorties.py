@@ -112,6 +112,7 @@ class Cutter:
         self._in: dict[int, np.ndarray] = {}
         self._out: dict[int, np.ndarray] = {}
         self._e_in: dict[int, float] = {}
+        self._e_out: dict[int, float] = {}
 
     def transit(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         if self.sdsm is None:
@@ -143,11 +144,15 @@ class Cutter:
             self._e_in[a] = moving_energy(pts, u)[0] + u.p_lift_w * u.settle_shoot_s
         return self._e_in[a]
 
+    def energy_out(self, k: int) -> float:
+        if k not in self._e_out:
+            t = self.tour
+            self._e_out[k] = moving_energy(_chain(t.points[k], self.outbound(k), t.home, self.ground), self.uav)[0]
+        return self._e_out[k]
+
     def energy(self, a: int, b: int) -> float:
         """Energy of a piece over route[a:b], take-off and landing included (J, before the factor)."""
-        t = self.tour
-        e_out = moving_energy(_chain(t.points[b - 1], self.outbound(b - 1), t.home, self.ground), self.uav)[0]
-        return float(self.energy_in(a) + self.prefix[b - 1] - self.prefix[a] + e_out)
+        return float(self.energy_in(a) + self.prefix[b - 1] - self.prefix[a] + self.energy_out(b - 1))
 
     def cut(self, budget_j: float, factor: float = 1.0, count: Callable | None = None,
             limit: int | None = None) -> list[Piece]:
