@@ -43,6 +43,10 @@ class ShareConfig:
     min_partners: int = opt(2, "sgpg-share: a view with fewer stereo partners on its own target (the dense stage's "
                             "pair rules; it keeps a depth where 2 agree) gets the views it lacks, turned "
                             "+-partner_deg (then +-2 partner_deg) about its target")
+    level_partners: int = opt(0, "sgpg-share: a view within level_deg of level (it sees its wall and the ground at a "
+                              "grazing angle: the weakest for matching and stereo) wants at least this many partners "
+                              "(0: min_partners, as any view)")
+    level_deg: float = opt(20.0, "sgpg-share: ... views whose pitch is within this angle of level, deg")
     early_partners: bool = opt(False, "sgpg-share: V1's views get their stereo partners before the selection, so that "
                                "it counts what they see (then the selected views get theirs)")
     shared_partners: bool = opt(False, "sgpg-share: the partners are the fewest turned views that give every lonely "
@@ -70,6 +74,10 @@ class ShareConfig:
             raise InputError(f"share max_gap_m must be in [0, 10] m, got {self.max_gap_m}")
         if not 0 <= self.min_partners <= 4:
             raise InputError(f"share min_partners must be in [0, 4], got {self.min_partners}")
+        if not 0 <= self.level_partners <= 4:
+            raise InputError(f"share level_partners must be in [0, 4], got {self.level_partners}")
+        if not 0.0 < self.level_deg <= 90.0:
+            raise InputError(f"share level_deg must be in (0, 90], got {self.level_deg}")
         if not 2.0 <= self.partner_deg <= 35.0:
             raise InputError(f"share partner_deg must be in [2, 35], got {self.partner_deg}")
         if not 0.0 < self.link_overlap <= 1.0 or not 0.0 < self.link_axis_deg <= 90.0:

@@ -5,9 +5,9 @@ only where a reference image has at least two stereo partners (parallax within [
 optical axes within max_axis_angle_deg: sgpg.prune's PruneConfig holds the same rules), and SfM
 registers only images that a chain of matchable images ties to the rest. Two passes on the selected
 views make a plan meet both:
-- `with_partners`: a view with fewer than `min_partners` partners on its own target gets the ones it
-  lacks, turned +-partner_deg (then +-2 partner_deg) about the target around the camera's up axis, so
-  that the baseline runs along the image width;
+- `with_partners`: a view with fewer than `min_partners` partners on its own target (`level_partners`
+  for a view near level, if more) gets the ones it lacks, turned +-partner_deg (then +-2 partner_deg)
+  about the target around the camera's up axis, so that the baseline runs along the image width;
 - `bridged`: while the match graph (`match_graph`: footprint overlap and axis angle) falls into
   pieces, the view of a smaller piece tilted 20 or 40 deg about its right axis that matches views of
   both that piece and the largest one is added. With share.links 2 a piece that one link alone ties
@@ -69,6 +69,13 @@ def target_partners(t, vp: Viewpoints, pcfg) -> np.ndarray:
     return m.sum(axis=0)
 
 
+def wanted_partners(vp: Viewpoints, share) -> np.ndarray:
+    """(m,) the stereo partners each view wants: min_partners, or level_partners for a view within level_deg
+    of level when that is more."""
+    level = np.abs(np.degrees(vp.pitch)) < share.level_deg
+    return np.where(level, max(share.min_partners, share.level_partners), share.min_partners)
+
+
 def with_partners(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibility_of, diag: dict,
                   key: str = "partners") -> Viewpoints:
     """The views and, for each view with fewer than min_partners stereo partners on its own target
@@ -76,7 +83,7 @@ def with_partners(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, vi
     or the fewest turned views that give every lonely view what it lacks, one serving all the views
     whose targets it sees within the pair rules (greedy cover). visibility_of(views): the visibility
     table of the samples s for those views."""
-    need = np.maximum(cfg.share.min_partners - target_partners(visibility_of(vp), vp, cfg.prune), 0)
+    need = np.maximum(wanted_partners(vp, cfg.share) - target_partners(visibility_of(vp), vp, cfg.prune), 0)
     lonely = vp.subset(need > 0)
     need = need[need > 0]
     d = cfg.share.partner_deg
@@ -93,8 +100,8 @@ def with_partners(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, vi
             need[todo[ok]] -= 1
         add = Viewpoints.concat(added) if added else vp.subset(np.zeros(len(vp), bool))
     diag["share"][key] = {"lonely": len(lonely), "added": len(add), "still_short": int((need > 0).sum())}
-    log.info("sgpg-share: %d views had fewer than %d stereo partners, %d partners added", len(lonely),
-             cfg.share.min_partners, len(add))
+    log.info("sgpg-share: %d views had fewer stereo partners than they want (%d, %d near level), %d partners added",
+             len(lonely), cfg.share.min_partners, max(cfg.share.min_partners, cfg.share.level_partners), len(add))
     return Viewpoints.concat([vp, add])
 
 

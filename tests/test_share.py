@@ -87,7 +87,8 @@ def test_centred_grid_covers_with_the_fewest_points():
 
 @pytest.mark.parametrize("kw", [{"max_angle_deg": 50.0}, {"max_angle_deg": -1.0}, {"max_offset_m": -0.1},
                                 {"max_gap_m": 11.0}, {"grid": "hex"}, {"links": 3}, {"links": 0}, {"lam": 0.0},
-                                {"lam": 1.5}])
+                                {"lam": 1.5}, {"level_partners": 5}, {"level_partners": -1}, {"level_deg": 0.0},
+                                {"level_deg": 91.0}])
 def test_bad_share_settings_are_input_errors(kw):
     with pytest.raises(InputError):
         ShareConfig(**kw)
@@ -217,6 +218,37 @@ def test_shared_partners_give_every_lonely_view_its_partners_with_fewer_views(mi
     a, b = own.plan["diagnostics"]["share"]["partners"], shared.plan["diagnostics"]["share"]["partners"]
     assert a["lonely"] == b["lonely"] > 0
     assert b["added"] < a["added"] and b["still_short"] <= a["still_short"]
+
+
+def test_level_views_get_the_partners_they_want_and_the_others_keep_min_partners(mini_scene):
+    from sgpg.geometry_stage import GeometryConfig
+    from sgpg.planner import PlanConfig, plan
+    from sgpg.stereo import target_partners, wanted_partners
+    import sgpg.selection as selection
+
+    seen = {}
+    real = selection.with_partners
+
+    def spy(geo, cfg, s, vp, visibility_of, diag, key="partners"):
+        out = real(geo, cfg, s, vp, visibility_of, diag, key)
+        seen.update(before=vp, after=out, vis=visibility_of, cfg=cfg)
+        return out
+
+    geo = GeometryConfig(0.05, 0.53, 0.53)
+    base = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False))
+    selection.with_partners = spy
+    try:
+        lvl = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False, share=ShareConfig(level_partners=3)))
+    finally:
+        selection.with_partners = real
+    want = wanted_partners(seen["before"], seen["cfg"].share)
+    level = np.abs(np.degrees(seen["before"].pitch)) < 20.0
+    assert (want[level] == 3).all() and (want[~level] == 2).all() and level.any() and (~level).any()
+    after = seen["after"]
+    have = target_partners(seen["vis"](after), after, seen["cfg"].prune)[:len(seen["before"])]
+    short = lvl.plan["diagnostics"]["share"]["partners"]["still_short"]
+    assert (have >= want).sum() >= len(want) - short        # every view has what it wants, but the few still short
+    assert lvl.metrics["n_viewpoints"] > base.metrics["n_viewpoints"]
 
 
 def test_a_piece_one_link_holds_is_apart_when_two_links_are_asked():
