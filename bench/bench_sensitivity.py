@@ -1,12 +1,13 @@
 """Can the harness tell a worse plan from a good one? Views removed at random, scored end to end.
 
-    python bench/bench_sensitivity.py [--scene mini] [--gsd 0.05] [--fractions 0,0.1,0.25,0.5]
+    python bench/bench_sensitivity.py [--scene mini] [--gsd 0.05] [--planner sgpg] [--fractions 0,0.1,0.25,0.5]
         [--seeds 1,2,3] [--baseline baselines/mini_quality.json] [--out DIR]
 
 For every fraction and seed, `sgpg run --ablate-views F --ablate-seed S` (the scene, wind and noise
 as they are) and the regression gate against a quality-only baseline (precision, recall and F-score
 at 0.1 m: the image count and the planner's own fraction change with an ablation by construction).
-Fraction 0 is run once per seed too: the same plan flown again, which the gate must pass. Reports F
+Fraction 0 is run once per seed too: the same plan flown again, which the gate must pass. The plan is
+the paper's planner's (`sgpg`) by default, the one baselines/mini_quality.json was made from. Reports F
 per fraction (mean and spread over the seeds) and the gate's verdicts. Writes
 bench/results/sensitivity_SCENE.json.
 """
@@ -40,6 +41,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scene", default="mini")
     ap.add_argument("--gsd", type=float, default=0.05)
+    ap.add_argument("--planner", default="sgpg", help="the planner whose plan is ablated (default sgpg)")
     ap.add_argument("--fractions", default="0,0.1,0.25,0.5")
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--baseline", type=Path, default=Path(__file__).resolve().parent.parent / "baselines" / "mini_quality.json")
@@ -51,7 +53,8 @@ def main() -> None:
         for seed in (int(s) for s in args.seeds.split(",")):
             run = root / f"ablate{f:g}_seed{seed}"
             extra = ["--ablate-views", str(f), "--ablate-seed", str(seed)] if f > 0 else ["--flight-seed", str(seed)]
-            rc = sgpg(["-q", "run", "--scene", args.scene, "--gsd", str(args.gsd), "--out", str(run), *extra])
+            rc = sgpg(["-q", "run", "--scene", args.scene, "--gsd", str(args.gsd), "--planner", args.planner,
+                       "--out", str(run), *extra])
             m = json.loads((run / "metrics.json").read_text()) if (run / "metrics.json").is_file() else {}
             gate = sgpg(["-q", "regress", "--baseline", str(args.baseline), "--run", str(run)]) if rc == 0 else None
             rows.append({"fraction": f, "seed": seed, "rc": rc, "n_images": m.get("n_images"),
@@ -65,7 +68,8 @@ def main() -> None:
         summary[str(f)] = {"fscore_mean": statistics.mean(fs) if fs else None,
                            "fscore_spread": (max(fs) - min(fs)) if fs else None,
                            "gate": [r["gate"] for r in rows if r["fraction"] == f]}
-    write(f"sensitivity_{args.scene}", {"scene": args.scene, "gsd_m": args.gsd, "baseline": _shown(args.baseline),
+    write(f"sensitivity_{args.scene}", {"scene": args.scene, "gsd_m": args.gsd, "planner": args.planner,
+                                        "baseline": _shown(args.baseline),
                                         "rows": rows, "by_fraction": summary})
 
 

@@ -2,6 +2,7 @@
 fewer images? End to end against the paper's planner and against random ablation to the same count.
 
     python bench/bench_share.py [--scenes mini,town] [--gsd 0.05] [--out DIR] [--collect] [--lam 0.5,0.3] [--variants]
+        [--default]
 
 For each scene: `sgpg run` with `sgpg`, with `sgpg-share`, and with `sgpg` less as many views at random
 as sgpg-share saves (seed 1): a planner worth having beats the random cut. Also the planning-only
@@ -15,7 +16,9 @@ given share of the unreconstructed samples (`plan.planner.submodular.lam`, 0.9 b
 own since, `plan.planner.share.lam`) and writes bench/results/share_lam.json: how many images the selection's
 stop buys, and what it costs. --variants runs `sgpg` and the sgpg-share variants of VARIANTS (its options for
 registration and dense stereo) end to end on the first scene and plans each on town, and writes
-bench/results/share_variants.json.
+bench/results/share_variants.json. --default runs the rule that made sgpg-share the default planner (fewer
+images than `sgpg` on mini and town at 5 cm, F-score at 0.1 m at most 0.5 pt lower; mini flown twice) and
+writes bench/results/share_default.json.
 """
 
 from __future__ import annotations
@@ -98,16 +101,38 @@ def lam_rows(root: Path, scenes: list[str], gsd: float, lams: list[float], run) 
     return rows
 
 
-# sgpg-share's options that bear on registration and dense stereo (plan.planner.share.* / prune.*), end to end
+# sgpg-share's options that bear on registration and dense stereo (plan.planner.share.* / prune.*), end to end;
+# the first seven were measured before level_partners existed (it is 0 there: those plans as they were)
+L0 = "share.level_partners=0"
 VARIANTS = {
-    "share": [],
-    "links2": ["share.links=2"],
-    "links2_p3": ["share.links=2", "share.min_partners=3"],
-    "links2_p3_lam0.5": ["share.links=2", "share.min_partners=3", "share.lam=0.5"],
-    "links2_forward0.4": ["share.links=2", "prune.max_forward=0.4"],
-    "links2_early": ["share.links=2", "share.early_partners=true"],
-    "links2_p3_shared": ["share.links=2", "share.min_partners=3", "share.shared_partners=true"],
+    "share": [L0],
+    "links2": [L0, "share.links=2"],
+    "links2_p3": [L0, "share.links=2", "share.min_partners=3"],
+    "links2_p3_lam0.5": [L0, "share.links=2", "share.min_partners=3", "share.lam=0.5"],
+    "links2_forward0.4": [L0, "share.links=2", "prune.max_forward=0.4"],
+    "links2_early": [L0, "share.links=2", "share.early_partners=true"],
+    "links2_p3_shared": [L0, "share.links=2", "share.min_partners=3", "share.shared_partners=true"],
+    "level_p3": [],                                  # today's defaults: three partners for views near level
 }
+
+
+def default_rows(root: Path, gsd: float, run) -> dict:
+    """The rule for the default planner: sgpg and sgpg-share (its defaults) end to end on mini (twice for
+    sgpg-share: flight seeds 0 and 1) and town; sgpg-share wins if it flies fewer images on both scenes
+    with F at 0.1 m at most 0.5 pt below sgpg's."""
+    rows, verdict = [], {}
+    for scene in ("mini", "town"):
+        base = ["--scene", scene, "--gsd", str(gsd)]
+        paper = run(root, f"{scene}_sgpg", [*base, "--planner", "sgpg"]) | {"scene": scene}
+        share = [run(root, f"{scene}_share", [*base, "--planner", "sgpg-share"]) | {"scene": scene}]
+        if scene == "mini":
+            share.append(run(root, f"{scene}_share_fs1", [*base, "--planner", "sgpg-share", "--flight-seed", "1"])
+                         | {"scene": scene})
+        rows += [paper, *share]
+        verdict[scene] = all(r["n_images"] is not None and paper["n_images"] is not None
+                             and r["n_images"] < paper["n_images"] and r["fscore_0.1"] >= paper["fscore_0.1"] - 0.005
+                             for r in share)
+    return {"end_to_end": rows, "wins": verdict, "new_default": all(verdict.values())}
 
 
 def variant_rows(root: Path, scene: str, gsd: float, run) -> list[dict]:
@@ -136,12 +161,17 @@ def main() -> None:
     ap.add_argument("--lam", default=None, help="only the selection-stop study at these lambdas (comma-separated)")
     ap.add_argument("--variants", action="store_true", help="only sgpg and the sgpg-share variants (VARIANTS) on the "
                     "first scene, with each plan's view count on town")
+    ap.add_argument("--default", action="store_true", help="only the rule for the default planner: sgpg and "
+                    "sgpg-share on mini and town (writes bench/results/share_default.json)")
     args = ap.parse_args()
     if args.collect and not args.out:
         ap.error("--collect needs --out")
     root = args.out or Path(tempfile.mkdtemp(prefix="bench_share_"))
     rows = []
     run = collect_row if args.collect else run_row
+    if args.default:
+        write("share_default", {"gsd_m": args.gsd, **default_rows(root, args.gsd, run)})
+        return
     if args.variants:
         scene = args.scenes.split(",")[0]
         write("share_variants", {"gsd_m": args.gsd, "variants": VARIANTS, "end_to_end": variant_rows(root, scene, args.gsd, run)})

@@ -150,6 +150,19 @@ def step_rows() -> list[tuple[str, str, str, str, str]]:
                         f"{r['n_images']} images ({r['n_registered']} registered) F {100 * r['fscore_0.1']:.2f}% vs sgpg "
                         f"{paper['n_images']} F {100 * paper['fscore_0.1']:.2f}%; town {r['town_views']} views vs sgpg's {town}",
                         _yes(met)))
+    dflt = _load("share_default")
+    if dflt:
+        rows = dflt["end_to_end"]
+        for scene in ("mini", "town"):
+            paper = next((r for r in rows if r["scene"] == scene and r["run"] == f"{scene}_sgpg"), None)
+            share = [r for r in rows if r["scene"] == scene and r["run"] != f"{scene}_sgpg"]
+            if not paper or not share:
+                continue
+            text = "; ".join(f"{r['n_images']} images ({r['n_registered']} registered) F {100 * r['fscore_0.1']:.2f}%"
+                             for r in share)
+            out.append(("share", f"{scene} at {100 * dflt['gsd_m']:g} cm: sgpg-share (the default planner) end to end",
+                        "fewer images than sgpg, F within 0.5 pt",
+                        f"{text} vs sgpg {paper['n_images']} F {100 * paper['fscore_0.1']:.2f}%", _yes(dflt["wins"][scene])))
     for name, key, unit in (("flight_step_mini", "timestep_s", "step {:g} s"), ("dense_scale_zhlp", "scale", "scale {:g}")):
         d = _load(name)
         if d:

@@ -41,10 +41,11 @@ from sgpg.viewpoints import Viewpoints
 
 log = logging.getLogger(__name__)
 
-PLANNER_HELP = ("planner: sgpg (the paper's method), sgpg-v1 (its polygon and line views only, the paper's "
-                "overlap study), sgpg-global (beyond the paper: sgpg's views less those no sample needs, the view "
-                "graph kept registrable), sgpg-share (beyond the paper: one target grid per facade of coplanar neighbouring "
-                "polygons, then one selection over every other candidate), oblique (five-direction grid), nadir (one downward grid)")
+PLANNER_HELP = ("planner: sgpg-share (the default, beyond the paper: one target grid per facade of coplanar "
+                "neighbouring polygons, one selection over every other candidate, stereo partners and a registrable "
+                "view graph), sgpg (the paper's method), sgpg-v1 (its polygon and line views only, the paper's overlap "
+                "study), sgpg-global (beyond the paper: sgpg's views less those no sample needs, the view graph kept "
+                "registrable), oblique (five-direction grid), nadir (one downward grid)")
 USELESS_BELOW = 0.5            # a plan reconstructing less than this share of the surface is flagged
 
 
@@ -54,7 +55,7 @@ class PlanConfig:
     camera: str = opt("p4rtk_sim", "camera preset (p4rtk, p4rtk_field, smith2018, urbanscene, m300_p1_35, each "
                       "also as NAME_sim, about 1000 px wide)", flag="camera")
     proxy: str = opt("inter", "proxy to plan on", flag="proxy", choices=PROXIES)
-    planner: str = opt("sgpg", PLANNER_HELP, flag="planner", choices=PLANNERS)
+    planner: str = opt("sgpg-share", PLANNER_HELP, flag="planner", choices=PLANNERS)
     seed: int = opt(0, "seed of the route search (ACO)", flag="route-seed", metavar="N")
     heuristic: HeuristicConfig = opt(factory=HeuristicConfig, help="reconstructability heuristic H")
     submodular: SubmodularConfig = opt(factory=SubmodularConfig, help="submodular selection (Eq. 5)")

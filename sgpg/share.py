@@ -43,7 +43,7 @@ class ShareConfig:
     min_partners: int = opt(2, "sgpg-share: a view with fewer stereo partners on its own target (the dense stage's "
                             "pair rules; it keeps a depth where 2 agree) gets the views it lacks, turned "
                             "+-partner_deg (then +-2 partner_deg) about its target")
-    level_partners: int = opt(0, "sgpg-share: a view within level_deg of level (it sees its wall and the ground at a "
+    level_partners: int = opt(3, "sgpg-share: a view within level_deg of level (it sees its wall and the ground at a "
                               "grazing angle: the weakest for matching and stereo) wants at least this many partners "
                               "(0: min_partners, as any view)")
     level_deg: float = opt(20.0, "sgpg-share: ... views whose pitch is within this angle of level, deg")

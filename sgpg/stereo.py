@@ -196,7 +196,7 @@ def bridged(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibili
     for _ in range(rounds):
         t = visibility_of(vp)
         n_comp, label = pieces(match_graph(t, s.area, vp.directions, sh.link_overlap, sh.link_axis_deg), sh.links)
-        if n_comp == 1:
+        if n_comp <= 1:                          # one piece, or no views at all (the planner says so)
             break
         main = np.bincount(label).argmax()
         small = vp.subset(label != main)

@@ -138,7 +138,7 @@ def test_resume_skips_finished_stages(tmp_path):
     assert r4.skipped == ["scene"] and (tmp_path / "run" / "plan.json").read_bytes() != plan_bytes
     # a hand-edited output is never trusted
     plan = tmp_path / "run" / "plan.json"
-    plan.write_text(plan.read_text().replace('"planner": "sgpg"', '"planner": "sgpg" '))
+    plan.write_text(plan.read_text().replace('"planner": ', '"planner":  '))
     r5 = run_all(tmp_path / "run", _cfg(scene="mini", gsd=0.06, proxy="box"), until="plan")
     assert r5.skipped == ["scene"]
 

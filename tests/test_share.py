@@ -235,7 +235,7 @@ def test_level_views_get_the_partners_they_want_and_the_others_keep_min_partners
         return out
 
     geo = GeometryConfig(0.05, 0.53, 0.53)
-    base = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False))
+    base = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False, share=ShareConfig(level_partners=0)))
     selection.with_partners = spy
     try:
         lvl = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False, share=ShareConfig(level_partners=3)))

@@ -9,6 +9,9 @@ from pathlib import Path
 from eval.cli import commands as c
 from eval.cli.options import Parser, add_common_run_flags, add_section_flags
 from sgpg.constants import PLANNERS
+from sgpg.planner import PlanConfig
+
+DEFAULTS = PlanConfig()
 
 
 def _common() -> argparse.ArgumentParser:
@@ -91,8 +94,8 @@ def _sweep(sub, common) -> None:
                                     "45,53,60,66-33 --planner sgpg,oblique. Writes SWEEP/sweep.csv, sweep.md, sweep_*.png.")
     sw.add_argument("--scene", default="mini", help="scene names or folders (default mini)")
     sw.add_argument("--proxy", help="proxies: box,coarse,inter (default inter)")
-    sw.add_argument("--planner", help=f"planners: {','.join(PLANNERS)} (default sgpg)")
-    sw.add_argument("--gsd", help="GSDs in m/px (default 0.02)")
+    sw.add_argument("--planner", help=f"planners: {','.join(PLANNERS)} (default {DEFAULTS.planner})")
+    sw.add_argument("--gsd", help=f"GSDs in m/px (default {DEFAULTS.geometry.gsd_m:g})")
     sw.add_argument("--overlap", help="overlaps: F or FORWARD-SIDE, percent or fractions (default 53)")
     sw.add_argument("--workers", type=int, default=2, help="parallel worker processes (default 2)")
     sw.add_argument("--ray-address", help="run the runs as tasks on this Ray cluster instead")
