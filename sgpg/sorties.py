@@ -33,10 +33,10 @@ from sgpg.sdsm import SDSM
 log = logging.getLogger(__name__)
 
 TB60_PAIR_WH = 2 * 274.0        # DJI TB60: 274 Wh each, the M300 RTK flies on two
-# measured simulator / model energy per sortie (bench/results/energy.json): 2.02 to 2.74 over 40 sorties of
-# mini and town flown with sgpg's plans; sgpg-share's (the default planner since) draw more per Eq. 6 joule,
-# 2.83 to 2.86 over its 5 cm sorties of mini and town: the default is the largest plus 5%, rounded up
-ENERGY_FACTOR = 3.0
+# measured simulator / model energy per sortie (bench/results/energy.json): 2.21 to 3.11 over the 32 sorties
+# of mini and town at 5 cm with 548 and 60 Wh, flown with sgpg-share's plans (sgpg's drew 2.02 to 2.74: the
+# default planner turns more per metre); the default is the largest plus 5%, rounded up
+ENERGY_FACTOR = 3.3
 
 
 @dataclass(frozen=True)
