@@ -66,7 +66,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         scene = Path(tmp) / "town"
         write_scene(get_spec("town"), scene)
-        r = plan(scene, PlanConfig(GeometryConfig(GSD), proxy="inter"))
+        r = plan(scene, PlanConfig(GeometryConfig(GSD), proxy="inter", planner="sgpg"))
     geo, vp = r.geometry, r.viewpoints
     s = geo.samples
     R = cam_rotations(vp)

@@ -2,7 +2,7 @@
 
     python bench/bench_missions.py [--scene town] [--gsd 0.02] [--out RUN]
 
-Plans the scene (default settings otherwise), then reports: every sortie's calibrated energy
+Plans the scene with the paper's planner, `sgpg`, as its results were measured (default settings otherwise), then reports: every sortie's calibrated energy
 against the budget; per client, the files with their waypoints (MAVLink items for QGC) and photos;
 the smallest distance of every file's flown polyline (read back from the file) to the GT mesh; and
 whether MAVSDK's QGroundControl importer reads every item of every .plan as written and a MAVSDK
@@ -83,7 +83,7 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args()
     run = args.out or Path(tempfile.mkdtemp(prefix="bench_missions_")) / args.scene
-    if sgpg(["-q", "plan", "--scene", args.scene, "--gsd", str(args.gsd), "--out", str(run)]) != 0:
+    if sgpg(["-q", "plan", "--scene", args.scene, "--gsd", str(args.gsd), "--planner", "sgpg", "--out", str(run)]) != 0:
         raise SystemExit("planning failed")
     plan = json.loads((run / "plan.json").read_text())
     index = json.loads((run / "mission" / "index.json").read_text())

@@ -64,7 +64,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "mini"
         t0 = time.perf_counter()
-        run_all(out, set_path(RunConfig(), "plan.planner.geometry.gsd_m", 0.05))
+        run_all(out, set_path(set_path(RunConfig(), "plan.planner.geometry.gsd_m", 0.05), "plan.planner.planner", "sgpg"))
         s = summarise(out, time.perf_counter() - t0)
     rows.append(s)
     show(s)

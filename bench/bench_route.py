@@ -76,7 +76,7 @@ def main() -> None:
         for name in scenes:
             scene = Path(tmp) / name
             write_scene(get_spec(name), scene)
-            r = plan(scene, PlanConfig(GeometryConfig(0.02), proxy="inter"))
+            r = plan(scene, PlanConfig(GeometryConfig(0.02), proxy="inter", planner="sgpg"))
             vp, sdsm = r.viewpoints, r.geometry.sdsm
             home = choose_home(sdsm)
             pos = np.vstack([home, vp.position])

@@ -60,7 +60,7 @@ def child(kind: str, value: int, workdir: Path) -> dict:
         proxy = "inter"
     faces = json.loads((scene / "scene.json").read_text())["proxies"][proxy]["n_faces"]
     rss0 = _rss_mb()
-    cfg = PlanConfig(GeometryConfig(GSD), proxy=proxy)
+    cfg = PlanConfig(GeometryConfig(GSD), proxy=proxy, planner="sgpg")
     r = plan(scene, cfg)
     d = r.plan["diagnostics"]
     bounds = json.loads((scene / "scene.json").read_text())["bounds"]

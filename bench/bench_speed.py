@@ -28,7 +28,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def _run(code_dir: Path, module: str, scene: str, gsd: float, out: Path) -> dict:
     env = dict(os.environ, PYTHONPATH=str(code_dir))
-    cmd = [sys.executable, "-m", module, "-q", "run", "--scene", scene, "--gsd", str(gsd), "--out", str(out)]
+    # the paper's planner on both sides: the same plan, so that only the code's speed differs
+    cmd = [sys.executable, "-m", module, "-q", "run", "--scene", scene, "--gsd", str(gsd), "--planner", "sgpg",
+           "--out", str(out)]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, cwd=code_dir, env=env, capture_output=True, text=True)
     wall = time.perf_counter() - t0

@@ -39,7 +39,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         scene = Path(tmp) / a.scene
         write_scene(get_spec(a.scene), scene)
-        cfg = PlanConfig(GeometryConfig(0.02), proxy="inter")
+        cfg = PlanConfig(GeometryConfig(0.02), proxy="inter", planner="sgpg")
         plan(scene, cfg)                       # warm-up: imports, open3d start-up
         prof = Profiler(interval=0.002)
         c0, t0 = time.process_time(), time.perf_counter()
