@@ -152,7 +152,7 @@ def share_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, diag: dict,
                      "sample_only": int((~is_target).sum()), "hidden": int(hidden.sum())}
     vcfg = cfg.geometry.viewpoints()
     v1 = place_viewpoints(s, camera, geo.sdsm, geo.raycaster, vcfg, mask=target)
-    if max(cfg.share.min_partners, cfg.share.level_partners) > 0 and cfg.share.early_partners:
+    if cfg.share.most_partners > 0 and cfg.share.early_partners:
         step("stereo partners of V1")
         v1 = with_partners(geo, cfg, s, v1, lambda views: _visibility(geo, camera, cfg, s, views), diag, "partners_v1")
     t1, H1, un = _v1_state(geo, camera, cfg, s, v1, diag, step)
@@ -172,7 +172,7 @@ def share_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, diag: dict,
     cands = [c if c is None else replace(c, unplaceable=np.zeros(0, np.int64)) for c in cands]
     own_stop = replace(cfg, submodular=replace(cfg.submodular, lam=cfg.share.lam))
     vp = _select_more(geo, camera, own_stop, s, v1, t1, H1, cands, diag, step)
-    if max(cfg.share.min_partners, cfg.share.level_partners) > 0:
+    if cfg.share.most_partners > 0:
         step("stereo partners")
         vp = with_partners(geo, cfg, s, vp, lambda views: _visibility(geo, camera, cfg, s, views), diag)
     if cfg.share.bridge:

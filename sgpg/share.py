@@ -65,6 +65,11 @@ class ShareConfig:
     grid: str = opt("edge", "sgpg-share: facade grid: edge (first and last rows on the outline's borders, the "
                     "paper's) or centred (as few rows as the spacing allows, centred)", choices=("edge", "centred"))
 
+    @property
+    def most_partners(self) -> int:
+        """The most stereo partners any view wants (0: the partner pass is off)."""
+        return max(self.min_partners, self.level_partners)
+
     def __post_init__(self):
         if not 0.0 <= self.max_angle_deg <= 45.0:
             raise InputError(f"share max_angle_deg must be in [0, 45], got {self.max_angle_deg}")

@@ -73,13 +73,13 @@ def wanted_partners(vp: Viewpoints, share) -> np.ndarray:
     """(m,) the stereo partners each view wants: min_partners, or level_partners for a view within level_deg
     of level when that is more."""
     level = np.abs(np.degrees(vp.pitch)) < share.level_deg
-    return np.where(level, max(share.min_partners, share.level_partners), share.min_partners)
+    return np.where(level, share.most_partners, share.min_partners)
 
 
 def with_partners(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibility_of, diag: dict,
                   key: str = "partners") -> Viewpoints:
-    """The views and, for each view with fewer than min_partners stereo partners on its own target
-    (target_partners), the turned views it lacks: each lonely view's own (share.shared_partners off),
+    """The views and, for each view with fewer stereo partners on its own target (target_partners) than it
+    wants (wanted_partners), the turned views it lacks: each lonely view's own (share.shared_partners off),
     or the fewest turned views that give every lonely view what it lacks, one serving all the views
     whose targets it sees within the pair rules (greedy cover). visibility_of(views): the visibility
     table of the samples s for those views."""
@@ -101,7 +101,7 @@ def with_partners(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, vi
         add = Viewpoints.concat(added) if added else vp.subset(np.zeros(len(vp), bool))
     diag["share"][key] = {"lonely": len(lonely), "added": len(add), "still_short": int((need > 0).sum())}
     log.info("sgpg-share: %d views had fewer stereo partners than they want (%d, %d near level), %d partners added",
-             len(lonely), cfg.share.min_partners, max(cfg.share.min_partners, cfg.share.level_partners), len(add))
+             len(lonely), cfg.share.min_partners, cfg.share.most_partners, len(add))
     return Viewpoints.concat([vp, add])
 
 
