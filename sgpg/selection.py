@@ -151,10 +151,14 @@ def share_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, diag: dict,
                      "largest_facade": max(len(f.members) for f in groups), "targets": int(target.sum()),
                      "sample_only": int((~is_target).sum()), "hidden": int(hidden.sum())}
     vcfg = cfg.geometry.viewpoints()
+
+    def seen_by(views: Viewpoints):
+        return _visibility(geo, camera, cfg, s, views)
+
     v1 = place_viewpoints(s, camera, geo.sdsm, geo.raycaster, vcfg, mask=target)
     if cfg.share.most_partners > 0 and cfg.share.early_partners:
         step("stereo partners of V1")
-        v1 = with_partners(geo, cfg, s, v1, lambda views: _visibility(geo, camera, cfg, s, views), diag, "partners_v1")
+        v1 = with_partners(geo, cfg, s, v1, seen_by, diag, "partners_v1")
     t1, H1, un = _v1_state(geo, camera, cfg, s, v1, diag, step)
     lo, hi = _line_range(camera, cfg.geometry.forward, cfg.geometry.side)
     diag["line_theta_range_deg"] = [lo, hi]
@@ -174,8 +178,8 @@ def share_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, diag: dict,
     vp = _select_more(geo, camera, own_stop, s, v1, t1, H1, cands, diag, step)
     if cfg.share.most_partners > 0:
         step("stereo partners")
-        vp = with_partners(geo, cfg, s, vp, lambda views: _visibility(geo, camera, cfg, s, views), diag)
+        vp = with_partners(geo, cfg, s, vp, seen_by, diag)
     if cfg.share.bridge:
         step("view graph")
-        vp = bridged(geo, cfg, s, vp, lambda views: _visibility(geo, camera, cfg, s, views), diag)
+        vp = bridged(geo, cfg, s, vp, seen_by, diag)
     return replace(vp, unplaceable=v1.unplaceable)

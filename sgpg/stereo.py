@@ -69,6 +69,12 @@ def target_partners(t, vp: Viewpoints, pcfg) -> np.ndarray:
     return m.sum(axis=0)
 
 
+def partner_turns(d: float) -> tuple[float, ...]:
+    """The turns of a view's added stereo partners about its target, in the order they are tried: 2d keeps
+    the widest pair of a view's two partners within 4 d."""
+    return d, -d, 2 * d, -2 * d
+
+
 def wanted_partners(vp: Viewpoints, share) -> np.ndarray:
     """(m,) the stereo partners each view wants: min_partners, or level_partners for a view within level_deg
     of level when that is more."""
@@ -91,7 +97,7 @@ def with_partners(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, vi
         add, need = _shared_partners(geo, cfg, lonely, need, visibility_of)
     else:
         added = []
-        for deg in (d, -d, 2 * d, -2 * d):       # 2d keeps the widest pair of a view's two partners within 4 d
+        for deg in partner_turns(d):
             todo = np.flatnonzero(need > 0)
             if len(todo) == 0:
                 break
@@ -133,7 +139,7 @@ def _shared_partners(geo: Geometry, cfg: PlanConfig, lonely: Viewpoints, need: n
     the one that is a partner of the most views still short goes next (ties: the first), until none is short
     or no candidate helps. Returns the chosen views and what each lonely view still lacks."""
     d = cfg.share.partner_deg
-    parts = [turned_views(geo, cfg, lonely, deg, "up")[0] for deg in (d, -d, 2 * d, -2 * d)]
+    parts = [turned_views(geo, cfg, lonely, deg, "up")[0] for deg in partner_turns(d)]
     cand = Viewpoints.concat(parts)
     need = need.copy()
     if len(cand) == 0:
