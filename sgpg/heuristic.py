@@ -117,6 +117,30 @@ def visibility(points: np.ndarray, normals: np.ndarray, positions: np.ndarray, c
                      np.where(okk, cosn[rows, order], 0.0))
 
 
+def visibility_grown(table: ViewTable, n_old: int, points: np.ndarray, normals: np.ndarray, positions: np.ndarray,
+                     cam_R: np.ndarray, camera: Camera, dmax: float, cfg: HeuristicConfig,
+                     raycaster=None) -> ViewTable:
+    """visibility() of all the views, given `table`, the visibility of the first n_old of them.
+
+    A sample's row depends only on the views within dmax of it (the nearest-view query is bounded by
+    dmax), so only the rows of samples within dmax of a new view are computed again, against every
+    view; the others are the old rows. The result equals visibility() of all views whenever both
+    queries take their full 3 K nearest (n_old >= 3 K); with fewer views it is computed afresh.
+    """
+    K = cfg.max_views_per_sample
+    if n_old < 3 * K or len(positions) == n_old or table.view.shape[1] != K:
+        if len(positions) == n_old:
+            return table
+        return visibility(points, normals, positions, cam_R, camera, dmax, cfg, raycaster)
+    new = positions[n_old:]
+    near = np.flatnonzero(cKDTree(new).query(points, k=1, distance_upper_bound=dmax)[1] < len(new))
+    sub = visibility(points[near], normals[near], positions, cam_R, camera, dmax, cfg, raycaster)
+    out = ViewTable(table.view.copy(), table.dirs.copy(), table.dist.copy(), table.cosn.copy())
+    for old, part in ((out.view, sub.view), (out.dirs, sub.dirs), (out.dist, sub.dist), (out.cosn, sub.cosn)):
+        old[near] = part
+    return out
+
+
 def h_values(table: ViewTable, dmax: float, cfg: HeuristicConfig, block: int = 256) -> np.ndarray:
     """(n,) H of every sample from all its views.
 

@@ -7,7 +7,7 @@ line samples V1 leaves unreconstructed, candidates tilted `alt_ring_deg` around 
 from __future__ import annotations
 
 import logging
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from typing import TYPE_CHECKING
 
@@ -15,7 +15,7 @@ import numpy as np
 
 from sgpg.camera import Camera
 from sgpg.geometry_stage import Geometry
-from sgpg.heuristic import h_values, visibility
+from sgpg.heuristic import ViewTable, h_values, visibility, visibility_grown
 from sgpg.orientation import world_from_cam
 from sgpg.overlap import line_reconstructable_range
 from sgpg.sampling import KIND_NAMES, LINE, POINT, POLYGON, Samples
@@ -80,6 +80,24 @@ def _dmax(camera: Camera, cfg: PlanConfig) -> float:
 def _visibility(geo: Geometry, camera: Camera, cfg: PlanConfig, s: Samples, vp: Viewpoints):
     return visibility(s.position, s.normal, vp.position, cam_rotations(vp), camera, _dmax(camera, cfg), cfg.heuristic,
                       geo.raycaster)
+
+
+@dataclass(frozen=True)
+class SeenBy:
+    """The visibility table of one sample set for any views (sgpg-share's partner and bridge passes)."""
+
+    geo: Geometry
+    camera: Camera
+    cfg: PlanConfig
+    s: Samples
+
+    def __call__(self, views: Viewpoints) -> ViewTable:
+        return _visibility(self.geo, self.camera, self.cfg, self.s, views)
+
+    def grown(self, table: ViewTable, n_old: int, views: Viewpoints) -> ViewTable:
+        """The table of `views`, given `table` of their first n_old (only rows near the new views change)."""
+        return visibility_grown(table, n_old, self.s.position, self.s.normal, views.position, cam_rotations(views),
+                                self.camera, _dmax(self.camera, self.cfg), self.cfg.heuristic, self.geo.raycaster)
 
 
 def _select_more(geo: Geometry, camera: Camera, cfg: PlanConfig, s: Samples, v1: Viewpoints, t1, H1: np.ndarray,
@@ -151,10 +169,7 @@ def share_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, diag: dict,
                      "largest_facade": max(len(f.members) for f in groups), "targets": int(target.sum()),
                      "sample_only": int((~is_target).sum()), "hidden": int(hidden.sum())}
     vcfg = cfg.geometry.viewpoints()
-
-    def seen_by(views: Viewpoints):
-        return _visibility(geo, camera, cfg, s, views)
-
+    seen_by = SeenBy(geo, camera, cfg, s)
     v1 = place_viewpoints(s, camera, geo.sdsm, geo.raycaster, vcfg, mask=target)
     if cfg.share.most_partners > 0 and cfg.share.early_partners:
         step("stereo partners of V1")

@@ -196,11 +196,12 @@ def bridged(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibili
             rounds: int = 50) -> Viewpoints:
     """The views and, while the match graph (match_graph) falls into pieces, the tilted view of a smaller
     piece that matches views of both it and the largest piece (most matches first; at most `rounds`).
-    visibility_of(views): the visibility table of the samples s for those views."""
+    visibility_of(views): the visibility table of the samples s for those views; visibility_of.grown(table,
+    n_old, views): the same, given the table of their first n_old."""
     sh = cfg.share
     added, n_comp = [], 1
+    t = visibility_of(vp)
     for _ in range(rounds):
-        t = visibility_of(vp)
         n_comp, label = pieces(match_graph(t, s.area, vp.directions, sh.link_overlap, sh.link_axis_deg), sh.links)
         if n_comp <= 1:                          # one piece, or no views at all (the planner says so)
             break
@@ -210,7 +211,7 @@ def bridged(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibili
         if len(cand) == 0:
             break
         both = Viewpoints.concat([vp, cand])
-        g = match_graph(visibility_of(both), s.area, both.directions, sh.link_overlap,
+        g = match_graph(visibility_of.grown(t, len(vp), both), s.area, both.directions, sh.link_overlap,
                         sh.link_axis_deg).tocsr()[len(vp):, :len(vp)]
         g = g.tocoo()
         to_main = np.bincount(g.row, weights=label[g.col] == main, minlength=len(cand))
@@ -220,7 +221,8 @@ def bridged(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibili
             break
         best = cand.subset(np.array([int(np.argmax(score))]))
         added.append(best)
-        vp = Viewpoints.concat([vp, best])
+        grown = Viewpoints.concat([vp, best])
+        t, vp = visibility_of.grown(t, len(vp), grown), grown
     diag["share"]["bridges"] = {"added": len(added), "pieces_left": int(n_comp)}
     log.info("sgpg-share: %d bridge views, %d piece(s) of the match graph left", len(added), n_comp)
     return vp

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from sgpg.camera import Camera, get_camera
-from sgpg.heuristic import HeuristicConfig, h_gain_of_view, h_values, pair_terms, visibility
+from sgpg.heuristic import HeuristicConfig, h_gain_of_view, h_values, pair_terms, visibility, visibility_grown
 from sgpg.orientation import world_from_cam
 from sgpg.overlap import line_model_h, line_reconstructable_range, optimal_overlap, polygon_model_h
 
@@ -98,6 +98,30 @@ def test_incremental_update_matches_full_recompute():
     H = h_values(first, 2 * d, CFG)
     H[rows] += gain
     np.testing.assert_allclose(H, h_values(full, 2 * d, CFG), atol=1e-9)
+
+
+@pytest.mark.parametrize("n_old", [30, 5])
+def test_grown_visibility_equals_the_table_of_all_views(n_old):
+    # a site wider than dmax: the new views change only the rows near them; with fewer than 3 K old
+    # views (n_old 5, K 4) the table is computed afresh
+    rng = np.random.default_rng(3)
+    cam = get_camera("p4rtk_sim")
+    d = cam.distance_for_gsd(0.02)
+    cfg = HeuristicConfig(max_views_per_sample=4)
+    pts = np.c_[rng.uniform(-300, 300, (400, 2)), np.zeros(400)]
+    nor = np.tile([0, 0, 1.0], (400, 1))
+    dirs = rng.normal(size=(36, 3)) * [0.3, 0.3, 0] + [0, 0, 1]
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    pos, R = _views_around(np.zeros(3), dirs, d)
+    pos = pos + np.c_[rng.uniform(-300, 300, (36, 2)), np.zeros(36)]
+    old = visibility(pts, nor, pos[:n_old], R[:n_old], cam, 2 * d, cfg)
+    grown = visibility_grown(old, n_old, pts, nor, pos, R, cam, 2 * d, cfg)
+    full = visibility(pts, nor, pos, R, cam, 2 * d, cfg)
+    for a, b in ((grown.view, full.view), (grown.dirs, full.dirs), (grown.dist, full.dist), (grown.cosn, full.cosn)):
+        np.testing.assert_array_equal(a, b)
+    changed = (old.view != full.view).any(axis=1)
+    assert 0 < changed.sum() < len(pts)           # the new views matter, and not everywhere
+    assert visibility_grown(old, n_old, pts, nor, pos[:n_old], R[:n_old], cam, 2 * d, cfg) is old
 
 
 def test_h_values_allow_holes_and_match_the_full_square():
