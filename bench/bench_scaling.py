@@ -8,6 +8,7 @@ Targets on 2 cores: town scale (~10k m^2, ~50k faces) <= 10 s; 225,000 m^2 <= 60
 linear. Planning time excludes the OR-Tools comparison tour (a diagnostic, off here).
 
     python bench/bench_scaling.py [--quick]
+    python bench/bench_scaling.py --planner sgpg-share --areas 40000,225000 --no-faces   # -> scaling_sgpg-share.json
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ def _rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def child(kind: str, value: int, workdir: Path) -> dict:
+def child(kind: str, value: int, workdir: Path, planner: str) -> dict:
     """One planning case (runs in the child process)."""
     import trimesh
 
@@ -60,21 +61,21 @@ def child(kind: str, value: int, workdir: Path) -> dict:
         proxy = "inter"
     faces = json.loads((scene / "scene.json").read_text())["proxies"][proxy]["n_faces"]
     rss0 = _rss_mb()
-    cfg = PlanConfig(GeometryConfig(GSD), proxy=proxy, planner="sgpg")
+    cfg = PlanConfig(GeometryConfig(GSD), proxy=proxy, planner=planner)
     r = plan(scene, cfg)
     d = r.plan["diagnostics"]
     bounds = json.loads((scene / "scene.json").read_text())["bounds"]
     area = (bounds["max"][0] - bounds["min"][0]) * (bounds["max"][1] - bounds["min"][1])
-    return {"kind": kind, "value": value, "site_area_m2": area, "proxy_faces": int(faces),
+    return {"kind": kind, "value": value, "planner": planner, "site_area_m2": area, "proxy_faces": int(faces),
             "viewpoints": r.metrics["n_viewpoints"], "samples": d.get("samples"),
             "planning_s": r.metrics["planning_time_s"], "stage_s": d["stage_seconds"],
             "reconstructable": r.metrics["reconstructable_fraction"],
             "rss_after_imports_mb": rss0, "peak_rss_mb": _rss_mb()}
 
 
-def run_case(kind: str, value: int) -> dict:
+def run_case(kind: str, value: int, planner: str) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
-        out = subprocess.run([sys.executable, __file__, "--child", kind, str(value), tmp],
+        out = subprocess.run([sys.executable, __file__, "--child", kind, str(value), tmp, planner],
                              capture_output=True, text=True)
         if out.returncode != 0:
             return {"kind": kind, "value": value, "error": out.stderr.strip().splitlines()[-1:]}
@@ -88,19 +89,25 @@ def exponent(x, y) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--child", nargs=3, metavar=("KIND", "VALUE", "DIR"))
+    ap.add_argument("--child", nargs=4, metavar=("KIND", "VALUE", "DIR", "PLANNER"))
     ap.add_argument("--quick", action="store_true", help="the two smallest cases of each sweep only")
+    ap.add_argument("--planner", default="sgpg", help="the planner (the published scaling.json is sgpg's; others "
+                    "write scaling_PLANNER.json)")
+    ap.add_argument("--areas", default=None, help="only these campus areas, m^2 (comma-separated)")
+    ap.add_argument("--no-faces", action="store_true", help="no proxy-face sweep")
     a = ap.parse_args()
     if a.child:
-        kind, value, d = a.child
-        print(json.dumps(child(kind, int(value), Path(d))))
+        kind, value, d, planner = a.child
+        print(json.dumps(child(kind, int(value), Path(d), planner)))
         return
     areas = AREAS[:2] if a.quick else AREAS
-    subs = SUBDIVISIONS[:2] if a.quick else SUBDIVISIONS
+    if a.areas:
+        areas = tuple(int(float(x)) for x in a.areas.split(","))
+    subs = () if a.no_faces else SUBDIVISIONS[:2] if a.quick else SUBDIVISIONS
     rows = []
     for kind, values in (("area", areas), ("faces", subs)):
         for v in values:
-            r = run_case(kind, v)
+            r = run_case(kind, v, a.planner)
             rows.append(r)
             if "error" in r:
                 print(f"{kind} {v}: FAILED {r['error']}", flush=True)
@@ -126,7 +133,7 @@ def main() -> None:
            "town_scale_le_10s": bool(town and town[0]["planning_s"] <= 10.0) if town else None,
            "near_linear_area": bool(fit.get("time_vs_area", 9) <= 1.2) if "time_vs_area" in fit else None}
     print("fitted exponents:", {k: round(v, 2) for k, v in fit.items()}, "met:", met)
-    write("scaling", {"gsd_m": GSD, "camera": "p4rtk_sim", "overlap": 0.53, "rows": rows, "exponents": fit,
+    write("scaling" if a.planner == "sgpg" else f"scaling_{a.planner}", {"planner": a.planner, "gsd_m": GSD, "camera": "p4rtk_sim", "overlap": 0.53, "rows": rows, "exponents": fit,
                       "targets": {"town_scale_s": 10.0, "campus_225k_s": 60.0, "exponent": "close to 1"},
                       "met": met})
 

@@ -10,7 +10,8 @@ views make a plan meet both:
   about the target around the camera's up axis, so that the baseline runs along the image width;
 - `bridged`: while the match graph (`match_graph`: footprint overlap and axis angle) falls into
   pieces, the view of a smaller piece tilted 20 or 40 deg about its right axis that matches views of
-  both that piece and the largest one is added. With share.links 2 a piece that one link alone ties
+  both that piece and the largest one is added (candidates judged once per pass, not once per bridge:
+  a 225,000 m^2 campus needs dozens of bridges). With share.links 2 a piece that one link alone ties
   to the rest counts as apart (a bridge of the graph): SIFT fails on some pairs the model links.
 Every added view passes the viewpoint validity checks (sgpg.viewpoints.valid_views).
 """
@@ -26,6 +27,7 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse.csgraph import connected_components
 
+from sgpg.heuristic import ViewTable
 from sgpg.orientation import yaw_pitch_of
 from sgpg.viewpoints import Viewpoints, valid_views
 
@@ -171,6 +173,12 @@ def match_graph(t, areas: np.ndarray, axes: np.ndarray, min_overlap: float, max_
     return sparse.csr_matrix((np.ones(int(ok.sum()), bool), (v[ok], w[ok])), shape=(len(axes), len(axes)))
 
 
+def side_by_side(t, tc, m: int):
+    """One table of two view sets' tables over the same samples: t's m views, then tc's (numbered from m)."""
+    return ViewTable(np.hstack([t.view, np.where(tc.valid, tc.view + m, -1)]), np.hstack([t.dirs, tc.dirs]),
+                     np.hstack([t.dist, tc.dist]), np.hstack([t.cosn, tc.cosn]))
+
+
 def pieces(g, links: int) -> tuple[int, np.ndarray]:
     """(count, label per view) of the pieces of the match graph g: its connected components (links 1) or
     its 2-edge-connected components (links 2: pieces that no single link holds to the rest)."""
@@ -193,36 +201,67 @@ def bridge_candidates(geo: Geometry, cfg: PlanConfig, vp: Viewpoints) -> Viewpoi
 
 
 def bridged(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibility_of, diag: dict,
-            rounds: int = 50) -> Viewpoints:
-    """The views and, while the match graph (match_graph) falls into pieces, the tilted view of a smaller
-    piece that matches views of both it and the largest piece (most matches first; at most `rounds`).
-    visibility_of(views): the visibility table of the samples s for those views; visibility_of.grown(table,
-    n_old, views): the same, given the table of their first n_old."""
+            most: int = 50, passes: int = 10) -> Viewpoints:
+    """The views and, while the match graph (match_graph) falls into pieces, the tilted view (bridge_candidates)
+    that matches views of both the largest piece and another, most matches first (at most `most` of them).
+
+    A pass takes the tilted views of every view outside the largest piece as candidates and judges their
+    matches once, each candidate as if it were added alone (what it sees from the candidates' own
+    visibility table, what the views see from theirs: side_by_side); its rounds then only find the
+    pieces of the views and the bridges taken so far and score the candidates left (_bridges). The
+    next pass starts from the pieces of the views and bridges on their own table (a view added can
+    push another out of a sample's nearest views), at most `passes` passes. visibility_of(views): the
+    visibility table of the samples s for those views; visibility_of.grown(table, n_old, views): the
+    same, given the table of their first n_old."""
     sh = cfg.share
-    added, n_comp = [], 1
+
+    def graph(views: Viewpoints, table):
+        return match_graph(table, s.area, views.directions, sh.link_overlap, sh.link_axis_deg).tocsr()
+
     t = visibility_of(vp)
-    for _ in range(rounds):
-        n_comp, label = pieces(match_graph(t, s.area, vp.directions, sh.link_overlap, sh.link_axis_deg), sh.links)
-        if n_comp <= 1:                          # one piece, or no views at all (the planner says so)
+    n_comp, label = pieces(graph(vp, t), sh.links)
+    added = 0
+    for _ in range(passes):
+        if n_comp <= 1 or added >= most:                          # one piece, or no views at all (the planner says so)
             break
-        main = np.bincount(label).argmax()
-        small = vp.subset(label != main)
-        cand = bridge_candidates(geo, cfg, small)
+        cand = bridge_candidates(geo, cfg, vp.subset(label != np.bincount(label).argmax()))
         if len(cand) == 0:
             break
         both = Viewpoints.concat([vp, cand])
-        g = match_graph(visibility_of.grown(t, len(vp), both), s.area, both.directions, sh.link_overlap,
-                        sh.link_axis_deg).tocsr()[len(vp):, :len(vp)]
-        g = g.tocoo()
-        to_main = np.bincount(g.row, weights=label[g.col] == main, minlength=len(cand))
-        to_own = np.bincount(g.row, weights=label[g.col] != main, minlength=len(cand))
-        score = np.where((to_main > 0) & (to_own > 0), to_main + to_own, 0)
+        taken = _bridges(graph(both, side_by_side(t, visibility_of(cand), len(vp))), len(vp), sh.links,
+                         most - added)
+        if not taken:
+            break
+        grown = Viewpoints.concat([vp, cand.subset(np.array(taken, np.int64))])
+        t, vp, added = visibility_of.grown(t, len(vp), grown), grown, added + len(taken)
+        n_comp, label = pieces(graph(vp, t), sh.links)
+    diag["share"]["bridges"] = {"added": added, "pieces_left": int(n_comp)}
+    log.info("sgpg-share: %d bridge views, %d piece(s) of the match graph left", added, n_comp)
+    return vp
+
+
+def _bridges(g, m: int, links: int, rounds: int) -> list[int]:
+    """Greedy bridges on the match graph g of m views followed by the candidates: while the views and the
+    candidates taken fall into pieces, the candidate linked to both the largest piece and another, with the
+    most links to them, is taken (ties: the first). Returns the candidates taken, in order (0-based)."""
+    active = np.zeros(g.shape[0], bool)
+    active[:m] = True
+    taken: list[int] = []
+    cand_links = g[m:]
+    for _ in range(rounds):
+        nodes = np.flatnonzero(active)
+        n_comp, lab = pieces(g[nodes][:, nodes], links)
+        if n_comp <= 1:
+            break
+        label = np.full(g.shape[0], -1)
+        label[nodes] = lab
+        main = np.bincount(lab).argmax()
+        to_main = cand_links @ (label == main).astype(float)
+        to_own = cand_links @ ((label >= 0) & (label != main)).astype(float)
+        score = np.where((to_main > 0) & (to_own > 0) & ~active[m:], to_main + to_own, 0)
         if score.max() <= 0:
             break
-        best = cand.subset(np.array([int(np.argmax(score))]))
-        added.append(best)
-        grown = Viewpoints.concat([vp, best])
-        t, vp = visibility_of.grown(t, len(vp), grown), grown
-    diag["share"]["bridges"] = {"added": len(added), "pieces_left": int(n_comp)}
-    log.info("sgpg-share: %d bridge views, %d piece(s) of the match graph left", len(added), n_comp)
-    return vp
+        best = int(np.argmax(score))
+        taken.append(best)
+        active[m + best] = True
+    return taken

@@ -268,6 +268,37 @@ def test_a_piece_one_link_holds_is_apart_when_two_links_are_asked():
     assert pieces(cycle, 2)[0] == 2                   # a second link between the triangles joins them; the tail stays
 
 
+def test_bridges_join_the_largest_piece_to_the_others_most_links_first_and_stop_when_joined():
+    from scipy import sparse
+
+    from sgpg.stereo import _bridges
+
+    # views: a triangle {0, 1, 2}, a pair {3, 4}, a lone view 5; candidates 6..9: c0 sees the triangle
+    # only, c1 the triangle and view 3, c2 two of each (the most links), c3 the pair and view 5
+    edges = [(0, 1), (1, 2), (0, 2), (3, 4), (6, 0), (6, 1), (7, 0), (7, 3), (8, 0), (8, 1), (8, 3), (8, 4),
+             (9, 3), (9, 5)]
+
+    def graph(edges):
+        a, b = np.array(edges).T
+        return sparse.csr_matrix((np.ones(2 * len(edges), bool), (np.r_[a, b], np.r_[b, a])), shape=(10, 10))
+
+    assert _bridges(graph(edges), 6, links=1, rounds=10) == [2, 3]   # c3 only counts once the pair is joined
+    assert _bridges(graph(edges), 6, links=1, rounds=1) == [2]
+    assert _bridges(graph(edges[:-1]), 6, links=1, rounds=10) == [2]  # nothing reaches view 5: stop, no c1
+
+
+def test_side_by_side_numbers_the_second_table_after_the_first():
+    from sgpg.heuristic import ViewTable
+    from sgpg.stereo import side_by_side
+
+    def table(view):
+        view = np.array(view)
+        return ViewTable(view, np.zeros((*view.shape, 3)), np.ones(view.shape), np.ones(view.shape))
+
+    t = side_by_side(table([[0, 1], [2, -1]]), table([[1, -1], [-1, -1]]), 3)
+    assert t.view.tolist() == [[0, 1, 4, -1], [2, -1, -1, -1]] and t.dirs.shape == (2, 4, 3)
+
+
 def test_views_cut_from_one_set_keep_each_unplaceable_id_once():
     from sgpg.viewpoints import Viewpoints
 
