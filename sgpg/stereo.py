@@ -209,8 +209,10 @@ def bridged(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibili
     matches once, each candidate as if it were added alone (what it sees from the candidates' own
     visibility table, what the views see from theirs: side_by_side); its rounds then only find the
     pieces of the views and the bridges taken so far and score the candidates left (_bridges). The
-    next pass starts from the pieces of the views and bridges on their own table (a view added can
-    push another out of a sample's nearest views), at most `passes` passes. visibility_of(views): the
+    pieces are then counted again on the table of the views and bridges: a view added can push
+    another out of a sample's nearest views and cut a link, so a pass that leaves no fewer pieces than
+    it found is dropped and the bridging stops; the next pass starts from the new pieces (at most
+    `passes` passes). visibility_of(views): the
     visibility table of the samples s for those views; visibility_of.grown(table, n_old, views): the
     same, given the table of their first n_old."""
     sh = cfg.share
@@ -220,8 +222,8 @@ def bridged(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibili
 
     t = visibility_of(vp)
     n_comp, label = pieces(graph(vp, t), sh.links)
-    added = 0
-    for _ in range(passes):
+    added, found = 0, int(n_comp)
+    for k in range(passes):
         if n_comp <= 1 or added >= most:                          # one piece, or no views at all (the planner says so)
             break
         cand = bridge_candidates(geo, cfg, vp.subset(label != np.bincount(label).argmax()))
@@ -233,9 +235,14 @@ def bridged(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibili
         if not taken:
             break
         grown = Viewpoints.concat([vp, cand.subset(np.array(taken, np.int64))])
-        t, vp, added = visibility_of.grown(t, len(vp), grown), grown, added + len(taken)
-        n_comp, label = pieces(graph(vp, t), sh.links)
-    diag["share"]["bridges"] = {"added": added, "pieces_left": int(n_comp)}
+        t_grown = visibility_of.grown(t, len(vp), grown)
+        n_grown, label_grown = pieces(graph(grown, t_grown), sh.links)
+        log.debug("bridging pass %d: %d candidates, %d taken, %d piece(s) -> %d", k, len(cand), len(taken), n_comp,
+                  n_grown)
+        if n_grown >= n_comp:                    # its views cut as many links as they made: not kept, stop
+            break
+        t, vp, added, n_comp, label = t_grown, grown, added + len(taken), n_grown, label_grown
+    diag["share"]["bridges"] = {"added": added, "pieces_found": found, "pieces_left": int(n_comp)}
     log.info("sgpg-share: %d bridge views, %d piece(s) of the match graph left", added, n_comp)
     return vp
 

@@ -118,6 +118,8 @@ def test_sgpg_share_plans_fewer_views_than_sgpg_and_is_deterministic(mini_scene)
     assert share.plan["config"]["share"] == asdict(ShareConfig())
     partners = share.plan["diagnostics"]["share"]["partners"]
     assert partners["added"] >= partners["lonely"] > partners["still_short"]
+    bridges = share.plan["diagnostics"]["share"]["bridges"]       # a kept pass leaves fewer pieces than it found
+    assert bridges["added"] > 0 and bridges["pieces_left"] < bridges["pieces_found"]
 
 
 def test_a_turned_partner_keeps_its_distance_and_moves_along_the_image_width():
