@@ -53,6 +53,9 @@ class SfMConfig:
     min_registered_fraction: float = opt(0.5, "aerial triangulation fails below this share of registered images")
     prior_sigma_m: tuple[float, float, float] = opt((0.02, 0.02, 0.03), "1-sigma of the position priors, m")
     seed: int = opt(0, "mapper's random seed")
+    mapper: str = opt("incremental", "incremental (COLMAP's mapper with the reported positions as priors) or global "
+                      "(GLOMAP's rotation averaging and global positioning, pycolmap.global_mapping)",
+                      choices=("incremental", "global"))
     ba_global_ratio: float = opt(1.1, "incremental mapping runs a global bundle adjustment each time the model grows by "
                                  "this factor (COLMAP's 1.1; 1.4 maps zhlp's 520 images at 2 cm in 70% of the time "
                                  "but cost town at 5 cm 1.2 points of F: kept at 1.1)")
@@ -159,10 +162,7 @@ def _plan_pairs(path: Path, caps: list[CaptureRecord], camera: Camera, cfg: SfMC
     return path
 
 
-def map_images(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logfile: Path):
-    """The largest model of incremental mapping, or None."""
-    import pycolmap
-
+def _incremental(pycolmap, cfg: SfMConfig):
     popt = pycolmap.IncrementalPipelineOptions()
     popt.num_threads = cfg.num_threads
     popt.use_prior_position = True
@@ -173,9 +173,28 @@ def map_images(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logfile:
     popt.multiple_models = False
     popt.ba_global_frames_ratio = cfg.ba_global_ratio
     popt.ba_global_points_ratio = cfg.ba_global_ratio
+    return pycolmap.incremental_mapping, popt
+
+
+def _global(pycolmap, cfg: SfMConfig):
+    popt = pycolmap.GlobalPipelineOptions()
+    popt.num_threads = popt.mapper.num_threads = cfg.num_threads
+    popt.random_seed = popt.mapper.random_seed = cfg.seed
+    popt.multiple_models = False
+    ba = popt.mapper.bundle_adjustment
+    ba.refine_focal_length = ba.refine_principal_point = ba.refine_extra_params = False
+    ba.ceres.use_gpu = popt.mapper.global_positioning.use_gpu = False
+    return pycolmap.global_mapping, popt
+
+
+def map_images(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logfile: Path):
+    """The largest model of the configured mapper (incremental or global), or None."""
+    import pycolmap
+
+    mapping, popt = (_global if cfg.mapper == "global" else _incremental)(pycolmap, cfg)
     try:
         with colmap_log(logfile):
-            models = pycolmap.incremental_mapping(db, image_dir, sparse, popt)
+            models = mapping(db, image_dir, sparse, popt)
     except Exception as exc:          # pycolmap raises on degenerate input; a failed AT is a result
         log.warning("mapping failed: %s", exc)
         return None

@@ -157,6 +157,26 @@ def test_sfm_registers_and_aligns(small_run):
 
 
 @pytest.mark.slow
+def test_global_mapper_registers_and_aligns_the_same_matches(small_run, tmp_path):
+    import shutil
+
+    from eval.sfm import SfMConfig, align, map_images
+    from sgpg.records import read_captures
+
+    shutil.copy(small_run / "recon" / "database.db", tmp_path / "database.db")
+    (tmp_path / "sparse").mkdir()
+    rec = map_images(tmp_path / "database.db", small_run / "flight" / "images", tmp_path / "sparse",
+                     SfMConfig(mapper="global"), tmp_path / "colmap.log")
+    caps = {c.image_name: c for c in read_captures(small_run / "flight" / "captures.json")}
+    assert rec is not None and rec.num_reg_images() >= 0.9 * len(caps)
+    assert align(rec, caps) < 0.1
+    err = [np.linalg.norm(im.projection_center() - caps[im.name].position_actual) for im in rec.images.values()
+           if im.has_pose]
+    assert np.mean(err) < 0.1                      # no position priors: the similarity to them places the model
+    assert "global_positioning" in (tmp_path / "colmap.log").read_text()     # GLOMAP ran, not the incremental mapper
+
+
+@pytest.mark.slow
 def test_evaluate_and_recording(small_run):
     from eval.config import RunConfig
     from sgpg.options import set_path

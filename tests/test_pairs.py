@@ -43,6 +43,8 @@ def test_a_bad_global_adjustment_ratio_is_one_line_and_exit_2(tmp_path, capsys, 
 @pytest.mark.parametrize("command,setting,message", [
     ("reconstruct", "reconstruct.dense.max_gsd_m=-0.01", "dense.max_gsd_m must be in [0, 1] m, got -0.01"),
     ("fly", "flight.timestep_s=0.05", "flight.timestep_s must be in [0.001, 0.02] s"),
+    ("reconstruct", "reconstruct.sfm.mapper=glomap", "--set: reconstruct.sfm.mapper must be one of incremental, global"),
+    ("reconstruct", "reconstruct.sfm.pairing=all", "--set: reconstruct.sfm.pairing must be one of spatial, footprint"),
 ])
 def test_a_bad_stereo_scale_or_flight_step_is_one_line_and_exit_2(tmp_path, capsys, command, setting, message):
     from eval.cli import main

@@ -117,7 +117,11 @@ def apply_set(cfg: RunConfig, assignment: str) -> RunConfig:
     f, t = _leaf(path)
     if f.metadata.get("derived"):
         raise InputError(f"--set: {path} is set by the pipeline itself")
-    return _assign(cfg, path, f, value_parser(f, t)(text.strip()))
+    value = value_parser(f, t)(text.strip())
+    choices = f.metadata.get("choices")
+    if choices and value not in choices:
+        raise InputError(f"--set: {path} must be one of {', '.join(map(str, choices))}, got {value!r}")
+    return _assign(cfg, path, f, value)
 
 
 def _assign(cfg: RunConfig, path: str, f, value) -> RunConfig:
