@@ -212,9 +212,8 @@ def bridged(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibili
     pieces are then counted again on the table of the views and bridges: a view added can push
     another out of a sample's nearest views and cut a link, so a pass that leaves no fewer pieces than
     it found is dropped and the bridging stops; the next pass starts from the new pieces (at most
-    `passes` passes). visibility_of(views): the
-    visibility table of the samples s for those views; visibility_of.grown(table, n_old, views): the
-    same, given the table of their first n_old."""
+    `passes` passes). visibility_of(views): the visibility table of the samples s for those views;
+    visibility_of.grown(table, n_old, views): the same, given the table of their first n_old."""
     sh = cfg.share
 
     def graph(views: Viewpoints, table):
@@ -224,7 +223,7 @@ def bridged(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibili
     n_comp, label = pieces(graph(vp, t), sh.links)
     added, found = 0, int(n_comp)
     for k in range(passes):
-        if n_comp <= 1 or added >= most:                          # one piece, or no views at all (the planner says so)
+        if n_comp <= 1 or added >= most:         # one piece, or no views at all (the planner says so)
             break
         cand = bridge_candidates(geo, cfg, vp.subset(label != np.bincount(label).argmax()))
         if len(cand) == 0:
