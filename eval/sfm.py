@@ -63,6 +63,8 @@ class SfMConfig:
     def __post_init__(self):
         if not 1.0 < self.ba_global_ratio <= 10.0:
             raise InputError(f"ba_global_ratio must be in (1, 10], got {self.ba_global_ratio}")
+        if self.mapper not in MAPPERS:           # the CLI checks choices; a library caller may not
+            raise InputError(f"sfm.mapper must be incremental or global, got {self.mapper!r}")
 
 
 @dataclass
@@ -187,11 +189,14 @@ def _global(pycolmap, cfg: SfMConfig):
     return pycolmap.global_mapping, popt
 
 
+MAPPERS = {"incremental": _incremental, "global": _global}
+
+
 def map_images(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logfile: Path):
     """The largest model of the configured mapper (incremental or global), or None."""
     import pycolmap
 
-    mapping, popt = (_global if cfg.mapper == "global" else _incremental)(pycolmap, cfg)
+    mapping, popt = MAPPERS[cfg.mapper](pycolmap, cfg)
     try:
         with colmap_log(logfile):
             models = mapping(db, image_dir, sparse, popt)
