@@ -16,10 +16,10 @@ demo: setup
 
 # Two tiers: the fast one (unit and integration tests, well under 3 minutes) first, then the heavy
 # one (SfM, pybullet flights, rendering, client servers, the end-to-end smoke run).
-# Both run on two pytest-xdist workers; the heavy one a file per worker (--dist loadfile), so that a file's
-# shared fixtures (the SfM model) are built once: 217 s against 360 s in one process on 2 cores.
+# Both run on two pytest-xdist workers; the heavy one test by test except the tests of one shared SfM model,
+# which stay on one worker (--dist loadgroup, tests/test_eval.py), so that it is built once.
 test: setup
-	@set -e; for tier in "not slow and not bench|-n 2" "slow and not bench|-n 2 --dist loadfile"; do \
+	@set -e; for tier in "not slow and not bench|-n 2" "slow and not bench|-n 2 --dist loadgroup"; do \
 	  sel=$${tier%%|*}; par=$${tier#*|}; echo "== pytest -m '$$sel' $$par"; \
 	  set +e; $(PY) -m pytest -q -m "$$sel" $$par; rc=$$?; set -e; \
 	  if [ $$rc -eq 5 ]; then echo "no tests in this tier"; rc=0; fi; [ $$rc -eq 0 ] || exit $$rc; \
@@ -50,8 +50,9 @@ sysdeps:
 
 $(VENV)/.installed: pyproject.toml
 	@test -x $(PY) || python3 -m venv $(VENV)
-	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[test,cluster]'
+	@# uv installs the same versions as pip in a tenth of the time (33 s against 5 min here, cold caches); pip if uv fails
+	$(PY) -m pip install -q uv && $(VENV)/bin/uv pip install -q --native-tls --python $(PY) -e '.[test,cluster]' || \
+	  { $(PY) -m pip install -q --upgrade pip && $(PY) -m pip install -q -e '.[test,cluster]'; }
 	@touch $@
 
 clean:

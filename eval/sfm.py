@@ -56,6 +56,9 @@ class SfMConfig:
     mapper: str = opt("incremental", "incremental (COLMAP's mapper with the reported positions as priors) or global "
                       "(GLOMAP's rotation averaging and global positioning, pycolmap.global_mapping)",
                       choices=("incremental", "global"))
+    global_tracks_per_view: int = opt(300, "global mapper: the longest tracks are kept until every image has this many "
+                                      "for global positioning (0: all; all made the 20-image test model 45 s of its 64, "
+                                      "300 takes 1.5 s for the same model); retriangulation restores the rest")
     ba_global_ratio: float = opt(1.1, "incremental mapping runs a global bundle adjustment each time the model grows by "
                                  "this factor (COLMAP's 1.1; 1.4 maps zhlp's 520 images at 2 cm in 70% of the time "
                                  "but cost town at 5 cm 1.2 points of F: kept at 1.1)")
@@ -63,6 +66,8 @@ class SfMConfig:
     def __post_init__(self):
         if not 1.0 < self.ba_global_ratio <= 10.0:
             raise InputError(f"ba_global_ratio must be in (1, 10], got {self.ba_global_ratio}")
+        if self.global_tracks_per_view < 0:
+            raise InputError(f"global_tracks_per_view must be 0 (all) or more, got {self.global_tracks_per_view}")
         if self.mapper not in MAPPERS:           # the CLI checks choices; a library caller may not
             raise InputError(f"sfm.mapper must be incremental or global, got {self.mapper!r}")
 
@@ -186,6 +191,8 @@ def _global(pycolmap, cfg: SfMConfig):
     ba = popt.mapper.bundle_adjustment
     ba.refine_focal_length = ba.refine_principal_point = ba.refine_extra_params = False
     ba.ceres.use_gpu = popt.mapper.global_positioning.use_gpu = False
+    if cfg.global_tracks_per_view:
+        popt.mapper.track_required_tracks_per_view = cfg.global_tracks_per_view
     return pycolmap.global_mapping, popt
 
 

@@ -113,6 +113,10 @@ def _stage(run, name, cfg=None):
     Runner(run, cfg or RunConfig()).execute(get_stage(name), force=True)
 
 
+# the tests of the shared model run on one pytest-xdist worker (`--dist loadgroup`), which builds it once
+SHARED_MODEL = pytest.mark.xdist_group("small_run")
+
+
 @pytest.fixture(scope="module")
 def small_run(mini_scene, mini_plan, tmp_path_factory):
     """A run folder with 20 simulator-rendered views of the mini block building, reconstructed."""
@@ -134,12 +138,15 @@ def small_run(mini_scene, mini_plan, tmp_path_factory):
     from eval.config import RunConfig
     from sgpg.options import set_path
 
-    # dense stereo from 6 of the 20 references: the tests need a model, not all of it (63 s -> ~20 s)
-    _stage(run, "reconstruct", set_path(RunConfig(), "reconstruct.dense.max_images", 6))
+    # dense stereo from 6 of the 20 references and 2,048 SIFT features an image instead of 4,096: the tests need a
+    # model, not all of it (the end-to-end smoke run has the defaults)
+    cfg = set_path(set_path(RunConfig(), "reconstruct.dense.max_images", 6), "reconstruct.sfm.max_num_features", 2048)
+    _stage(run, "reconstruct", cfg)
     return run
 
 
 @pytest.mark.slow
+@SHARED_MODEL
 def test_sfm_registers_and_aligns(small_run):
     s = json.loads((small_run / "recon" / "summary.json").read_text())
     sfm = s["sfm"]
@@ -157,6 +164,7 @@ def test_sfm_registers_and_aligns(small_run):
 
 
 @pytest.mark.slow
+@SHARED_MODEL
 def test_global_mapper_registers_and_aligns_the_same_matches(small_run, tmp_path):
     import shutil
 
@@ -177,6 +185,7 @@ def test_global_mapper_registers_and_aligns_the_same_matches(small_run, tmp_path
 
 
 @pytest.mark.slow
+@SHARED_MODEL
 def test_evaluate_and_recording(small_run):
     from eval.config import RunConfig
     from sgpg.options import set_path
@@ -255,6 +264,7 @@ def test_stereo_scale_halves_only_what_stays_at_or_below_the_limit():
 
 
 @pytest.mark.slow
+@SHARED_MODEL
 def test_dense_on_half_size_images_lands_on_the_surface(small_run, mini_scene):
     """The downscaled stereo path: depth maps from half-size images, back-projected with the scaled
     intrinsics, lie on the building as the full-size ones do (a wrong K would miss it by metres)."""

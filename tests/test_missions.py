@@ -380,6 +380,11 @@ def test_files_read_back_to_the_planned_viewpoints(exported, sortie_plan):
         assert np.all(np.diff(hit) > 0), client
 
 
+# campus on 2 x 2 of its 60 m cells (14,400 m^2; seed 0 draws houses and towers) instead of its default 3 x 3, for
+# about half the planning time; its flat blocks are like town's and school's, its full size is bench_scaling's
+SIZES = {"campus": {"area_m2": 14_400.0}}
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["mini", "zhlp", "town", "school", "campus"])
 def test_builtin_scene_exports_clear_the_ground_truth(name, tmp_path):
@@ -391,7 +396,7 @@ def test_builtin_scene_exports_clear_the_ground_truth(name, tmp_path):
     from sgpg.planner import PlanConfig, plan
 
     scene_dir = tmp_path / name
-    write_scene(get_spec(name, 0), scene_dir)
+    write_scene(get_spec(name, 0, **SIZES.get(name, {})), scene_dir)
     result = plan(scene_dir, PlanConfig(timings=False))
     scene = SceneRecord.from_folder(scene_dir)
     out = tmp_path / "mission"
