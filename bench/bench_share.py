@@ -2,7 +2,7 @@
 fewer images? End to end against the paper's planner and against random ablation to the same count.
 
     python bench/bench_share.py [--scenes mini,town] [--gsd 0.05] [--out DIR] [--collect] [--lam 0.5,0.3] [--variants]
-        [--default]
+        [--default] [--lean]
 
 For each scene: `sgpg run` with `sgpg`, with `sgpg-share`, and with `sgpg` less as many views at random
 as sgpg-share saves (seed 1): a planner worth having beats the random cut. Also the planning-only
@@ -18,7 +18,9 @@ stop buys, and what it costs. --variants runs `sgpg` and the sgpg-share variants
 registration and dense stereo) end to end on the first scene and plans each on town, and writes
 bench/results/share_variants.json. --default runs the rule that made sgpg-share the default planner (fewer
 images than `sgpg` on mini and town at 5 cm, F-score at 0.1 m at most 0.5 pt lower; mini flown twice) and
-writes bench/results/share_default.json.
+writes bench/results/share_default.json. --lean runs the LEAN settings of sgpg-share (fewer partners and an earlier
+stop of its selection) end to end on mini and town and plans them at 2 cm on town and school, and writes
+bench/results/share_lean.json.
 """
 
 from __future__ import annotations
@@ -116,6 +118,40 @@ VARIANTS = {
 }
 
 
+# fewer images: one turned view serves every lonely view it can (shared_partners) and the one selection stops
+# at 30% of the samples the facade views leave unreconstructed (share.lam, 0.9 by default); with l2 the views
+# near level want 2 partners instead of 3
+LEAN = {"sl03": ["share.shared_partners=true", "share.lam=0.3"],
+        "sl03l2": ["share.shared_partners=true", "share.lam=0.3", "share.level_partners=2"]}
+
+
+def lean_rows(root: Path, gsd: float, run) -> dict:
+    """The LEAN settings of sgpg-share end to end on mini and town, with their plans' view counts and, at
+    2 cm / 53% on town and school, polygon + line views against the coverage bound (planning only)."""
+    rows, planning = [], []
+    cell = image_new_area(get_camera("p4rtk_sim"), 0.02, 0.53)
+    for scene in ("mini", "town"):
+        for name, sets in LEAN.items():
+            args = ["--scene", scene, "--gsd", str(gsd), "--planner", "sgpg-share",
+                    *[a for x in sets for a in ("--set", f"plan.planner.{x}")]]
+            rows.append(run(root, f"{scene}_{name}", args) | {"scene": scene, "variant": name})
+    for scene in ("town", "school"):
+        folder = root / "scenes" / scene
+        if not (folder / "scene.json").is_file():
+            write_scene(get_spec(scene), folder)
+        for name, sets in {"default": [], **LEAN}.items():
+            cfg = set_path(set_path(RunConfig(), "plan.planner.planner", "sgpg-share"), "plan.planner.geometry.gsd_m", 0.02)
+            for x in sets:
+                cfg = apply_set(cfg, f"plan.planner.{x}")
+            r = plan(folder, cfg.plan.planner)
+            planning.append({"scene": scene, "variant": name, "gsd_m": 0.02, "views": r.metrics["n_viewpoints"],
+                             "by_kind": r.plan["diagnostics"]["n_by_primitive"],
+                             "ratio_polygon_line": polygon_line_ratio(r, cell),
+                             "reconstructable": r.metrics["reconstructable_fraction"]})
+            print(planning[-1], flush=True)
+    return {"variants": LEAN, "end_to_end": rows, "planning": planning}
+
+
 def default_rows(root: Path, gsd: float, run) -> dict:
     """The rule for the default planner: sgpg and sgpg-share (its defaults) end to end on mini (twice for
     sgpg-share: flight seeds 0 and 1) and town; sgpg-share wins if it flies fewer images on both scenes
@@ -161,6 +197,8 @@ def main() -> None:
     ap.add_argument("--lam", default=None, help="only the selection-stop study at these lambdas (comma-separated)")
     ap.add_argument("--variants", action="store_true", help="only sgpg and the sgpg-share variants (VARIANTS) on the "
                     "first scene, with each plan's view count on town")
+    ap.add_argument("--lean", action="store_true", help="only the LEAN settings of sgpg-share on mini and town "
+                    "(writes bench/results/share_lean.json)")
     ap.add_argument("--default", action="store_true", help="only the rule for the default planner: sgpg and "
                     "sgpg-share on mini and town (writes bench/results/share_default.json)")
     args = ap.parse_args()
@@ -171,6 +209,9 @@ def main() -> None:
     run = collect_row if args.collect else run_row
     if args.default:
         write("share_default", {"gsd_m": args.gsd, **default_rows(root, args.gsd, run)})
+        return
+    if args.lean:
+        write("share_lean", {"gsd_m": args.gsd, **lean_rows(root, args.gsd, run)})
         return
     if args.variants:
         scene = args.scenes.split(",")[0]
