@@ -1,5 +1,6 @@
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -181,7 +182,11 @@ def test_global_mapper_registers_and_aligns_the_same_matches(small_run, tmp_path
     err = [np.linalg.norm(im.projection_center() - caps[im.name].position_actual) for im in rec.images.values()
            if im.has_pose]
     assert np.mean(err) < 0.1                      # no position priors: the similarity to them places the model
-    assert "global_positioning" in (tmp_path / "colmap.log").read_text()     # GLOMAP ran, not the incremental mapper
+    log = (tmp_path / "colmap.log").read_text()
+    assert "global_positioning" in log                          # GLOMAP ran, not the incremental mapper
+    # global positioning took the longest tracks only (global_tracks_per_view), not all of them
+    before, after = map(int, re.search(r"Before filtering: (\d+), after filtering: (\d+)", log).groups())
+    assert after < 0.5 * before
 
 
 @pytest.mark.slow
