@@ -150,6 +150,23 @@ def step_rows() -> list[tuple[str, str, str, str, str]]:
                         f"{r['n_images']} images ({r['n_registered']} registered) F {100 * r['fscore_0.1']:.2f}% vs sgpg "
                         f"{paper['n_images']} F {100 * paper['fscore_0.1']:.2f}%; town {r['town_views']} views vs sgpg's {town}",
                         _yes(met)))
+    lean = _load("share_lean")
+    if lean:
+        for r in lean["end_to_end"]:
+            town = r["scene"] == "town"
+            out.append(("share", f"{r['scene']} at {100 * lean['gsd_m']:g} cm: sgpg-share lean {r['variant']} "
+                        f"({', '.join(lean['variants'][r['variant']])})", "<= 250 images, F >= 89.5%" if town else "-",
+                        f"{r['n_images']} images ({r['n_registered']} registered) F {100 * r['fscore_0.1']:.2f}%",
+                        _yes(r["n_images"] <= 250 and r["fscore_0.1"] >= 0.895) if town else "-"))
+    study = _load("overlap_zhlp_2cm")
+    if study:
+        rows = study["rows"]
+        worker_min = sum(sum(r["stage_s"].values()) for r in rows) / 60
+        out.append(("speed", "zhlp 2 cm overlap study (sgpg-v1, 7 overlaps, full pipeline, 2 workers)", "< 90 min",
+                    f"{len(rows)} of 7 runs, {worker_min:.0f} worker-min (about {worker_min / 2:.0f} min 2 at a time); F "
+                    f"{100 * min(r['fscore']['0.1'] for r in rows):.1f}-{100 * max(r['fscore']['0.1'] for r in rows):.1f}%, "
+                    f"{sum(r['n_registered'] for r in rows)} of {sum(r['n_images'] for r in rows)} images registered",
+                    _yes(len(rows) == 7 and worker_min / 2 < 90)))
     dflt = _load("share_default")
     if dflt:
         rows = dflt["end_to_end"]
