@@ -40,7 +40,7 @@ class SfMConfig:
     max_image_size: int = opt(1280, "images are downscaled to this size for SIFT, px")
     max_num_features: int = opt(4096, "SIFT features per image (2,048 on zhlp's 520 images at 2 cm, about 3,200 an "
                                 "image: SfM 431 s instead of 487 s but the whole stage 768 s instead of 780 s, the same "
-                                "519 registered, F 95.53% against 95.49%; mini and town at 5 cm find fewer in most "
+                                "519 registered, F 95.53% against 95.50%; mini and town at 5 cm find fewer in most "
                                 "images: kept at 4,096)")
     sift_first_octave: int = opt(0, "SIFT's first octave: 0 on the image as it is; -1 doubles it first (COLMAP's "
                                  "default: 5x the extraction time, 3x the sparse points, same F-score on mini)")
