@@ -20,7 +20,7 @@ bench/results/share_variants.json. --default runs the rule that made sgpg-share 
 images than `sgpg` on mini and town at 5 cm, F-score at 0.1 m at most 0.5 pt lower; mini flown twice) and
 writes bench/results/share_default.json. --lean runs the LEAN settings of sgpg-share (fewer partners and an earlier
 stop of its selection) end to end on mini and town and plans them at 2 cm on town and school, and writes
-bench/results/share_lean.json.
+bench/results/share_lean.json and the town fronts with those runs in bench/results/pareto_town_lean/.
 """
 
 from __future__ import annotations
@@ -67,9 +67,10 @@ def planning_rows(root: Path, gsd: float = 0.02, overlap: float = 0.53) -> list[
     return rows
 
 
-def pareto_rows(root: Path, scene: str = "town") -> list[dict]:
+def pareto_rows(root: Path, scene: str = "town", more: tuple[str, ...] = ()) -> list[dict]:
     """The town Pareto runs of bench/results/pareto_town.csv (the oblique and nadir grids, measured by
-    `sgpg pareto`) with this bench's sgpg and sgpg-share runs of the scene: images, Eq. 6 and flown energy, F."""
+    `sgpg pareto`) with this bench's sgpg and sgpg-share runs of the scene (and the sgpg-share runs named in
+    `more`): images, Eq. 6 and flown energy, F."""
     import csv
 
     rows: dict[str, dict] = {}
@@ -80,7 +81,7 @@ def pareto_rows(root: Path, scene: str = "town") -> list[dict]:
                 if r["group"] not in ("sgpg", "sgpg-share"):
                     row = rows.setdefault(r["run"], {"name": r["run"], "planner": r["group"]})
                     row[r["cost"]], row[r["quality"]] = float(r["cost_value"]), float(r["quality_value"])
-    for planner, run in (("sgpg", f"{scene}_sgpg"), ("sgpg-share", f"{scene}_share")):
+    for planner, run in (("sgpg", f"{scene}_sgpg"), ("sgpg-share", f"{scene}_share"), *(("sgpg-share", r) for r in more)):
         folder = root / run
         if (folder / "metrics.json").is_file():
             m = json.loads((folder / "metrics.json").read_text())
@@ -211,7 +212,14 @@ def main() -> None:
         write("share_default", {"gsd_m": args.gsd, **default_rows(root, args.gsd, run)})
         return
     if args.lean:
-        write("share_lean", {"gsd_m": args.gsd, **lean_rows(root, args.gsd, run)})
+        lean = lean_rows(root, args.gsd, run)
+        from eval.pareto import write as write_pareto
+
+        out = RESULTS / "pareto_town_lean"            # the fronts with the lean runs beside the default's (town_share)
+        out.mkdir(parents=True, exist_ok=True)
+        fronts = pareto_rows(root, more=tuple(f"town_{name}" for name in LEAN))
+        write_pareto(out, fronts)
+        write("share_lean", {"gsd_m": args.gsd, **lean, "pareto_town": fronts})
         return
     if args.variants:
         scene = args.scenes.split(",")[0]
