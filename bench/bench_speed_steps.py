@@ -1,7 +1,8 @@
-"""Two speed settings of issue 16, each against its old value in the same process, on a finished run:
+"""Speed settings of issue 16, each against its old value in the same process, on a finished run:
 
     python bench/bench_speed_steps.py flight --run RUN [--steps 0.005,0.01]
     python bench/bench_speed_steps.py dense --run RUN [--scales 1,0.75,0.5]
+    python bench/bench_speed_steps.py refs --run RUN [--covers 0,1,2,3] [--cells 20]
 
 - flight: flies RUN's plan again at each physics step (s) into a scratch folder; wall time, flown
   time and energy, tracking errors, unsettled captures. Writes bench/results/flight_step_SCENE.json.
@@ -9,6 +10,8 @@
   full size; the rest is what `reconstruct.dense.max_gsd_m` chooses for fine GSDs), then precision,
   recall and F at 0.1 m against the GT as the evaluate stage scores them. Writes
   bench/results/dense_scale_SCENE.json.
+- refs: the same with every reference (cover 0) against the subsets `reference_cover` chooses
+  (eval.dense_refs). Writes bench/results/dense_refs_SCENE.json.
 """
 
 from __future__ import annotations
@@ -45,7 +48,9 @@ def flight(run: Path, steps: list[float]) -> list[dict]:
     return rows
 
 
-def dense(run: Path, scales: list[float]) -> list[dict]:
+def dense(run: Path, variants: list[dict]) -> list[dict]:
+    """Dense stereo on RUN's sparse model once per variant ({"scale": s} or {"reference_cover": n,
+    "reference_cell_gsd": c}), each scored against the GT at 0.1 m as the evaluate stage scores it."""
     import pycolmap
     from scipy.spatial import cKDTree
 
@@ -65,9 +70,10 @@ def dense(run: Path, scales: list[float]) -> list[dict]:
                    mc.max_gt_points, mc.seed)
     tree = cKDTree(gt)
     rows = []
-    for s in scales:
+    for v in variants:
+        s = v.get("scale", 1.0)
         # the factor is forced here (max_gsd_m picks only powers of two); the voxel follows it as in the stage
-        cfg = ed.DenseConfig(voxel_m=max(0.01, gsd / s))
+        cfg = ed.DenseConfig(voxel_m=max(0.01, gsd / s), **{k: x for k, x in v.items() if k != "scale"})
         original, ed.stereo_scale = ed.stereo_scale, (lambda c, g, s=s: s)
         try:
             with tempfile.TemporaryDirectory() as tmp:
@@ -75,7 +81,7 @@ def dense(run: Path, scales: list[float]) -> list[dict]:
                 m = compare(_read_ply(Path(tmp) / "dense.ply"), gt, mc, tree)
         finally:
             ed.stereo_scale = original
-        rows.append({"scale": s, "dense_s": res.seconds, "n_points": res.n_points, "n_references": res.n_references,
+        rows.append({**v, "dense_s": res.seconds, "n_points": res.n_points, "n_references": res.n_references,
                      **{f"{k}_0.1": m[k]["0.1"] for k in ("precision", "recall", "fscore")}})
         print(rows[-1], flush=True)
     return rows
@@ -83,18 +89,27 @@ def dense(run: Path, scales: list[float]) -> list[dict]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=("flight", "dense"))
+    ap.add_argument("what", choices=("flight", "dense", "refs"))
     ap.add_argument("--run", type=Path, required=True, help="a finished run folder")
     ap.add_argument("--steps", default="0.005,0.01", help="flight: physics steps, s")
     ap.add_argument("--scales", default="1,0.75,0.5", help="dense: image scales")
+    ap.add_argument("--covers", default="0,1,2,3", help="refs: reference_cover values (0: every reference)")
+    ap.add_argument("--cells", default="20", help="refs: reference_cell_gsd values")
+    ap.add_argument("--name", help="results file name (default by what and the run's scene)")
     a = ap.parse_args()
     scene = json.loads((a.run / "scene" / "scene.json").read_text()).get("name", a.run.name)
     if a.what == "flight":
         rows = flight(a.run, [float(x) for x in a.steps.split(",")])
         write(f"flight_step_{scene}", {"run": str(a.run), "rows": rows})
-    else:
-        rows = dense(a.run, [float(x) for x in a.scales.split(",")])
+    elif a.what == "dense":
+        rows = dense(a.run, [{"scale": float(x)} for x in a.scales.split(",")])
         write(f"dense_scale_{scene}", {"run": str(a.run), "rows": rows})
+    else:
+        covers, cells = [int(x) for x in a.covers.split(",")], [float(x) for x in a.cells.split(",")]
+        variants = [{"reference_cover": 0}] if 0 in covers else []        # every reference: no cells
+        variants += [{"reference_cover": n, "reference_cell_gsd": c} for n in covers if n for c in cells]
+        rows = dense(a.run, variants)
+        write(a.name or f"dense_refs_{scene}", {"run": str(a.run), "rows": rows})
 
 
 if __name__ == "__main__":

@@ -1,6 +1,8 @@
 """Dense reconstruction on the CPU: per-image depth from rectified stereo, checked across views, fused.
 
-For every registered reference image up to `n_neighbours` (4) neighbours are chosen from the sparse
+The reference images are every registered image with stereo neighbours, or with `reference_cover`
+N a greedy subset in which every cell of the sparse model is seen by N references (eval.dense_refs).
+For every reference image up to `n_neighbours` (4) neighbours are chosen from the sparse
 model (most shared 3D points, a parallax of `min_parallax_deg`..`max_parallax_deg`, optical axes
 within `max_axis_angle_deg`, a mostly sideways baseline). At the planner's 53% overlap two
 neighbours on opposite sides see disjoint halves of the reference, so four are taken. Each pair is rectified from the SfM poses (cv2.stereoRectify) and
@@ -29,6 +31,7 @@ import cv2
 import numpy as np
 from scipy import sparse
 
+from eval.dense_refs import select_references
 from eval.voxels import VoxelFusion
 from sgpg.errors import InputError
 from sgpg.options import opt
@@ -64,12 +67,20 @@ class DenseConfig:
                            "or below this, m (0: full size, the default; 0.05, the evaluation's voxel: zhlp's 520 "
                            "images at 2 cm run dense in 56 s instead of 269 s, F at 0.1 m 92.7% instead of 95.4%, "
                            "bench/bench_speed_steps.py)")
+    reference_cover: int = opt(0, "reference images: 0 takes every registered image with stereo neighbours; N takes "
+                               "a greedy subset in which every cell of the sparse model is seen by N references "
+                               "(or by all that see it; eval.dense_refs)")
+    reference_cell_gsd: float = opt(20.0, "side of reference_cover's cells, in ground sampling distances")
     max_images: int | None = opt(None, "reference images to process (default all; fewer for quick looks)",
                                  flag="dense-max-images", metavar="N")
 
     def __post_init__(self):
         if not 0.0 <= self.max_gsd_m <= 1.0:
             raise InputError(f"dense.max_gsd_m must be in [0, 1] m, got {self.max_gsd_m}")
+        if self.reference_cover < 0:
+            raise InputError(f"dense.reference_cover must be 0 (all) or more, got {self.reference_cover}")
+        if not self.reference_cell_gsd > 0:
+            raise InputError(f"dense.reference_cell_gsd must be above 0, got {self.reference_cell_gsd}")
 
 
 @dataclass
@@ -277,6 +288,10 @@ def stereo_scale(cfg: DenseConfig, gsd_m: float | None) -> float:
     return 0.5 ** k
 
 
+def _gsd_or(gsd_m: float | None, default: float) -> float:
+    return gsd_m if gsd_m is not None and np.isfinite(gsd_m) and gsd_m > 0 else default
+
+
 def fusion_voxel(cfg: DenseConfig, gsd_m: float | None) -> float:
     """The fusion voxel: as configured, or the GSD of the images stereo runs on, at least 1 cm."""
     if cfg.voxel_m is not None:
@@ -310,7 +325,8 @@ def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseCon
     scale = stereo_scale(cfg, gsd_m)
     K = scaled_K(K, scale)
     Kcv = opencv_K(K)
-    refs = sorted(pairs)[: cfg.max_images] if cfg.max_images else sorted(pairs)
+    refs = select_references(rec, list(pairs), cfg.reference_cover, cfg.reference_cell_gsd * _gsd_or(gsd_m, 0.05))
+    refs = refs[: cfg.max_images] if cfg.max_images else refs
     cache: dict[int, np.ndarray] = {}
 
     def image(k):
@@ -353,5 +369,6 @@ def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseCon
     pc.colors = o3d.utility.Vector3dVector(colours)
     o3d.io.write_point_cloud(str(out_path), pc)
     dt = time.perf_counter() - t0
-    log.info("dense: %d points from %d reference images (scale %g) in %.1f s", len(pc.points), len(refs), scale, dt)
+    log.info("dense: %d points from %d reference images of %d (scale %g) in %.1f s", len(pc.points), len(refs),
+             len(pairs), scale, dt)
     return DenseResult("ok", len(pc.points), len(refs), dt, str(out_path))

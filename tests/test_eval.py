@@ -292,6 +292,35 @@ def test_dense_on_half_size_images_lands_on_the_surface(small_run, mini_scene):
     assert scores["half"][1] < 0.5 * scores["full"][1]       # a quarter of the pixels, a 5 cm voxel
 
 
+@pytest.mark.slow
+@SHARED_MODEL
+def test_reference_subset_of_a_real_model_keeps_every_cell_seen(small_run):
+    """On the 20-image grid (about 5 views over each point) a cover of 1 and of 2 take fewer references
+    than there are candidates, and every cell of the sparse model stays seen as often as asked."""
+    import pycolmap
+
+    from eval.dense import DenseConfig, _pairs
+    from eval.dense_refs import seen_cells, select_references
+
+    rec = pycolmap.Reconstruction(small_run / "recon" / "sparse")
+    cands = sorted(_pairs(rec, DenseConfig()))
+    assert len(cands) >= 15
+    cells, n = seen_cells(rec, cands, 0.5)
+    seen = np.zeros(n, int)
+    for c in cells:
+        seen[c] += 1
+    sizes = {}
+    for cover in (1, 2):
+        refs = select_references(rec, cands, cover, 0.5)
+        got = np.zeros(n, int)
+        for i in refs:
+            got[cells[cands.index(i)]] += 1
+        assert np.all(got >= np.minimum(seen, cover))
+        sizes[cover] = len(refs)
+    assert sizes[1] < sizes[2] < len(cands)
+    assert select_references(rec, cands, 0, 0.5) == cands
+
+
 def test_consistent_depth_equals_the_median_of_each_members_group():
     """The one-sort version against the definition: per pixel, the members within tol of member a for
     the first a with the most such members, and their median."""

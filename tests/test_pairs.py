@@ -46,6 +46,8 @@ def test_a_bad_global_adjustment_ratio_is_one_line_and_exit_2(tmp_path, capsys, 
     ("reconstruct", "reconstruct.sfm.mapper=glomap", "--set: reconstruct.sfm.mapper must be one of incremental, global"),
     ("reconstruct", "reconstruct.sfm.pairing=all", "--set: reconstruct.sfm.pairing must be one of spatial, footprint"),
     ("reconstruct", "reconstruct.sfm.global_tracks_per_view=-5", "global_tracks_per_view must be 0 (all) or more, got -5"),
+    ("reconstruct", "reconstruct.dense.reference_cover=-1", "dense.reference_cover must be 0 (all) or more, got -1"),
+    ("reconstruct", "reconstruct.dense.reference_cell_gsd=0", "dense.reference_cell_gsd must be above 0, got 0.0"),
 ])
 def test_a_bad_stereo_scale_or_flight_step_is_one_line_and_exit_2(tmp_path, capsys, command, setting, message):
     from eval.cli import main
