@@ -196,9 +196,19 @@ def two_opt(tour: list[int], costs: LegCosts, nbr: np.ndarray) -> list[int]:
     costs.prefetch(arr, np.roll(arr, -1))              # the tour's own edges, in one batch
 
     def reverse(lo: int, hi: int) -> None:          # reverse t[lo..hi] (cyclic positions, inclusive)
+        lo, hi = lo % n, hi % n
         inner = (hi - lo) % n + 1
         if 2 * inner > n:
             lo, hi, inner = (hi + 1) % n, (lo - 1) % n, n - inner
+        if inner < 2:
+            return
+        if lo <= hi:                                # one slice: reversed in C, positions in one pass
+            seg = t[lo:hi + 1]
+            seg.reverse()
+            t[lo:hi + 1] = seg
+            for k, v in enumerate(seg, lo):
+                pos[v] = k
+            return
         for s in range(inner // 2):
             x, y = (lo + s) % n, (hi - s) % n
             t[x], t[y] = t[y], t[x]
@@ -305,9 +315,10 @@ def aco(costs: LegCosts, nbr: np.ndarray, ncost: np.ndarray, cfg: RouteConfig) -
                 p = score[rw] / score[rw].sum(axis=1, keepdims=True)
                 pick[rw] = (p.cumsum(axis=1) < rng.random((rw.sum(), 1))).sum(axis=1).clip(0, cand.shape[1] - 1)
             nxt = cand[ants, pick]
-            for a in np.flatnonzero(~has).tolist():                # candidate list exhausted
+            for a in np.flatnonzero(~has).tolist():                # candidate list exhausted: the nearest free
                 freev = np.flatnonzero(~visited[a])
-                nxt[a] = freev[np.argmin(np.linalg.norm(costs.pos[freev] - costs.pos[cur[a]], axis=1))]
+                d = costs.pos[freev] - costs.pos[cur[a]]
+                nxt[a] = freev[np.argmin(np.einsum("ij,ij->i", d, d))]
             # local update of the edges just taken, both directions (the reverse slot where it exists)
             fwd = ants[has]
             tau[cur[fwd], pick[fwd]] = (1 - cfg.xi) * tau[cur[fwd], pick[fwd]] + cfg.xi * tau0

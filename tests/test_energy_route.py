@@ -91,3 +91,29 @@ def test_segments_clear_in_batches_equals_one_by_one():
     batched = sdsm.segments_clear(a, b)
     one = np.array([sdsm.segments_clear(a[i:i + 1], b[i:i + 1])[0] for i in range(len(a))])
     assert np.array_equal(batched, one) and batched.any() and (~batched).any()
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_two_opt_ends_in_a_local_optimum_of_its_neighbour_lists(seed):
+    """From a random tour (so that reversals wrap around the tour's end as well as not), 2-opt keeps
+    the first node first, returns a permutation, never costs more, and leaves no improving move
+    between a node, a tour neighbour and a node of its neighbour list."""
+    from sgpg.route import LegCosts, candidate_lists, tour_cost, two_opt
+
+    rng = np.random.default_rng(seed)
+    n = 120
+    pos = np.c_[rng.uniform(0, 300, (n, 2)), np.full(n, 30.0)]
+    costs = LegCosts(pos, np.zeros(n), np.zeros(n), None)
+    nbr, _ = candidate_lists(costs, 8)
+    start = [0] + rng.permutation(np.arange(1, n)).tolist()
+    t = two_opt(start, costs, nbr)
+    assert t[0] == 0 and sorted(t) == list(range(n))
+    assert tour_cost(t, costs) < 0.6 * tour_cost(start, costs)
+    succ = {a: b for a, b in zip(t, t[1:] + t[:1])}
+    for a in range(n):
+        b = succ[a]
+        for c in nbr[a].tolist():
+            d = succ[c]
+            if c in (a, b) or d == a:
+                continue
+            assert costs(a, c) + costs(b, d) >= costs(a, b) + costs(c, d) - 1e-6
