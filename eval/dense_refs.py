@@ -50,12 +50,12 @@ def greedy_cover(cells: list[np.ndarray], n_cells: int, cover: int) -> list[int]
     heapq.heapify(heap)
     chosen = []
     while heap and need.any():
-        neg, a = heapq.heappop(heap)
+        _, a = heapq.heappop(heap)
         gain = int(np.count_nonzero(need[cells[a]]))
         if gain == 0:
             continue
-        if heap and gain < -heap[0][0] or (heap and gain == -heap[0][0] and heap[0][1] < a):
-            heapq.heappush(heap, (-gain, a))        # stale: its gain fell below the next one's bound
+        if heap and (-gain, a) > heap[0]:           # stale: below the next one's bound (or tied, higher id)
+            heapq.heappush(heap, (-gain, a))
             continue
         chosen.append(a)
         need[cells[a]] = np.maximum(need[cells[a]] - 1, 0)
