@@ -325,7 +325,8 @@ def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseCon
     scale = stereo_scale(cfg, gsd_m)
     K = scaled_K(K, scale)
     Kcv = opencv_K(K)
-    refs = select_references(rec, list(pairs), cfg.reference_cover, cfg.reference_cell_gsd * _gsd_or(gsd_m, 0.05))
+    points = {i: seen_points(rec, i) for i in pairs}
+    refs = select_references(points, cfg.reference_cover, cfg.reference_cell_gsd * _gsd_or(gsd_m, 0.05))
     refs = refs[: cfg.max_images] if cfg.max_images else refs
     cache: dict[int, np.ndarray] = {}
 
@@ -345,8 +346,7 @@ def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseCon
     fusion = VoxelFusion(fusion_voxel(cfg, gsd_m))
     for n, i in enumerate(refs):
         ref = image(i)
-        X = seen_points(rec, i)
-        maps = np.stack([_depth_from_pair(rec, i, j, ref, image(j), Kcv, cfg, X) for j in pairs[i]])   # (k, h, w)
+        maps = np.stack([_depth_from_pair(rec, i, j, ref, image(j), Kcv, cfg, points[i]) for j in pairs[i]])  # (k, h, w)
         z, agree = consistent_depth(maps, cfg.consistency, cfg.min_agree)
         if cfg.pixel_step > 1:                 # every pixel_step-th row and column: overlapping views fill in
             keep = np.zeros_like(agree)

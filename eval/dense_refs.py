@@ -21,15 +21,12 @@ import heapq
 import numpy as np
 
 
-def seen_cells(rec, ids: list[int], cell_m: float) -> tuple[list[np.ndarray], int]:
-    """Per image id, the sorted indices of the grid cells (side cell_m) holding the 3D points it
-    observes; and the number of distinct cells."""
-    keys = []
-    for i in ids:
-        xyz = np.array([rec.points3D[p.point3D_id].xyz for p in rec.images[i].points2D if p.has_point3D()])
-        keys.append(np.floor(xyz.reshape(-1, 3) / cell_m).astype(np.int64))
-    if not keys or not sum(len(k) for k in keys):
-        return [np.zeros(0, np.int64) for _ in ids], 0
+def seen_cells(points: list[np.ndarray], cell_m: float) -> tuple[list[np.ndarray], int]:
+    """Per image, the sorted indices of the grid cells (side cell_m) holding the (n, 3) sparse points
+    it observes; and the number of distinct cells."""
+    keys = [np.floor(np.reshape(x, (-1, 3)) / cell_m).astype(np.int64) for x in points]
+    if not sum(len(k) for k in keys):
+        return [np.zeros(0, np.int64) for _ in points], 0
     _, inverse = np.unique(np.vstack(keys), axis=0, return_inverse=True)
     inverse = inverse.ravel()
     out, start = [], 0
@@ -62,10 +59,11 @@ def greedy_cover(cells: list[np.ndarray], n_cells: int, cover: int) -> list[int]
     return chosen
 
 
-def select_references(rec, candidates: list[int], cover: int, cell_m: float) -> list[int]:
-    """The image ids (sorted) dense stereo takes as references: all candidates when cover is 0."""
-    ids = sorted(candidates)
+def select_references(points: dict[int, np.ndarray], cover: int, cell_m: float) -> list[int]:
+    """The image ids (sorted) dense stereo takes as references, from the candidates' observed sparse
+    points (eval.dense.seen_points): all candidates when cover is 0."""
+    ids = sorted(points)
     if cover <= 0 or not ids:
         return ids
-    cells, n = seen_cells(rec, ids, cell_m)
+    cells, n = seen_cells([points[i] for i in ids], cell_m)
     return sorted(ids[a] for a in greedy_cover(cells, n, cover))

@@ -47,25 +47,9 @@ def test_no_cells_no_references():
     assert greedy_cover([np.zeros(0, np.int64)] * 3, 0, 2) == []
 
 
-class _P:
-    def __init__(self, pid):
-        self.point3D_id = pid
-
-    def has_point3D(self):
-        return self.point3D_id >= 0
-
-
-class _Rec:
-    """The two members of pycolmap.Reconstruction that seen_cells reads."""
-
-    def __init__(self, xyz, obs):
-        self.points3D = {k: type("P3", (), {"xyz": np.asarray(x, float)})() for k, x in enumerate(xyz)}
-        self.images = {i: type("Im", (), {"points2D": [_P(k) for k in o] + [_P(-1)]})() for i, o in obs.items()}
-
-
 def test_seen_cells_groups_points_by_cell():
-    rec = _Rec([[0.1, 0.1, 0], [0.4, 0.2, 0], [1.2, 0.1, 0], [5, 5, 5]], {7: [0, 1, 2], 9: [2, 3], 11: []})
-    cells, n = seen_cells(rec, [7, 9, 11], 1.0)
+    xyz = np.array([[0.1, 0.1, 0], [0.4, 0.2, 0], [1.2, 0.1, 0], [5, 5, 5]])
+    cells, n = seen_cells([xyz[[0, 1, 2]], xyz[[2, 3]], np.zeros((0, 3))], 1.0)
     assert n == 3
     assert len(cells[0]) == 2 and len(cells[1]) == 2 and len(cells[2]) == 0
     assert len(np.intersect1d(cells[0], cells[1])) == 1   # the point at x 1.2 in both

@@ -299,26 +299,27 @@ def test_reference_subset_of_a_real_model_keeps_every_cell_seen(small_run):
     than there are candidates, and every cell of the sparse model stays seen as often as asked."""
     import pycolmap
 
-    from eval.dense import DenseConfig, _pairs
+    from eval.dense import DenseConfig, _pairs, seen_points
     from eval.dense_refs import seen_cells, select_references
 
     rec = pycolmap.Reconstruction(small_run / "recon" / "sparse")
     cands = sorted(_pairs(rec, DenseConfig()))
     assert len(cands) >= 15
-    cells, n = seen_cells(rec, cands, 0.5)
+    points = {i: seen_points(rec, i) for i in cands}
+    cells, n = seen_cells([points[i] for i in cands], 0.5)
     seen = np.zeros(n, int)
     for c in cells:
         seen[c] += 1
     sizes = {}
     for cover in (1, 2):
-        refs = select_references(rec, cands, cover, 0.5)
+        refs = select_references(points, cover, 0.5)
         got = np.zeros(n, int)
         for i in refs:
             got[cells[cands.index(i)]] += 1
         assert np.all(got >= np.minimum(seen, cover))
         sizes[cover] = len(refs)
     assert sizes[1] < sizes[2] < len(cands)
-    assert select_references(rec, cands, 0, 0.5) == cands
+    assert select_references(points, 0, 0.5) == cands
 
 
 def test_consistent_depth_equals_the_median_of_each_members_group():
