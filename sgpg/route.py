@@ -251,6 +251,13 @@ def two_opt(tour: list[int], costs: LegCosts, nbr: np.ndarray) -> list[int]:
     return t[k:] + t[:k]
 
 
+def nearest_free(pos: np.ndarray, taken: np.ndarray, cur: int) -> int:
+    """The node nearest to `cur` (straight-line distance) among those not `taken`."""
+    free = np.flatnonzero(~taken)
+    d = pos[free] - pos[cur]
+    return int(free[np.argmin(np.einsum("ij,ij->i", d, d))])
+
+
 def nearest_neighbour(costs: LegCosts, nbr: np.ndarray, start: int = 0) -> list[int]:
     n = len(costs.pos)
     seen = np.zeros(n, bool)
@@ -261,8 +268,7 @@ def nearest_neighbour(costs: LegCosts, nbr: np.ndarray, start: int = 0) -> list[
         if cand:
             nxt = min(cand, key=lambda c: costs(cur, c))
         else:
-            free = np.flatnonzero(~seen)
-            nxt = int(free[np.argmin(np.linalg.norm(costs.pos[free] - costs.pos[cur], axis=1))])
+            nxt = nearest_free(costs.pos, seen, cur)
         tour.append(nxt)
         seen[nxt] = True
         cur = nxt
@@ -316,9 +322,7 @@ def aco(costs: LegCosts, nbr: np.ndarray, ncost: np.ndarray, cfg: RouteConfig) -
                 pick[rw] = (p.cumsum(axis=1) < rng.random((rw.sum(), 1))).sum(axis=1).clip(0, cand.shape[1] - 1)
             nxt = cand[ants, pick]
             for a in np.flatnonzero(~has).tolist():                # candidate list exhausted: the nearest free
-                freev = np.flatnonzero(~visited[a])
-                d = costs.pos[freev] - costs.pos[cur[a]]
-                nxt[a] = freev[np.argmin(np.einsum("ij,ij->i", d, d))]
+                nxt[a] = nearest_free(costs.pos, visited[a], int(cur[a]))
             # local update of the edges just taken, both directions (the reverse slot where it exists)
             fwd = ants[has]
             tau[cur[fwd], pick[fwd]] = (1 - cfg.xi) * tau[cur[fwd], pick[fwd]] + cfg.xi * tau0

@@ -6,7 +6,7 @@ from shapely.geometry import box as sbox
 from scenes import geometry as geo
 from sgpg.constants import AIR_DENSITY, GRAVITY
 from sgpg.energy import UAVParams, leg_cost, path_cost
-from sgpg.route import RouteConfig, solve_route
+from sgpg.route import RouteConfig, nearest_free, solve_route
 from sgpg.sdsm import build_sdsm
 
 
@@ -117,3 +117,14 @@ def test_two_opt_ends_in_a_local_optimum_of_its_neighbour_lists(seed):
             if c in (a, b) or d == a:
                 continue
             assert costs(a, c) + costs(b, d) >= costs(a, b) + costs(c, d) - 1e-6
+
+
+def test_nearest_free_skips_taken_nodes_and_picks_the_closest():
+    rng = np.random.default_rng(3)
+    pos = rng.uniform(-50, 50, (200, 3))
+    taken = rng.random(200) < 0.7
+    taken[17] = True
+    j = nearest_free(pos, taken, 17)
+    d = np.linalg.norm(pos - pos[17], axis=1)
+    assert not taken[j]
+    assert d[j] == d[~taken].min()
