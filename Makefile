@@ -30,7 +30,7 @@ test-fast: setup
 
 # The self-contained benchmarks (bench_real_site.py wants your site file; bench_speed.py --old wants an
 # older checkout: run those by hand). The flights of bench_energy and bench_sensitivity take most of it.
-BENCHES := geometry heuristic route planner scaling economy sim recon missions energy speed sensitivity global share
+BENCHES := geometry heuristic route planner scaling economy sim recon missions energy speed sensitivity global share share_floor
 bench: setup
 	@set -e; for s in $(BENCHES); do echo "== bench/bench_$$s.py"; $(PY) bench/bench_$$s.py; done; $(PY) bench/summary.py
 

@@ -119,7 +119,27 @@ def harness_rows() -> list[tuple[str, str, str, str, str]]:
                          for k, r in pairs if r)
         out.append(("global", "mini: sgpg-global vs random ablation to the same image count, F", "beats random", text,
                     _yes(all(rows[k]["fscore_0.1"] > r["fscore_0.1"] for k, r in pairs if r))))
-    return out + share_rows() + step_rows()
+    return out + share_rows() + floor_rows() + step_rows()
+
+
+def floor_rows() -> list[tuple[str, str, str, str, str]]:
+    """bench_share_floor: the fewest views the reconstructability model allows at 2 cm (issue 15's planning targets)."""
+    fl = _load("share_floor")
+    out = []
+    for scene in ("town", "school"):
+        d = (fl or {}).get(scene)
+        if not d:
+            continue
+        f, few = d["facades"], d["fewest_views_within_slack"]
+        ref = d["rows"][0]
+        text = (f"{few['views']} views ({few['cut']}) = {few['views_vs_sgpg']:.2f}x sgpg's {ref['views']}; polygon + line at "
+                f"best {d['lowest_ratio_within_slack']:.2f}x the bound; {f['facades_below_one_cell']} of {f['facades']} "
+                f"facades smaller than one image's new surface (bound {f['bound']:.0f}, {f['bound_two_per_facade']:.0f} "
+                f"at two images a facade)")
+        out.append(("share", f"{scene} at 2 cm: fewest views within 0.5 pt of sgpg's reconstructable fraction, "
+                    f"{len(d['rows']) - 1} other plans", "<= 0.5x sgpg; polygon + line <= 1.6x", text,
+                    _yes(few["views_vs_sgpg"] <= 0.5 and d["lowest_ratio_within_slack"] <= 1.6)))
+    return out
 
 
 def step_rows() -> list[tuple[str, str, str, str, str]]:
