@@ -228,13 +228,14 @@ def share_rows() -> list[tuple[str, str, str, str, str]]:
         target, met = ("F within 0.5 pt of sgpg with fewer images", share["fscore_0.1"] >= paper["fscore_0.1"] - 0.005)
         if scene == "town":
             target, met = ("<= 250 images, F >= 89.5%", share["n_images"] <= 250 and share["fscore_0.1"] >= 0.895)
-        out.append(("share", f"{scene} at {100 * sh['gsd_m']:g} cm: sgpg-share end to end", target, text, _yes(met)))
+        out.append(("share", f"{scene} at {100 * sh['gsd_m']:g} cm: sgpg-share end to end (an earlier version: share.json "
+                    "of commit 96b7488)", target, text, _yes(met)))
     plan = {(r["scene"], r["planner"]): r for r in sh["planning"]}
     for scene in sorted({s for s, _ in plan}):
         p, s = plan.get((scene, "sgpg")), plan.get((scene, "sgpg-share"))
         if p and s:
             bound = 1.3 if scene == "campus" else 1.6
-            out.append(("share", f"{scene} at 2 cm: polygon + line views / coverage bound, sgpg-share", f"<= {bound}x",
+            out.append(("share", f"{scene} at 2 cm: polygon + line views / coverage bound, sgpg-share (an earlier version: commit 96b7488)", f"<= {bound}x",
                         f"{s['ratio_polygon_line']:.2f}x (sgpg {p['ratio_polygon_line']:.2f}x); all views {s['views']} vs "
                         f"{p['views']}; reconstructable {100 * s['reconstructable']:.1f}% vs {100 * p['reconstructable']:.1f}%; "
                         f"planning {s['planning_s']:.0f} s", _yes(s["ratio_polygon_line"] <= bound)))
