@@ -235,7 +235,8 @@ def share_rows() -> list[tuple[str, str, str, str, str]]:
         p, s = plan.get((scene, "sgpg")), plan.get((scene, "sgpg-share"))
         if p and s:
             bound = 1.3 if scene == "campus" else 1.6
-            out.append(("share", f"{scene} at 2 cm: polygon + line views / coverage bound, sgpg-share (an earlier version: commit 96b7488)", f"<= {bound}x",
+            out.append(("share", f"{scene} at 2 cm: polygon + line views / coverage bound, sgpg-share (an earlier "
+                        "version: commit 96b7488)", f"<= {bound}x",
                         f"{s['ratio_polygon_line']:.2f}x (sgpg {p['ratio_polygon_line']:.2f}x); all views {s['views']} vs "
                         f"{p['views']}; reconstructable {100 * s['reconstructable']:.1f}% vs {100 * p['reconstructable']:.1f}%; "
                         f"planning {s['planning_s']:.0f} s", _yes(s["ratio_polygon_line"] <= bound)))
