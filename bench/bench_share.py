@@ -34,15 +34,12 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import RESULTS, collect_row, image_new_area, polygon_line_ratio, run_row, write  # noqa: E402
+from common import RESULTS, collect_row, image_new_area, planner_config, polygon_line_ratio, run_row, write  # noqa: E402
 
 from scenes.build import write_scene  # noqa: E402
 from scenes.catalog import get_spec  # noqa: E402
 from sgpg.camera import get_camera  # noqa: E402
 from sgpg.geometry_stage import GeometryConfig  # noqa: E402
-from eval.cli.options import apply_set  # noqa: E402
-from eval.config import RunConfig  # noqa: E402
-from sgpg.options import set_path  # noqa: E402
 from sgpg.planner import PlanConfig, plan  # noqa: E402
 
 PLAN_SCENES = ("town", "school", "campus")
@@ -141,10 +138,7 @@ def lean_rows(root: Path, gsd: float, run) -> dict:
         if not (folder / "scene.json").is_file():
             write_scene(get_spec(scene), folder)
         for name, sets in {"default": [], **LEAN}.items():
-            cfg = set_path(set_path(RunConfig(), "plan.planner.planner", "sgpg-share"), "plan.planner.geometry.gsd_m", 0.02)
-            for x in sets:
-                cfg = apply_set(cfg, f"plan.planner.{x}")
-            r = plan(folder, cfg.plan.planner)
+            r = plan(folder, planner_config("sgpg-share", 0.02, sets))
             planning.append({"scene": scene, "variant": name, "gsd_m": 0.02, "views": r.metrics["n_viewpoints"],
                              "by_kind": r.plan["diagnostics"]["n_by_primitive"],
                              "ratio_polygon_line": polygon_line_ratio(r, cell),
@@ -181,10 +175,7 @@ def variant_rows(root: Path, scene: str, gsd: float, run) -> list[dict]:
         write_scene(get_spec("town"), town)
     for name, sets in VARIANTS.items():
         args = [*base, "--planner", "sgpg-share", *[a for x in sets for a in ("--set", f"plan.planner.{x}")]]
-        cfg = set_path(set_path(RunConfig(), "plan.planner.planner", "sgpg-share"), "plan.planner.geometry.gsd_m", gsd)
-        for x in sets:
-            cfg = apply_set(cfg, f"plan.planner.{x}")
-        town_views = plan(town, cfg.plan.planner).metrics["n_viewpoints"]
+        town_views = plan(town, planner_config("sgpg-share", gsd, sets)).metrics["n_viewpoints"]
         rows.append(run(root, f"{scene}_{name}", args) | {"scene": scene, "variant": name, "town_views": town_views})
     return rows
 

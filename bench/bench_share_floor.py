@@ -29,14 +29,11 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
-from common import image_new_area, polygon_line_ratio, write  # noqa: E402
+from common import image_new_area, planner_config, polygon_line_ratio, write  # noqa: E402
 
-from eval.cli.options import apply_set  # noqa: E402
-from eval.config import RunConfig  # noqa: E402
 from scenes.build import write_scene  # noqa: E402
 from scenes.catalog import get_spec  # noqa: E402
 from sgpg.camera import get_camera  # noqa: E402
-from sgpg.options import set_path  # noqa: E402
 from sgpg.planner import plan  # noqa: E402
 from sgpg.share import facades  # noqa: E402
 
@@ -57,15 +54,6 @@ CUTS = {  # planner, --set values under plan.planner
 }
 
 
-def _config(planner: str, sets: list[str]):
-    cfg = set_path(set_path(RunConfig(), "plan.planner.planner", planner), "plan.planner.geometry.gsd_m", GSD)
-    for key in ("forward", "side"):
-        cfg = set_path(cfg, f"plan.planner.geometry.{key}", OVERLAP)
-    for x in sets:
-        cfg = apply_set(cfg, f"plan.planner.{x}")
-    return cfg.plan.planner
-
-
 def facade_row(result, cfg, cell: float) -> dict:
     areas = np.array([f.outline.area for f in facades(list(result.geometry.primitives.polygons), cfg.share)])
     return {"facades": len(areas), "cell_m2": cell, "median_facade_m2": float(np.median(areas)),
@@ -77,7 +65,7 @@ def facade_row(result, cfg, cell: float) -> dict:
 def scene_rows(folder: Path, cell: float) -> dict:
     rows, ref, bound = [], None, None
     for name, (planner, sets) in CUTS.items():
-        cfg = _config(planner, sets)
+        cfg = planner_config(planner, GSD, sets)
         t0 = time.perf_counter()
         r = plan(folder, cfg)
         row = {"cut": name, "planner": planner, "set": sets, "views": r.metrics["n_viewpoints"],

@@ -72,3 +72,16 @@ def polygon_line_ratio(result, cell: float) -> float:
     by = result.plan["diagnostics"]["n_by_primitive"]
     bound = sum(p.area for p in result.geometry.primitives.polygons) / cell
     return (by.get("polygon", 0) + by.get("line", 0)) / bound
+
+
+def planner_config(planner: str, gsd: float, sets: list[str] = ()):
+    """The planner's config of a default run with this planner and GSD and the `--set` values under
+    plan.planner (e.g. "share.lam=0.3"), as `sgpg run --planner P --gsd G --set ...` would make it."""
+    from eval.cli.options import apply_set
+    from eval.config import RunConfig
+    from sgpg.options import set_path
+
+    cfg = set_path(set_path(RunConfig(), "plan.planner.planner", planner), "plan.planner.geometry.gsd_m", gsd)
+    for x in sets:
+        cfg = apply_set(cfg, f"plan.planner.{x}")
+    return cfg.plan.planner

@@ -277,10 +277,15 @@ def run_patchmatch(sparse_dir: Path, image_dir: Path, out_path: Path, cfg: Dense
     return DenseResult("ok", n, 0, time.perf_counter() - t0, str(out_path))
 
 
+def _known(gsd_m: float | None) -> bool:
+    """A ground sampling distance the model reports (not missing, finite, above 0)."""
+    return gsd_m is not None and bool(np.isfinite(gsd_m)) and gsd_m > 0
+
+
 def stereo_scale(cfg: DenseConfig, gsd_m: float | None) -> float:
     """The factor (1, 1/2, 1/4, ...) images are resized by for stereo: the smallest downscale that keeps
     the GSD at or below max_gsd_m (1 when the GSD is unknown or already coarser)."""
-    if not cfg.max_gsd_m or gsd_m is None or not np.isfinite(gsd_m) or gsd_m <= 0:
+    if not cfg.max_gsd_m or not _known(gsd_m):
         return 1.0
     k = 0
     while gsd_m * 2 ** (k + 1) <= cfg.max_gsd_m:
@@ -289,14 +294,14 @@ def stereo_scale(cfg: DenseConfig, gsd_m: float | None) -> float:
 
 
 def _gsd_or(gsd_m: float | None, default: float) -> float:
-    return gsd_m if gsd_m is not None and np.isfinite(gsd_m) and gsd_m > 0 else default
+    return gsd_m if _known(gsd_m) else default
 
 
 def fusion_voxel(cfg: DenseConfig, gsd_m: float | None) -> float:
     """The fusion voxel: as configured, or the GSD of the images stereo runs on, at least 1 cm."""
     if cfg.voxel_m is not None:
         return cfg.voxel_m
-    if gsd_m is None or not np.isfinite(gsd_m):
+    if not _known(gsd_m):
         return 0.01
     return max(0.01, gsd_m / stereo_scale(cfg, gsd_m))
 
