@@ -27,9 +27,9 @@ from common import image_new_area, polygon_line_ratio, write  # noqa: E402
 
 from scenes.build import write_scene  # noqa: E402
 from scenes.catalog import get_spec  # noqa: E402
-from sgpg.camera import get_camera  # noqa: E402
-from sgpg.geometry_stage import GeometryConfig  # noqa: E402
-from sgpg.planner import PlanConfig, plan  # noqa: E402
+from sgpg.geometry.camera import get_camera  # noqa: E402
+from sgpg.plan.planner import PlanConfig, plan  # noqa: E402
+from sgpg.primitives.candidates import GeometryConfig  # noqa: E402
 
 SCENES = ("mini", "zhlp", "town", "school", "campus")
 GSD, OVERLAP = 0.02, 0.53

@@ -4,10 +4,10 @@
 
 For each scene and battery: plan, fly every sortie (battery swapped at home), and compare each
 sortie's measured energy with its uncalibrated model energy (Eq. 6 powers over the flight's speeds,
-take-off and landing included): the ratio is what `--energy-factor` must cover (sgpg.sorties uses
+take-off and landing included): the ratio is what `--energy-factor` must cover (sgpg.route.sorties uses
 the largest measured, rounded up). Also the share of each battery left at landing (must stay above
 the reserve) and the time from the gimbal command to the shot at the 50th/95th/100th percentile,
-which the mission files' photo delay must cover (sgpg.export.config). Writes
+which the mission files' photo delay must cover (sgpg.mission.config). Writes
 bench/results/energy.json.
 """
 

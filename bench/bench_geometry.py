@@ -16,10 +16,10 @@ from common import repeat, write  # noqa: E402
 
 from scenes.build import gt_meshes  # noqa: E402
 from scenes.catalog import get_spec  # noqa: E402
-from sgpg.primitives import extract_primitives  # noqa: E402
-from sgpg.raycast import Raycaster  # noqa: E402
-from sgpg.sdsm import build_sdsm  # noqa: E402
-from sgpg.segment import segment  # noqa: E402
+from sgpg.geometry.raycast import Raycaster  # noqa: E402
+from sgpg.primitives.extract import extract_primitives  # noqa: E402
+from sgpg.primitives.segment import segment  # noqa: E402
+from sgpg.site.sdsm import build_sdsm  # noqa: E402
 
 
 def campus_mesh(area: float) -> trimesh.Trimesh:

@@ -17,7 +17,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import run_row as _run, write  # noqa: E402
+from common import run_row as _run  # noqa: E402
+from common import write
 
 
 def main() -> None:

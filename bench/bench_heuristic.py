@@ -25,12 +25,18 @@ from common import repeat, write  # noqa: E402
 
 from scenes.build import write_scene  # noqa: E402
 from scenes.catalog import get_spec  # noqa: E402
-from sgpg.camera import get_camera  # noqa: E402
-from sgpg.geometry_stage import GeometryConfig  # noqa: E402
-from sgpg.heuristic import HeuristicConfig, ViewTable, h_gain_of_view, h_values, visibility  # noqa: E402
-from sgpg.planner import PlanConfig, cam_rotations, plan  # noqa: E402
-from sgpg.sampling import POINT  # noqa: E402
-from sgpg.submodular import GrowingTable  # noqa: E402
+from sgpg.geometry.camera import get_camera  # noqa: E402
+from sgpg.plan.planner import PlanConfig, cam_rotations, plan  # noqa: E402
+from sgpg.primitives.candidates import GeometryConfig  # noqa: E402
+from sgpg.primitives.sampling import POINT  # noqa: E402
+from sgpg.reconstructability.heuristic import (  # noqa: E402
+    HeuristicConfig,
+    ViewTable,
+    h_gain_of_view,
+    h_values,
+    visibility,
+)
+from sgpg.reconstructability.submodular import GrowingTable  # noqa: E402
 
 GSD = 0.02
 

@@ -31,9 +31,9 @@ from eval.cli import main as sgpg  # noqa: E402
 def _gt_clearance(run: Path) -> dict:
     import trimesh
 
-    from sgpg.export import mission_clearance
-    from sgpg.raycast import Raycaster
-    from sgpg.records import PlanRecord, SceneRecord
+    from sgpg.contract.records import PlanRecord, SceneRecord
+    from sgpg.geometry.raycast import Raycaster
+    from sgpg.mission import mission_clearance
 
     plan = PlanRecord.from_json(run / "plan.json")
     scene = SceneRecord.from_folder(run / "scene")

@@ -18,8 +18,8 @@ from common import write  # noqa: E402
 
 from scenes.build import write_scene  # noqa: E402
 from scenes.catalog import get_spec  # noqa: E402
-from sgpg.geometry_stage import GeometryConfig  # noqa: E402
-from sgpg.planner import PlanConfig, plan  # noqa: E402
+from sgpg.plan.planner import PlanConfig, plan  # noqa: E402
+from sgpg.primitives.candidates import GeometryConfig  # noqa: E402
 
 SCENES = ("zhlp", "town", "school")
 PROXIES = ("box", "coarse", "inter")

@@ -35,8 +35,8 @@ def _latlon_error(scene: Path, source: Path, crs: str | None, bbox) -> float | N
     from pyproj import Transformer
 
     from scenes.importer import read_source
-    from sgpg.export.geodesy import enu_to_geodetic
-    from sgpg.records import SceneRecord
+    from sgpg.contract.records import SceneRecord
+    from sgpg.mission.geodesy import enu_to_geodetic
 
     rec = SceneRecord.from_folder(scene)
     info = rec.raw.get("import", {})
@@ -62,10 +62,10 @@ def _latlon_error(scene: Path, source: Path, crs: str | None, bbox) -> float | N
 def _clearance(run: Path, margin: float = 1.5) -> dict:
     import trimesh
 
-    from sgpg.clearance import leg_samples
-    from sgpg.flightpath import FlightPath
-    from sgpg.raycast import Raycaster
-    from sgpg.records import PlanRecord, SceneRecord
+    from sgpg.contract.records import PlanRecord, SceneRecord
+    from sgpg.geometry.raycast import Raycaster
+    from sgpg.route.clearance import leg_samples
+    from sgpg.route.flightpath import FlightPath
 
     plan = PlanRecord.from_json(run / "plan.json")
     rec = SceneRecord.from_folder(run / "scene")

@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import write  # noqa: E402
 
 from eval.config import RunConfig  # noqa: E402
-from eval.harness import run_all  # noqa: E402
+from eval.pipeline.harness import run_all  # noqa: E402
 from sgpg.options import set_path  # noqa: E402
 
 

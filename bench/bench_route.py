@@ -22,9 +22,16 @@ from common import write  # noqa: E402
 
 from scenes.build import write_scene  # noqa: E402
 from scenes.catalog import get_spec  # noqa: E402
-from sgpg.geometry_stage import GeometryConfig  # noqa: E402
-from sgpg.planner import PlanConfig, choose_home, plan  # noqa: E402
-from sgpg.route import LegCosts, RouteConfig, candidate_lists, nearest_neighbour, solve_route, tour_cost  # noqa: E402
+from sgpg.plan.planner import PlanConfig, choose_home, plan  # noqa: E402
+from sgpg.primitives.candidates import GeometryConfig  # noqa: E402
+from sgpg.route.solver import (  # noqa: E402
+    LegCosts,
+    RouteConfig,
+    candidate_lists,
+    nearest_neighbour,
+    solve_route,
+    tour_cost,
+)
 
 SCENES = ("zhlp", "town", "school")
 RANDOM_N = (100, 500, 1000, 2000)

@@ -41,8 +41,8 @@ def child(kind: str, value: int, workdir: Path, planner: str) -> dict:
 
     from scenes.build import write_scene
     from scenes.catalog import get_spec
-    from sgpg.geometry_stage import GeometryConfig
-    from sgpg.planner import PlanConfig, plan
+    from sgpg.plan.planner import PlanConfig, plan
+    from sgpg.primitives.candidates import GeometryConfig
 
     scene = workdir / "scene"
     if kind == "area":

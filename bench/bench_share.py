@@ -34,13 +34,21 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import RESULTS, collect_row, image_new_area, planner_config, polygon_line_ratio, run_row, write  # noqa: E402
+from common import (  # noqa: E402
+    RESULTS,
+    collect_row,
+    image_new_area,
+    planner_config,
+    polygon_line_ratio,
+    run_row,
+    write,
+)
 
 from scenes.build import write_scene  # noqa: E402
 from scenes.catalog import get_spec  # noqa: E402
-from sgpg.camera import get_camera  # noqa: E402
-from sgpg.geometry_stage import GeometryConfig  # noqa: E402
-from sgpg.planner import PlanConfig, plan  # noqa: E402
+from sgpg.geometry.camera import get_camera  # noqa: E402
+from sgpg.plan.planner import PlanConfig, plan  # noqa: E402
+from sgpg.primitives.candidates import GeometryConfig  # noqa: E402
 
 PLAN_SCENES = ("town", "school", "campus")
 
@@ -204,7 +212,7 @@ def main() -> None:
         return
     if args.lean:
         lean = lean_rows(root, args.gsd, run)
-        from eval.pareto import write as write_pareto
+        from eval.experiments.pareto import write as write_pareto
 
         out = RESULTS / "pareto_town_lean"            # the fronts with the lean runs beside the default's (town_share)
         out.mkdir(parents=True, exist_ok=True)
@@ -230,7 +238,7 @@ def main() -> None:
             rnd = run(root, f"{scene}_random", [*base, "--planner", "sgpg", "--ablate-views", str(cut),
                                                     "--ablate-seed", "1"])
             rows.append(rnd | {"scene": scene, "ablated": cut})
-    from eval.pareto import write as write_pareto
+    from eval.experiments.pareto import write as write_pareto
 
     out = RESULTS / "pareto_town_share"
     out.mkdir(parents=True, exist_ok=True)

@@ -4,7 +4,7 @@ the facades' sizes and against every way of cutting sgpg-share's views.
     python bench/bench_share_floor.py [--scenes town,school]
 
 Per scene at 2 cm / 53% (p4rtk_sim, the default proxy):
-- the facades of sgpg-share (sgpg.share.facades): their areas against the coverage bound's cell (the
+- the facades of sgpg-share (sgpg.planners.facades.facades): their areas against the coverage bound's cell (the
   new surface one image adds, bench/common.image_new_area), the bound itself, and the same bound
   when every facade costs at least one image, or at least two (a stereo pair: no facade is
   reconstructed from one image, and views of walls facing different ways cannot be shared);
@@ -33,9 +33,9 @@ from common import image_new_area, planner_config, polygon_line_ratio, write  # 
 
 from scenes.build import write_scene  # noqa: E402
 from scenes.catalog import get_spec  # noqa: E402
-from sgpg.camera import get_camera  # noqa: E402
-from sgpg.planner import plan  # noqa: E402
-from sgpg.share import facades  # noqa: E402
+from sgpg.geometry.camera import get_camera  # noqa: E402
+from sgpg.plan.planner import plan  # noqa: E402
+from sgpg.planners.facades import facades  # noqa: E402
 
 GSD, OVERLAP = 0.02, 0.53
 RATIO_TARGET, VIEWS_TARGET, RECON_SLACK = 1.6, 0.5, 0.005

@@ -15,8 +15,8 @@ from common import write  # noqa: E402
 
 from scenes.build import write_scene  # noqa: E402
 from scenes.catalog import get_spec  # noqa: E402
-from sgpg.camera import get_camera  # noqa: E402
-from sgpg.orientation import cam_from_world  # noqa: E402
+from sgpg.geometry.camera import get_camera  # noqa: E402
+from sgpg.geometry.orientation import cam_from_world  # noqa: E402
 from sim.camera import render  # noqa: E402
 from sim.control import Controller  # noqa: E402
 from sim.params import VehicleParams  # noqa: E402

@@ -11,7 +11,7 @@
   recall and F at 0.1 m against the GT as the evaluate stage scores them. Writes
   bench/results/dense_scale_SCENE.json.
 - refs: the same with every reference (cover 0) against the subsets `reference_cover` chooses
-  (eval.dense_refs). Writes bench/results/dense_refs_SCENE.json.
+  (eval.reconstruction.dense_refs). Writes bench/results/dense_refs_SCENE.json.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from common import write  # noqa: E402
 
 
 def flight(run: Path, steps: list[float]) -> list[dict]:
-    from sgpg.records import PlanRecord
+    from sgpg.contract.records import PlanRecord
     from sim.config import FlightConfig
     from sim.flight import fly
 
@@ -54,12 +54,17 @@ def dense(run: Path, variants: list[dict]) -> list[dict]:
     import pycolmap
     from scipy.spatial import cKDTree
 
-    import eval.dense as ed
-    from eval.evaluate import _read_ply
-    from eval.metrics import MetricsConfig, compare, evaluated_gt_mesh, sample_gt
-    from sgpg.camera import Camera
-    from sgpg.paths import RunPaths
-    from sgpg.records import PlanRecord, SceneRecord, read_json_file
+    import eval.reconstruction.dense as ed
+    from eval.scoring.evaluate import _read_ply
+    from eval.scoring.metrics import (
+        MetricsConfig,
+        compare,
+        evaluated_gt_mesh,
+        sample_gt,
+    )
+    from sgpg.contract.paths import RunPaths
+    from sgpg.contract.records import PlanRecord, SceneRecord, read_json_file
+    from sgpg.geometry.camera import Camera
 
     paths = RunPaths(run)
     camera = Camera.from_dict(PlanRecord.from_json(paths.plan_json).camera)

@@ -8,13 +8,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from eval.dense import DenseConfig
-from eval.metrics import MetricsConfig
-from eval.sfm import SfMConfig
+from eval.reconstruction.dense import DenseConfig
+from eval.reconstruction.sfm import SfMConfig
+from eval.scoring.metrics import MetricsConfig
 from scenes.config import SceneConfig
+from sgpg.mission.config import MissionConfig
 from sgpg.options import opt
-from sgpg.export.config import MissionConfig
-from sgpg.planner import PlanConfig
+from sgpg.plan.planner import PlanConfig
 from sim.config import FlightConfig
 
 

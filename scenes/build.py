@@ -13,8 +13,8 @@ from scenes.atlas import write_textured
 from scenes.model import SceneSpec, ground_pieces
 from scenes.proxies import PROXY_KINDS, build_proxies
 from scenes.texture import MATERIALS, Material
-from sgpg.files import atomic_dir
-from sgpg.records import SCENE_FORMAT, SceneRecord
+from sgpg.contract.files import atomic_dir
+from sgpg.contract.records import SCENE_FORMAT, SceneRecord
 
 log = logging.getLogger(__name__)
 

@@ -45,7 +45,7 @@ class SceneConfig:
 def scene_kind(source: str) -> str:
     """'builtin', 'folder' or 'mesh' for a scene source; InputError if it is none of them."""
     from scenes.catalog import SCENES
-    from sgpg.proxy import SUPPORTED
+    from sgpg.site.proxy import SUPPORTED
 
     p = Path(source)
     if source in SCENES and not p.exists():

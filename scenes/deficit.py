@@ -1,7 +1,7 @@
 """How far the ground truth rises above a proxy: the number that says how much a plan made on the
 proxy can trust it.
 
-Both surfaces are rasterised the way the SDSM is (sgpg.rasterise: the highest point of each cell),
+Both surfaces are rasterised the way the SDSM is (sgpg.site.rasterise: the highest point of each cell),
 on CELL_M cells; the footprint is the set of cells where the GT stands more than FOOTPRINT_M above
 the ground. The deficit of a cell is the GT's top minus the proxy's top (never negative); reported
 are the worst cell and the share of the footprint where it exceeds 1 m.
@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
-from sgpg.rasterise import max_height_grid
+from sgpg.site.rasterise import max_height_grid
 
 CELL_M = 0.5
 FOOTPRINT_M = 0.5

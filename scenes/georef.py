@@ -2,7 +2,7 @@
 
 With a CRS (the file's own, or --crs): every vertex goes source CRS -> WGS84 latitude/longitude
 (pyproj, the horizontal part of the CRS) -> local ENU, a tangent plane at the site's centre on the
-ground (sgpg.export.geodesy), so that grid scale and meridian convergence are taken out and headings
+ground (sgpg.mission.geodesy), so that grid scale and meridian convergence are taken out and headings
 are from true north. Heights keep the file's vertical datum (no geoid model is applied): the
 origin's height is recorded with the name of that datum.
 
@@ -34,7 +34,7 @@ class Georef:
         pts = np.asarray(pts, float)
         if self.crs is None:
             return pts + self.offset
-        from sgpg.export.geodesy import geodetic_to_enu
+        from sgpg.mission.geodesy import geodetic_to_enu
 
         lon, lat = _transformer(self.crs).transform(pts[:, 0], pts[:, 1])
         return geodetic_to_enu(np.c_[lat, lon, pts[:, 2]], self.origin)

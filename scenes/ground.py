@@ -54,7 +54,7 @@ def _mesh_terrain(mesh: trimesh.Trimesh, cell: float = 1.0) -> float | None:
     """The ground of a mesh that has terrain (the 5th percentile of its top surface), else None. A mesh
     has terrain when, seen from above, it covers most of its footprint and a good share of what is
     seen lies near its lowest point: a lone building covers its footprint too, but with its roof."""
-    from sgpg.raycast import Raycaster
+    from sgpg.geometry.raycast import Raycaster
 
     lo, hi = mesh.bounds
     gx, gy = np.meshgrid(np.arange(lo[0] + cell / 2, hi[0], cell), np.arange(lo[1] + cell / 2, hi[1], cell))

@@ -26,9 +26,9 @@ from scenes.model import SceneObject, SceneSpec
 from scenes.source import SEMANTICS, TERRAIN_CLASSES, Part, Source
 from sgpg.constants import MAX_SCENE_EXTENT_M, MIN_SCENE_EXTENT_M
 from sgpg.errors import InputError
-from sgpg.limits import check_grid
-from sgpg.proxy import UNIT_SCALE, clean_mesh
-from sgpg.raycast import Raycaster
+from sgpg.geometry.raycast import Raycaster
+from sgpg.plan.limits import check_grid
+from sgpg.site.proxy import UNIT_SCALE, clean_mesh
 
 log = logging.getLogger(__name__)
 
@@ -68,7 +68,7 @@ def _outline(region: np.ndarray, x0: float, y0: float, cell: float) -> Polygon |
 def top_grid(mesh: trimesh.Trimesh, cell: float) -> tuple[np.ndarray, tuple[float, float]]:
     """(rows, cols) highest point of the mesh in each cell (the SDSM's rule, so that heights are never
     under-estimated), at least 0, and the grid origin."""
-    from sgpg.rasterise import max_height_grid
+    from sgpg.site.rasterise import max_height_grid
 
     lo, hi = mesh.bounds
     shape = tuple(np.maximum(np.ceil((hi[:2] - lo[:2]) / cell).astype(int), 1)[::-1])
@@ -141,9 +141,9 @@ def _gt_parts(parts: list[Part], retexture: bool) -> list[tuple[trimesh.Trimesh,
     out = []
     for p in parts:
         if p.image is not None and not retexture:
+            from PIL import Image
             from trimesh.visual import TextureVisuals
             from trimesh.visual.material import SimpleMaterial
-            from PIL import Image
 
             m = p.mesh()
             m.visual = TextureVisuals(uv=p.uv, material=SimpleMaterial(image=Image.fromarray(p.image)))
@@ -195,14 +195,3 @@ def _flat_ground(lo, hi) -> trimesh.Trimesh:
     """A ground sheet at z = 0 under the buildings, for the height map of the 2.5D objects only."""
     return trimesh.Trimesh([[lo[0], lo[1], 0], [hi[0], lo[1], 0], [hi[0], hi[1], 0], [lo[0], hi[1], 0]],
                            [[0, 1, 2], [0, 2, 3]], process=False)
-
-
-def spec_from_mesh(path: Path, name: str | None = None, units: str = "m", size_check: bool = True,
-                   origin: tuple[float, float, float] | None = None, seed: int = 0) -> SceneSpec:
-    """The SceneSpec of a mesh file with default import settings (kept for scripts)."""
-    from dataclasses import replace
-
-    from scenes.config import SceneConfig
-
-    return spec_from_file(path, replace(SceneConfig(), source=str(path), units=units, size_check=size_check,
-                                        origin=origin, seed=seed), name)

@@ -11,7 +11,7 @@ import trimesh
 
 from scenes.source import Part, Source
 from sgpg.errors import InputError
-from sgpg.proxy import UNIT_SCALE, check_mesh_path
+from sgpg.site.proxy import UNIT_SCALE, check_mesh_path
 
 log = logging.getLogger(__name__)
 

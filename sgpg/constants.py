@@ -23,9 +23,9 @@ MAX_SCENE_EXTENT_M = 20_000.0
 # Planners. "sgpg-v1" is the setting of the paper's overlap experiment (Sec. 4.2, Table 2): polygon and
 # line viewpoints at the asked overlap only, without the extra line views or the submodular point views,
 # so that the reconstructable share shows what the overlap alone achieves.
-# "sgpg-global" goes beyond the paper: SGP-G's views thinned by one reverse pass over all of them (sgpg.prune).
+# "sgpg-global" goes beyond the paper: SGP-G's views thinned by one reverse pass over all of them (sgpg.planners.reverse_pass).
 # "sgpg-share" goes beyond the paper: polygon targets shared over facades of coplanar neighbours, then one
-# selection over every other candidate (sgpg.share, sgpg.selection.share_viewpoints).
+# selection over every other candidate (sgpg.planners.facades, sgpg.planners.selection.share_viewpoints).
 PLANNERS = ("sgpg", "sgpg-v1", "sgpg-global", "sgpg-share", "oblique", "nadir")
 SGPG_PLANNERS = ("sgpg", "sgpg-v1", "sgpg-global", "sgpg-share")
 PROXIES = ("box", "coarse", "inter")

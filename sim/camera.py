@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from sgpg.camera import Camera
-from sgpg.files import redirect_fd
+from sgpg.contract.files import redirect_fd
+from sgpg.geometry.camera import Camera
 from sim.params import Realism
 
 GL_FROM_CV = np.diag([1.0, -1.0, -1.0, 1.0])

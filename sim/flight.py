@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sgpg.camera import Camera
-from sgpg.records import PlanRecord
+from sgpg.contract.records import PlanRecord
+from sgpg.geometry.camera import Camera
 from sim.camera import degrade, render
 from sim.config import FlightConfig
 from sim.control import Controller

@@ -1,7 +1,7 @@
 """The mission script: a plan turned into the list of setpoints and events the simulated vehicle
 executes, in order. No physics here; `sim.flight` runs the script on `sim.physics`.
 
-Per sortie (sgpg.sorties; a plan without sorties is one): take off vertically from the ground
+Per sortie (sgpg.route.sorties; a plan without sorties is one): take off vertically from the ground
 under the take-off point to the hover point, then fly the sortie's polyline: pass through its
 transit and detour points; at a viewpoint, fly to where the body's camera centre will be on it
 after the turn, turn to the heading, tilt the gimbal, settle and shoot; fly back to the hover
@@ -15,9 +15,9 @@ from typing import Callable
 
 import numpy as np
 
+from sgpg.contract.records import PlanRecord, ViewpointRecord
 from sgpg.errors import InputError
-from sgpg.flightpath import FlightPath
-from sgpg.records import PlanRecord, ViewpointRecord
+from sgpg.route.flightpath import FlightPath
 
 TAKEOFF_HOLD_S = 0.5          # on the ground before the climb
 LANDED_HOLD_S = 1.0           # on the ground after landing

@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from sgpg.constants import AIR_DENSITY, GRAVITY
-from sgpg.energy import M300
 from sgpg.options import opt
 from sgpg.parsing import parse_vector3
+from sgpg.route.energy import M300
 
 
 @dataclass(frozen=True)

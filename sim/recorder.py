@@ -10,9 +10,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from sgpg.files import dumps
-from sgpg.orientation import decompose
-from sgpg.records import CaptureRecord, write_captures, write_text_atomic
+from sgpg.contract.files import dumps
+from sgpg.contract.records import CaptureRecord, write_captures, write_text_atomic
+from sgpg.geometry.orientation import decompose
 
 TELEMETRY_COLUMNS = ["t_s", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "w0", "w1", "w2", "w3",
                      "power_w", "energy_j", "phase"]

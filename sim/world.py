@@ -11,8 +11,8 @@ import importlib.util
 import logging
 from pathlib import Path
 
-from sgpg.files import redirect_fd
-from sgpg.records import SceneRecord
+from sgpg.contract.files import redirect_fd
+from sgpg.contract.records import SceneRecord
 from sim.config import FlightConfig
 
 log = logging.getLogger(__name__)

@@ -15,9 +15,9 @@ def mini_scene(tmp_path_factory):
 @pytest.fixture(scope="session")
 def mini_plan(mini_scene):
     """An SGP-G plan of the mini scene (no solver comparison, no wall-clock timings)."""
-    from sgpg.geometry_stage import GeometryConfig
-    from sgpg.planner import PlanConfig, plan
-    from sgpg.route import RouteConfig
+    from sgpg.plan.planner import PlanConfig, plan
+    from sgpg.primitives.candidates import GeometryConfig
+    from sgpg.route.solver import RouteConfig
 
     cfg = PlanConfig(GeometryConfig(0.03), proxy="inter", planner="sgpg", timings=False, route=RouteConfig(iterations=15))
     return plan(mini_scene, cfg), cfg

@@ -3,8 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from sgpg.camera import PRESETS, Camera, get_camera
 from sgpg.errors import InputError
+from sgpg.geometry.camera import PRESETS, Camera, get_camera
 
 
 def test_p4rtk_hand_computed():

@@ -1,9 +1,9 @@
-"""The reference subset of dense stereo (eval.dense_refs): every cell keeps its cover, redundancy goes."""
+"""The reference subset of dense stereo (eval.reconstruction.dense_refs): every cell keeps its cover, redundancy goes."""
 
 import numpy as np
 import pytest
 
-from eval.dense_refs import greedy_cover, seen_cells
+from eval.reconstruction.dense_refs import greedy_cover, seen_cells
 
 
 def _strip_views(n_views=30, width=10, step=2, n_cells=80):

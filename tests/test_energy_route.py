@@ -5,9 +5,9 @@ from shapely.geometry import box as sbox
 
 from scenes import geometry as geo
 from sgpg.constants import AIR_DENSITY, GRAVITY
-from sgpg.energy import UAVParams, leg_cost, path_cost
-from sgpg.route import RouteConfig, nearest_free, solve_route
-from sgpg.sdsm import build_sdsm
+from sgpg.route.energy import UAVParams, leg_cost, path_cost
+from sgpg.route.solver import RouteConfig, nearest_free, solve_route
+from sgpg.site.sdsm import build_sdsm
 
 
 def test_straight_leg_by_hand():
@@ -98,7 +98,7 @@ def test_two_opt_ends_in_a_local_optimum_of_its_neighbour_lists(seed):
     """From a random tour (so that reversals wrap around the tour's end as well as not), 2-opt keeps
     the first node first, returns a permutation, never costs more, and leaves no improving move
     between a node, a tour neighbour and a node of its neighbour list."""
-    from sgpg.route import LegCosts, candidate_lists, tour_cost, two_opt
+    from sgpg.route.solver import LegCosts, candidate_lists, tour_cost, two_opt
 
     rng = np.random.default_rng(seed)
     n = 120

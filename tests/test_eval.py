@@ -9,11 +9,16 @@ import cv2
 import numpy as np
 import pytest
 
-from eval.metrics import MetricsConfig, compare, nearest_distances, voxel_downsample
-from eval.sfm import FAILED, run_sfm
-from sgpg.camera import get_camera
-from sgpg.files import dumps
-from sgpg.orientation import cam_from_world
+from eval.reconstruction.sfm import FAILED, run_sfm
+from eval.scoring.metrics import (
+    MetricsConfig,
+    compare,
+    nearest_distances,
+    voxel_downsample,
+)
+from sgpg.contract.files import dumps
+from sgpg.geometry.camera import get_camera
+from sgpg.geometry.orientation import cam_from_world
 
 
 def _plane(n=200_000, seed=0, z=0.0):
@@ -109,7 +114,7 @@ def _render_set(world, cam, poses, folder, rng):
 
 def _stage(run, name, cfg=None):
     from eval.config import RunConfig
-    from eval.pipeline import Runner, get_stage
+    from eval.pipeline.runner import Runner, get_stage
 
     Runner(run, cfg or RunConfig()).execute(get_stage(name), force=True)
 
@@ -169,8 +174,8 @@ def test_sfm_registers_and_aligns(small_run):
 def test_global_mapper_registers_and_aligns_the_same_matches(small_run, tmp_path):
     import shutil
 
-    from eval.sfm import SfMConfig, align, map_images
-    from sgpg.records import read_captures
+    from eval.reconstruction.sfm import SfMConfig, align, map_images
+    from sgpg.contract.records import read_captures
 
     shutil.copy(small_run / "recon" / "database.db", tmp_path / "database.db")
     (tmp_path / "sparse").mkdir()
@@ -211,7 +216,7 @@ def test_evaluate_and_recording(small_run):
 
 @pytest.mark.slow
 def test_blank_images_fail_cleanly(tmp_path):
-    from sgpg.records import CaptureRecord
+    from sgpg.contract.records import CaptureRecord
 
     folder = tmp_path / "flight" / "images"
     folder.mkdir(parents=True)
@@ -225,7 +230,7 @@ def test_blank_images_fail_cleanly(tmp_path):
 
 
 def test_patchmatch_is_guarded_without_cuda(tmp_path):
-    from eval.dense import DenseConfig, cuda_available, run_dense
+    from eval.reconstruction.dense import DenseConfig, cuda_available, run_dense
 
     if cuda_available():
         pytest.skip("a CUDA build is installed: the guard does not apply")
@@ -236,7 +241,7 @@ def test_patchmatch_is_guarded_without_cuda(tmp_path):
 def test_consistent_depth_takes_the_median_of_the_largest_agreeing_group():
     import warnings
 
-    from eval.dense import _masked_median, consistent_depth
+    from eval.reconstruction.dense import _masked_median, consistent_depth
 
     rng = np.random.default_rng(5)
     for k in (2, 3, 4, 5):
@@ -255,7 +260,12 @@ def test_consistent_depth_takes_the_median_of_the_largest_agreeing_group():
 
 
 def test_stereo_scale_halves_only_what_stays_at_or_below_the_limit():
-    from eval.dense import DenseConfig, fusion_voxel, scaled_K, stereo_scale
+    from eval.reconstruction.dense import (
+        DenseConfig,
+        fusion_voxel,
+        scaled_K,
+        stereo_scale,
+    )
 
     cfg = DenseConfig(max_gsd_m=0.05)
     assert [stereo_scale(cfg, g) for g in (0.05, 0.03, 0.022, 0.02, 0.01, 0.013)] == [1.0, 1.0, 0.5, 0.5, 0.25, 0.5]
@@ -275,10 +285,10 @@ def test_dense_on_half_size_images_lands_on_the_surface(small_run, mini_scene):
     intrinsics, lie on the building as the full-size ones do (a wrong K would miss it by metres)."""
     import pycolmap
 
-    from eval.dense import DenseConfig, run_dense
-    from eval.evaluate import _read_ply
-    from eval.metrics import evaluated_gt_mesh, sample_gt
-    from sgpg.records import SceneRecord
+    from eval.reconstruction.dense import DenseConfig, run_dense
+    from eval.scoring.evaluate import _read_ply
+    from eval.scoring.metrics import evaluated_gt_mesh, sample_gt
+    from sgpg.contract.records import SceneRecord
 
     rec = pycolmap.Reconstruction(small_run / "recon" / "sparse")
     K = get_camera("p4rtk_sim").K
@@ -299,8 +309,8 @@ def test_reference_subset_of_a_real_model_keeps_every_cell_seen(small_run):
     than there are candidates, and every cell of the sparse model stays seen as often as asked."""
     import pycolmap
 
-    from eval.dense import DenseConfig, _pairs, seen_points
-    from eval.dense_refs import seen_cells, select_references
+    from eval.reconstruction.dense import DenseConfig, _pairs, seen_points
+    from eval.reconstruction.dense_refs import seen_cells, select_references
 
     rec = pycolmap.Reconstruction(small_run / "recon" / "sparse")
     cands = sorted(_pairs(rec, DenseConfig()))
@@ -325,7 +335,7 @@ def test_reference_subset_of_a_real_model_keeps_every_cell_seen(small_run):
 def test_consistent_depth_equals_the_median_of_each_members_group():
     """The one-sort version against the definition: per pixel, the members within tol of member a for
     the first a with the most such members, and their median."""
-    from eval.dense import consistent_depth
+    from eval.reconstruction.dense import consistent_depth
 
     rng = np.random.default_rng(11)
     for k in (2, 4, 5):

@@ -14,7 +14,7 @@ import pytest
 import trimesh
 
 from eval.cli import main
-from sgpg.files import dumps
+from sgpg.contract.files import dumps
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -193,20 +193,20 @@ def _reconstruct_in_subprocess(run: Path, die_in: str) -> int:
     """`sgpg reconstruct --overwrite` in a child process that dies (os._exit, no cleanup) inside `die_in`."""
     code = f"""
 import os, sys
-import eval.sfm, eval.pipeline
+import eval.reconstruction.sfm, eval.pipeline.runner
 if {die_in!r} == "sfm":
     def dying(*a, **k):
         (a[3] / "sparse").mkdir(parents=True, exist_ok=True)
         (a[3] / "database.db").write_bytes(b"half-written")
         os._exit(9)
-    eval.sfm.run_sfm = dying
+    eval.reconstruction.sfm.run_sfm = dying
 else:
     real = os.replace
     def dying_replace(a, b):
         real(a, b)
         if ".staging-" in str(a) and ".staging-" not in str(b):     # the first output moved into place
             os._exit(9)
-    eval.pipeline.os.replace = dying_replace
+    eval.pipeline.runner.os.replace = dying_replace
 from eval.cli import main
 sys.exit(main(["-q", "reconstruct", "--run", {str(run)!r}, "--overwrite"]))
 """
@@ -216,7 +216,7 @@ sys.exit(main(["-q", "reconstruct", "--run", {str(run)!r}, "--overwrite"]))
 @pytest.mark.slow
 def test_killed_reconstruct_is_never_trusted(planned):
     from eval.config import RunConfig
-    from eval.pipeline import Runner, get_stage
+    from eval.pipeline.runner import Runner, get_stage
 
     _blank_flight(planned)
     assert main(["-q", "reconstruct", "--run", str(planned)]) == 1          # aerial triangulation failed: a result
@@ -244,12 +244,12 @@ def test_killed_reconstruct_is_never_trusted(planned):
 
 # -- internal errors: exit 3, one line naming the log ----------------------------------------------
 def test_internal_error_names_its_log(planned, capsys, monkeypatch):
-    import sgpg.planner
+    import sgpg.plan.planner
 
     def bug(*a, **k):
         raise ZeroDivisionError("a bug deep inside")
 
-    monkeypatch.setattr(sgpg.planner, "build_site", bug)
+    monkeypatch.setattr(sgpg.plan.planner, "build_site", bug)
     assert main(["-q", "plan", "--scene", str(planned / "scene"), "--out", str(planned), "--overwrite"]) == 3
     line = _err_line(capsys)
     assert "internal error" in line and "a bug deep inside" in line
@@ -277,9 +277,9 @@ def test_inverted_proxy_is_fixed_with_a_warning(mini_scene, tmp_path, capsys):
 
 
 def test_nearly_useless_plan_warns(planned, capsys, monkeypatch):
-    import sgpg.planner
+    import sgpg.plan.planner
 
-    monkeypatch.setattr(sgpg.planner, "reconstructable_fraction", lambda H, cfg: 0.03)
+    monkeypatch.setattr(sgpg.plan.planner, "reconstructable_fraction", lambda H, cfg: 0.03)
     assert main(["-q", "plan", "--scene", str(planned / "scene"), "--gsd", "0.05", "--proxy", "box",
                  "--out", str(planned), "--overwrite"]) == 0
     assert "nearly useless" in capsys.readouterr().err

@@ -5,9 +5,9 @@ from pathlib import Path
 import pytest
 
 from eval.config import RunConfig
-from eval.harness import run_all
-from eval.regress import make_baseline, regress
-from eval.sweep import expand, markdown_table, parse_list, row
+from eval.experiments.regress import make_baseline, regress
+from eval.experiments.sweep import expand, markdown_table, parse_list, row
+from eval.pipeline.harness import run_all
 from sgpg.errors import InputError, SgpgError
 from sgpg.options import set_path
 
@@ -105,7 +105,7 @@ def test_markdown_table_from_rows():
 
 def test_planning_only_sweep_over_overlaps(tmp_path, mini_scene):
     """`sgpg sweep --until plan`: real plans of every combination, a table and plots, no flight."""
-    from eval.sweep import run_sweep
+    from eval.experiments.sweep import run_sweep
 
     base = _cfg(scene=str(mini_scene), gsd=0.05, proxy="box", planner="sgpg-v1")
     runs = expand(base, {"overlap": [(0.45, 0.45), (0.66, 0.66)]})
@@ -164,7 +164,7 @@ def test_ray_sweep_on_a_local_cluster_matches_the_process_pool(tmp_path, mini_sc
     import subprocess
     import sys
 
-    from eval.sweep import run_sweep
+    from eval.experiments.sweep import run_sweep
 
     ray_cli = Path(sys.executable).with_name("ray")
     assert ray_cli.is_file(), "Ray is part of the test install (.[cluster])"
@@ -202,7 +202,7 @@ def test_ray_sweep_on_a_local_cluster_matches_the_process_pool(tmp_path, mini_sc
 
 def test_plan_inputs_are_hashed_without_wall_clock_times(tmp_path):
     """Planning again with the same result (other timings) keeps the flight up to date; another plan does not."""
-    from eval.ledger import inputs_hash
+    from eval.pipeline.ledger import inputs_hash
 
     plan = {"metrics": {"planning_time_s": 3.9, "n_viewpoints": 2}, "viewpoints": [[0, 0, 1]],
             "diagnostics": {"stage_seconds": {"route_s": 1.1}, "route": {"seconds": 0.9, "energy_j": 5.0}}}

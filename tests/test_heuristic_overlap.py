@@ -1,10 +1,22 @@
 import numpy as np
 import pytest
 
-from sgpg.camera import Camera, get_camera
-from sgpg.heuristic import HeuristicConfig, h_gain_of_view, h_values, pair_terms, visibility, visibility_grown
-from sgpg.orientation import world_from_cam
-from sgpg.overlap import line_model_h, line_reconstructable_range, optimal_overlap, polygon_model_h
+from sgpg.geometry.camera import Camera, get_camera
+from sgpg.geometry.orientation import world_from_cam
+from sgpg.reconstructability.heuristic import (
+    HeuristicConfig,
+    h_gain_of_view,
+    h_values,
+    pair_terms,
+    visibility,
+    visibility_grown,
+)
+from sgpg.reconstructability.overlap import (
+    line_model_h,
+    line_reconstructable_range,
+    optimal_overlap,
+    polygon_model_h,
+)
 
 CFG = HeuristicConfig()
 
@@ -75,7 +87,7 @@ def test_overlap_model_monotone():
 def test_line_model_range():
     cam = get_camera("p4rtk")
     lo, hi = line_reconstructable_range(cam, 0.5, 0.5)
-    # consistent with the paper's (75, 270) on [90, 270]; see sgpg.overlap for the differences
+    # consistent with the paper's (75, 270) on [90, 270]; see sgpg.reconstructability.overlap for the differences
     assert 75 <= lo <= 95 and hi >= 270
     assert line_model_h(cam, 180, 0.5, 0.5).min() >= CFG.ht
     assert line_model_h(cam, 60, 0.5, 0.5).min() < CFG.ht
@@ -127,7 +139,7 @@ def test_grown_visibility_equals_the_table_of_all_views(n_old):
 def test_h_values_allow_holes_and_match_the_full_square():
     """Tables with invalid slots between valid ones (line_model_h marks occluded views -1 in place)
     give the same H as packed tables, and the same as the plain sum over all pairs i < j."""
-    from sgpg.heuristic import ViewTable, pair_terms
+    from sgpg.reconstructability.heuristic import ViewTable, pair_terms
 
     rng = np.random.default_rng(3)
     n, K = 700, 12
@@ -163,7 +175,7 @@ def _selection_case(seed: int, n_candidates: int):
 def test_submodular_incremental_eh_picks_what_full_recomputation_picks():
     """select() keeps EH up to date incrementally; a plain greedy that recomputes EH and H from
     scratch after every pick chooses the same views in the same order."""
-    from sgpg.submodular import SubmodularConfig, gain, select
+    from sgpg.reconstructability.submodular import SubmodularConfig, gain, select
 
     cam, d, pts, nor, areas, (p0, R0), (pc, Rc) = _selection_case(5, 25)
     t1 = visibility(pts, nor, p0, R0, cam, 2 * d, CFG)
@@ -188,7 +200,7 @@ def test_submodular_stop_rule_does_not_keep_the_idle_views_it_fired_on():
     """When the last `patience` views raised H by less than the threshold on average, the trailing
     views that each added less than it are taken back: the plan does not fly them, and H is what
     the kept views give."""
-    from sgpg.submodular import SubmodularConfig, select
+    from sgpg.reconstructability.submodular import SubmodularConfig, select
 
     cam, d, pts, nor, areas, (p0, R0), (pc, Rc) = _selection_case(7, 60)
     t1, tc = visibility(pts, nor, p0, R0, cam, 2 * d, CFG), visibility(pts, nor, pc, Rc, cam, 2 * d, CFG)

@@ -128,8 +128,8 @@ def test_lat_lon_agree_with_pyproj_500_m_out(tmp_path):
     pyproj's direct transform of the same source point."""
     from pyproj import Transformer
 
-    from sgpg.export.geodesy import enu_to_geodetic
-    from sgpg.records import SceneRecord
+    from sgpg.contract.records import SceneRecord
+    from sgpg.mission.geodesy import enu_to_geodetic
 
     for crs, origin in (("EPSG:2056", LV95), ("EPSG:28992", (155_000.0, 463_000.0)), ("EPSG:32632", (500_000.0, 5_200_000.0))):
         blocks = [{"id": "near", "footprint": rect(-5, -5, 5, 5), "height": 10.0},
@@ -310,8 +310,8 @@ def _textured_wall(path: Path, fmt: str) -> Path:
 @pytest.mark.slow
 @pytest.mark.parametrize("fmt", ["obj", "glb"])
 def test_textured_mesh_keeps_its_texture_in_the_render(tmp_path, fmt):
-    from sgpg.camera import get_camera
-    from sgpg.orientation import cam_from_world
+    from sgpg.geometry.camera import get_camera
+    from sgpg.geometry.orientation import cam_from_world
     from sim.camera import render
     from sim.world import World
 

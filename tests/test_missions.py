@@ -15,17 +15,17 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from sgpg.clearance import polyline_clearance
+from sgpg.contract.records import PlanRecord, SceneRecord
 from sgpg.errors import InputError
-from sgpg.export import export_plan
-from sgpg.export.config import MissionConfig
-from sgpg.export.geodesy import geodetic_to_enu
-from sgpg.export.heights import geoid_height, resolve_heights
-from sgpg.export.readback import read_polylines
-from sgpg.export.waypoints import wrap180
-from sgpg.raycast import Raycaster
-from sgpg.records import PlanRecord, SceneRecord
-from sgpg.sorties import BatteryConfig
+from sgpg.geometry.raycast import Raycaster
+from sgpg.mission import export_plan
+from sgpg.mission.config import MissionConfig
+from sgpg.mission.geodesy import geodetic_to_enu
+from sgpg.mission.heights import geoid_height, resolve_heights
+from sgpg.mission.readback import read_polylines
+from sgpg.mission.waypoints import wrap180
+from sgpg.route.clearance import polyline_clearance
+from sgpg.route.sorties import BatteryConfig
 
 # Litchi Mission Hub's CSV columns, in order (its import/export format)
 LITCHI_COLUMNS = (["latitude", "longitude", "altitude(m)", "heading(deg)", "curvesize(m)", "rotationdir", "gimbalmode",
@@ -80,9 +80,9 @@ WPML_ENUMS = {"flyToWaylineMode": {"safely", "pointToPoint"},
 @pytest.fixture(scope="module")
 def sortie_plan(mini_scene):
     """mini on a 60 Wh battery (several sorties), exported with a 20-waypoint Litchi limit."""
-    from sgpg.geometry_stage import GeometryConfig
-    from sgpg.planner import PlanConfig, plan
-    from sgpg.route import RouteConfig
+    from sgpg.plan.planner import PlanConfig, plan
+    from sgpg.primitives.candidates import GeometryConfig
+    from sgpg.route.solver import RouteConfig
 
     cfg = PlanConfig(GeometryConfig(0.03), timings=False, route=RouteConfig(iterations=10),
                      battery=BatteryConfig(capacity_wh=60.0))
@@ -135,8 +135,8 @@ def test_one_battery_plan_is_one_sortie(mini_plan):
 
 
 def test_battery_too_small_is_refused(mini_scene):
-    from sgpg.geometry_stage import GeometryConfig
-    from sgpg.planner import PlanConfig, plan
+    from sgpg.plan.planner import PlanConfig, plan
+    from sgpg.primitives.candidates import GeometryConfig
 
     with pytest.raises(InputError, match="battery is too small"):
         plan(mini_scene, PlanConfig(GeometryConfig(0.03), battery=BatteryConfig(capacity_wh=0.5)))
@@ -268,7 +268,7 @@ def _load_gt(scene_dir: Path):
 
 
 def _takeoff_h(scene, record) -> float:
-    from sgpg.export import takeoff_height
+    from sgpg.mission import takeoff_height
 
     return takeoff_height(record, scene)
 
@@ -393,7 +393,7 @@ def test_builtin_scene_exports_clear_the_ground_truth(name, tmp_path):
     from the GT."""
     from scenes.build import write_scene
     from scenes.catalog import get_spec
-    from sgpg.planner import PlanConfig, plan
+    from sgpg.plan.planner import PlanConfig, plan
 
     scene_dir = tmp_path / name
     write_scene(get_spec(name, 0, **SIZES.get(name, {})), scene_dir)

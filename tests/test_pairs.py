@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from eval.pairs import footprint_pairs, spatial_pairs, write_pairs
+from eval.reconstruction.pairs import footprint_pairs, spatial_pairs, write_pairs
 
 
 def test_spatial_pairs_take_the_nearest_centres_within_reach():
@@ -60,9 +60,9 @@ def test_a_bad_stereo_scale_or_flight_step_is_one_line_and_exit_2(tmp_path, caps
 @pytest.mark.parametrize("pairing,want", [("plan", {"a.png b.png", "a.png c.png", "b.png c.png"}),
                                            ("footprint", {"a.png b.png"})])
 def test_plan_pairing_adds_the_nearest_centres_and_footprint_pairing_does_not(tmp_path, pairing, want):
-    from eval.sfm import SfMConfig, _plan_pairs
-    from sgpg.camera import get_camera
-    from sgpg.records import CaptureRecord
+    from eval.reconstruction.sfm import SfMConfig, _plan_pairs
+    from sgpg.contract.records import CaptureRecord
+    from sgpg.geometry.camera import get_camera
 
     # as above: a and b see one wall from 40 m apart, c sits beside a and looks the other way
     centres = [[0.0, 0, 3], [40, 0, 3], [2, 0, 3]]

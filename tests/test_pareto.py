@@ -3,9 +3,9 @@ import json
 
 import pytest
 
-from eval import pareto
+from eval.experiments import pareto
 from eval.config import RunConfig
-from eval.sweep import expand, flown, run_sweep
+from eval.experiments.sweep import expand, flown, run_sweep
 from sgpg.options import set_path
 
 
@@ -28,7 +28,7 @@ def test_front_interpolates_linearly_and_never_extrapolates():
 
 
 def _row(name, planner, n, f, e=None):
-    from eval.sweep import COLUMNS
+    from eval.experiments.sweep import COLUMNS
 
     return {**dict.fromkeys(COLUMNS), "name": name, "scene": "town", "proxy": "inter", "planner": planner,
             "forward": 0.53, "side": 0.53, "status": "ok", "n_images": n, "fscore_0.1": f, "reconstructable": 0.99,
@@ -80,7 +80,7 @@ def test_flown_reads_the_flight_summary(tmp_path):
 
 def test_pareto_command_joins_sweeps(tmp_path, capsys):
     from eval.cli import main
-    from eval.sweep import write_outputs
+    from eval.experiments.sweep import write_outputs
 
     write_outputs(_folder(tmp_path / "a"), [_row("a1", "sgpg", 200, 0.90, 4e5), _row("b1", "oblique", 300, 0.70, 3e5)], [])
     write_outputs(_folder(tmp_path / "b"), [_row("b2", "oblique", 1000, 0.92, 9e5)], [])

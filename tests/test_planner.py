@@ -6,12 +6,12 @@ import pytest
 from shapely.geometry import box as sbox
 
 from scenes import geometry as geo
+from sgpg.contract.files import dumps
 from sgpg.errors import InputError, PlanningError
-from sgpg.export.geodesy import enu_to_geodetic, geodetic_to_enu
-from sgpg.files import dumps
-from sgpg.geometry_stage import GeometryConfig
-from sgpg.planner import PlanConfig, plan
-from sgpg.route import RouteConfig
+from sgpg.mission.geodesy import enu_to_geodetic, geodetic_to_enu
+from sgpg.plan.planner import PlanConfig, plan
+from sgpg.primitives.candidates import GeometryConfig
+from sgpg.route.solver import RouteConfig
 
 CONTRACT_VIEW_KEYS = {"id", "position", "yaw_deg", "pitch_deg", "target", "normal", "primitive"}
 CONTRACT_METRICS = {"n_viewpoints", "path_length_m", "flight_time_s", "energy_j", "planning_time_s",
@@ -156,7 +156,7 @@ def test_plan_command_writes_run_folder(mini_scene, tmp_path, capsys):
 def test_ablation_removes_a_seeded_share_of_views(mini_plan, mini_scene):
     from dataclasses import replace as dc_replace
 
-    from sgpg.planner import ablate
+    from sgpg.plan.planner import ablate
 
     result, cfg = mini_plan
     vp = result.viewpoints

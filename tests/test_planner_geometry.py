@@ -1,18 +1,24 @@
 import numpy as np
 import pytest
 import trimesh
-from shapely.geometry import Polygon, box as sbox
+from shapely.geometry import Polygon
+from shapely.geometry import box as sbox
 
 from scenes import geometry as geo
-from sgpg.camera import get_camera
 from sgpg.errors import InputError
-from sgpg.orientation import decompose, direction, eq1_yaw_pitch, world_from_cam
-from sgpg.primitives import PrimitiveConfig, extract_primitives
-from sgpg.raycast import Raycaster
-from sgpg.sampling import LINE, POLYGON, SamplingConfig, sample_primitives
-from sgpg.sdsm import SDSMConfig, build_sdsm, cell_max_of_corners
-from sgpg.segment import segment
-from sgpg.viewpoints import ViewpointConfig, place_viewpoints
+from sgpg.geometry.camera import get_camera
+from sgpg.geometry.orientation import (
+    decompose,
+    direction,
+    eq1_yaw_pitch,
+    world_from_cam,
+)
+from sgpg.geometry.raycast import Raycaster
+from sgpg.primitives.extract import PrimitiveConfig, extract_primitives
+from sgpg.primitives.sampling import LINE, POLYGON, SamplingConfig, sample_primitives
+from sgpg.primitives.segment import segment
+from sgpg.primitives.viewpoints import ViewpointConfig, place_viewpoints
+from sgpg.site.sdsm import SDSMConfig, build_sdsm, cell_max_of_corners
 
 
 def box_on_ground(with_bottom=True, ground_hole=True):
@@ -47,7 +53,7 @@ def test_box_on_ground_primitives():
 
 
 def test_ground_under_box_is_hidden_without_hole():
-    from sgpg.sampling import drop_hidden
+    from sgpg.primitives.sampling import drop_hidden
 
     mesh = box_on_ground(with_bottom=False, ground_hole=False)
     prims = extract_primitives(segment(mesh, ground_z=0.0))
@@ -124,7 +130,7 @@ def test_eq1_axis_is_minus_normal_and_roll_zero(seed):
 def test_eq1_equals_the_closed_form_heading_and_pitch():
     """place_viewpoints uses yaw_pitch_of on all views at once; it must agree with Eq. 1, including
     straight-down and straight-up sights, where the heading comes from the primitive's u axis."""
-    from sgpg.orientation import yaw_pitch_of
+    from sgpg.geometry.orientation import yaw_pitch_of
 
     rng = np.random.default_rng(7)
     normals = rng.normal(size=(400, 3))
@@ -192,7 +198,7 @@ def test_viewpoint_pushed_into_wall_is_moved_out():
     mesh, rc, sd, cam, samples = _plan_box()
     # a ground target 0.5 m from the box wall: straight up would be within the margin of the 6 m roof
     # at GSD 0.8 cm (d = 6.2 m); and a target at the wall foot sees its viewpoint hit the ground margin
-    from sgpg.sampling import Samples
+    from sgpg.primitives.sampling import Samples
     t = Samples(np.array([[5.5, 0.0, 0.0], [5.0, 0.0, 0.5]]), np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]),
                 np.ones(2), np.zeros(2, int), np.zeros(2, int), np.tile([1.0, 0, 0], (2, 1)))
     vp = place_viewpoints(t, cam, sd, rc, ViewpointConfig(0.008))
@@ -204,7 +210,7 @@ def test_viewpoint_pushed_into_wall_is_moved_out():
 
 def test_unplaceable_targets_are_reported():
     mesh, rc, sd, cam, samples = _plan_box()
-    from sgpg.sampling import Samples
+    from sgpg.primitives.sampling import Samples
     # a target facing straight down at 0.5 m: every candidate is under ground or beyond the gimbal range
     t = Samples(np.array([[12.0, 12.0, 0.5]]), np.array([[0.0, 0.0, -1.0]]), np.ones(1), np.zeros(1, int),
                 np.zeros(1, int), np.array([[1.0, 0, 0]]))

@@ -3,7 +3,7 @@ import pytest
 import trimesh
 
 from sgpg.errors import InputError
-from sgpg.proxy import clean_mesh, load_proxy
+from sgpg.site.proxy import clean_mesh, load_proxy
 
 
 def _box_on_ground(scale=1.0):

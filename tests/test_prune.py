@@ -1,16 +1,22 @@
-"""sgpg-global's reverse pass (sgpg.prune): fewer views, no reconstructable sample lost, a registrable graph."""
+"""sgpg-global's reverse pass (sgpg.planners.reverse_pass): fewer views, no reconstructable sample lost, a registrable graph."""
 
 import numpy as np
 import pytest
+from scipy import sparse
 from scipy.sparse.csgraph import connected_components
 
-from sgpg.camera import get_camera
 from sgpg.errors import InputError
-from sgpg.heuristic import HeuristicConfig, h_values, visibility
-from sgpg.orientation import direction, world_from_cam
-from scipy import sparse
-
-from sgpg.prune import PruneConfig, _DenseCover, _Graph, contributions, overlap_graph, prune_views
+from sgpg.geometry.camera import get_camera
+from sgpg.geometry.orientation import direction, world_from_cam
+from sgpg.planners.reverse_pass import (
+    PruneConfig,
+    _DenseCover,
+    _Graph,
+    contributions,
+    overlap_graph,
+    prune_views,
+)
+from sgpg.reconstructability.heuristic import HeuristicConfig, h_values, visibility
 
 CFG = HeuristicConfig()
 CAM = get_camera("p4rtk_sim")

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 import trimesh
 
-from sgpg.clearance import check_flight, leg_samples
-from sgpg.rasterise import max_height_grid
-from sgpg.raycast import Raycaster
-from sgpg.sdsm import SDSMConfig, build_sdsm
+from sgpg.geometry.raycast import Raycaster
+from sgpg.route.clearance import check_flight, leg_samples
+from sgpg.site.rasterise import max_height_grid
+from sgpg.site.sdsm import SDSMConfig, build_sdsm
 
 
 def _parapet_site():
@@ -87,7 +87,7 @@ def test_every_plan_keeps_its_margin(mini_plan):
 def test_planner_drops_viewpoints_that_break_the_margin(mini_scene, mini_plan, monkeypatch, caplog):
     """A viewpoint that ends up too close (here: moved onto a roof after placement) is dropped and
     reported; the plan that is returned keeps the margin."""
-    import sgpg.planner as planner
+    import sgpg.plan.planner as planner
 
     result, cfg = mini_plan
     real = planner._viewpoints
@@ -109,7 +109,7 @@ def test_planner_drops_viewpoints_that_break_the_margin(mini_scene, mini_plan, m
 
 def test_check_command_flags_a_tampered_plan(mini_scene, mini_plan, tmp_path, capsys):
     from eval.cli import main
-    from sgpg.files import dumps
+    from sgpg.contract.files import dumps
 
     run = tmp_path / "run"
     run.mkdir()

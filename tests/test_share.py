@@ -1,4 +1,4 @@
-"""sgpg-share's facades (sgpg.share): coplanar neighbours share one target grid, nothing else merges,
+"""sgpg-share's facades (sgpg.planners.facades): coplanar neighbours share one target grid, nothing else merges,
 every target lies on its own polygon, and the planner needs fewer views than the paper's."""
 
 from dataclasses import asdict
@@ -8,11 +8,11 @@ import pytest
 import shapely
 from shapely.geometry import box
 
-from sgpg.camera import get_camera
 from sgpg.errors import InputError
-from sgpg.primitives import PolygonPrimitive
-from sgpg.sampling import edge_grid
-from sgpg.share import ShareConfig, centred_grid, facade_samples, facades
+from sgpg.geometry.camera import get_camera
+from sgpg.planners.facades import ShareConfig, centred_grid, facade_samples, facades
+from sgpg.primitives.extract import PolygonPrimitive
+from sgpg.primitives.sampling import edge_grid
 
 CAM = get_camera("p4rtk_sim")
 
@@ -104,8 +104,8 @@ def test_a_bad_share_setting_on_the_command_line_is_one_line_and_exit_2(tmp_path
 
 
 def test_sgpg_share_plans_fewer_views_than_sgpg_and_is_deterministic(mini_scene):
-    from sgpg.geometry_stage import GeometryConfig
-    from sgpg.planner import PlanConfig, plan
+    from sgpg.plan.planner import PlanConfig, plan
+    from sgpg.primitives.candidates import GeometryConfig
 
     geo = GeometryConfig(0.05, 0.53, 0.53)
     paper = plan(mini_scene, PlanConfig(geo, planner="sgpg", timings=False))
@@ -123,9 +123,9 @@ def test_sgpg_share_plans_fewer_views_than_sgpg_and_is_deterministic(mini_scene)
 
 
 def test_a_turned_partner_keeps_its_distance_and_moves_along_the_image_width():
-    from sgpg.orientation import yaw_pitch_of
-    from sgpg.stereo import turned as turn
-    from sgpg.viewpoints import Viewpoints
+    from sgpg.geometry.orientation import yaw_pitch_of
+    from sgpg.planners.partners import turned as turn
+    from sgpg.primitives.viewpoints import Viewpoints
 
     targets = np.array([[0.0, 0.0, 5.0], [10.0, 3.0, 0.0], [2.0, -4.0, 1.0]])
     positions = targets + np.array([[0.0, -30.0, 0.0], [0.0, 0.0, 40.0], [20.0, 10.0, 25.0]])   # level, nadir, oblique
@@ -144,12 +144,12 @@ def test_a_turned_partner_keeps_its_distance_and_moves_along_the_image_width():
 
 
 def test_target_partners_count_views_within_the_pair_rules():
-    from sgpg.heuristic import HeuristicConfig, visibility
-    from sgpg.orientation import yaw_pitch_of
-    from sgpg.prune import PruneConfig
-    from sgpg.selection import cam_rotations
-    from sgpg.stereo import target_partners
-    from sgpg.viewpoints import Viewpoints
+    from sgpg.geometry.orientation import yaw_pitch_of
+    from sgpg.planners.partners import target_partners
+    from sgpg.planners.reverse_pass import PruneConfig
+    from sgpg.planners.selection import cam_rotations
+    from sgpg.primitives.viewpoints import Viewpoints
+    from sgpg.reconstructability.heuristic import HeuristicConfig, visibility
 
     target = np.array([[0.0, 0.0, 0.0]])
     d = 30.0
@@ -166,11 +166,11 @@ def test_target_partners_count_views_within_the_pair_rules():
 
 
 def test_the_match_graph_links_views_of_one_surface_and_not_a_level_view_with_a_nadir_one():
-    from sgpg.heuristic import HeuristicConfig, visibility
-    from sgpg.orientation import direction, yaw_pitch_of
-    from sgpg.selection import cam_rotations
-    from sgpg.stereo import match_graph
-    from sgpg.viewpoints import Viewpoints
+    from sgpg.geometry.orientation import direction, yaw_pitch_of
+    from sgpg.planners.partners import match_graph
+    from sgpg.planners.selection import cam_rotations
+    from sgpg.primitives.viewpoints import Viewpoints
+    from sgpg.reconstructability.heuristic import HeuristicConfig, visibility
 
     rng = np.random.default_rng(0)
     pts = np.c_[rng.uniform(-10, 10, 2000), rng.uniform(-10, 10, 2000), np.zeros(2000)]
@@ -188,12 +188,12 @@ def test_the_match_graph_links_views_of_one_surface_and_not_a_level_view_with_a_
 
 
 def test_the_partner_matrix_applies_the_pair_rules_of_target_partners():
-    from sgpg.heuristic import HeuristicConfig, visibility
-    from sgpg.orientation import yaw_pitch_of
-    from sgpg.prune import PruneConfig
-    from sgpg.selection import cam_rotations
-    from sgpg.stereo import partner_matrix, target_partners
-    from sgpg.viewpoints import Viewpoints
+    from sgpg.geometry.orientation import yaw_pitch_of
+    from sgpg.planners.partners import partner_matrix, target_partners
+    from sgpg.planners.reverse_pass import PruneConfig
+    from sgpg.planners.selection import cam_rotations
+    from sgpg.primitives.viewpoints import Viewpoints
+    from sgpg.reconstructability.heuristic import HeuristicConfig, visibility
 
     target, d = np.array([[0.0, 0.0, 0.0]]), 30.0
     angles = np.radians([0.0, 10.0, -10.0, 2.0, 50.0])
@@ -210,8 +210,8 @@ def test_the_partner_matrix_applies_the_pair_rules_of_target_partners():
 
 
 def test_shared_partners_give_every_lonely_view_its_partners_with_fewer_views(mini_scene):
-    from sgpg.geometry_stage import GeometryConfig
-    from sgpg.planner import PlanConfig, plan
+    from sgpg.plan.planner import PlanConfig, plan
+    from sgpg.primitives.candidates import GeometryConfig
 
     geo = GeometryConfig(0.05, 0.53, 0.53)
     own = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False, share=ShareConfig(min_partners=3)))
@@ -223,10 +223,10 @@ def test_shared_partners_give_every_lonely_view_its_partners_with_fewer_views(mi
 
 
 def test_level_views_get_the_partners_they_want_and_the_others_keep_min_partners(mini_scene):
-    from sgpg.geometry_stage import GeometryConfig
-    from sgpg.planner import PlanConfig, plan
-    from sgpg.stereo import target_partners, wanted_partners
-    import sgpg.selection as selection
+    import sgpg.planners.selection as selection
+    from sgpg.plan.planner import PlanConfig, plan
+    from sgpg.planners.partners import target_partners, wanted_partners
+    from sgpg.primitives.candidates import GeometryConfig
 
     seen = {}
     real = selection.with_partners
@@ -256,7 +256,7 @@ def test_level_views_get_the_partners_they_want_and_the_others_keep_min_partners
 def test_a_piece_one_link_holds_is_apart_when_two_links_are_asked():
     from scipy import sparse
 
-    from sgpg.stereo import pieces
+    from sgpg.planners.partners import pieces
 
     # two triangles of views and a tail of one view, each joined to the rest by a single link
     edges = [(0, 1), (1, 2), (0, 2), (3, 4), (4, 5), (3, 5), (2, 3), (5, 6)]
@@ -273,7 +273,7 @@ def test_a_piece_one_link_holds_is_apart_when_two_links_are_asked():
 def test_bridges_join_the_largest_piece_to_the_others_most_links_first_and_stop_when_joined():
     from scipy import sparse
 
-    from sgpg.stereo import _bridges
+    from sgpg.planners.partners import _bridges
 
     # views: a triangle {0, 1, 2}, a pair {3, 4}, a lone view 5; candidates 6..9: c0 sees the triangle
     # only, c1 the triangle and view 3, c2 two of each (the most links), c3 the pair and view 5
@@ -290,8 +290,8 @@ def test_bridges_join_the_largest_piece_to_the_others_most_links_first_and_stop_
 
 
 def test_side_by_side_numbers_the_second_table_after_the_first():
-    from sgpg.heuristic import ViewTable
-    from sgpg.stereo import side_by_side
+    from sgpg.planners.partners import side_by_side
+    from sgpg.reconstructability.heuristic import ViewTable
 
     def table(view):
         view = np.array(view)
@@ -302,7 +302,7 @@ def test_side_by_side_numbers_the_second_table_after_the_first():
 
 
 def test_views_cut_from_one_set_keep_each_unplaceable_id_once():
-    from sgpg.viewpoints import Viewpoints
+    from sgpg.primitives.viewpoints import Viewpoints
 
     n = 4
     vp = Viewpoints(np.zeros((n, 3)), np.zeros(n), np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n, int),

@@ -4,12 +4,12 @@ import os
 import numpy as np
 import pytest
 
-from sgpg.camera import get_camera
-from sgpg.orientation import cam_from_world
-from sim.control import Controller
+from sgpg.contract.records import PlanRecord
 from sgpg.errors import InputError
-from sgpg.records import PlanRecord
+from sgpg.geometry.camera import get_camera
+from sgpg.geometry.orientation import cam_from_world
 from sim.config import FlightConfig
+from sim.control import Controller
 from sim.flight import fly
 from sim.params import VehicleParams
 from sim.vehicle import Vehicle
@@ -189,10 +189,10 @@ def test_fly_refuses_missing_plan(tmp_path, capsys):
 
 
 def _sortie_run(mini_scene, tmp_path, battery_wh: float = 60.0):
-    from sgpg.geometry_stage import GeometryConfig
-    from sgpg.planner import PlanConfig, plan
-    from sgpg.route import RouteConfig
-    from sgpg.sorties import BatteryConfig
+    from sgpg.plan.planner import PlanConfig, plan
+    from sgpg.primitives.candidates import GeometryConfig
+    from sgpg.route.solver import RouteConfig
+    from sgpg.route.sorties import BatteryConfig
 
     run = tmp_path / "run"
     run.mkdir()

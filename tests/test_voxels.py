@@ -1,6 +1,6 @@
 import numpy as np
 
-from eval.voxels import VoxelFusion, voxel_means
+from eval.reconstruction.voxels import VoxelFusion, voxel_means
 
 
 def test_chunked_fusion_gives_the_one_pass_centroids():
@@ -28,7 +28,7 @@ def test_centroids_stay_in_their_voxel_and_weights_count():
 
 
 def test_shared_point_counts_equal_the_set_intersections():
-    from eval.dense import _shared_points
+    from eval.reconstruction.dense import _shared_points
 
     rng = np.random.default_rng(3)
     obs = [np.unique(rng.integers(0, 400, rng.integers(0, 120))) for _ in range(40)] + [np.zeros(0, np.int64)]

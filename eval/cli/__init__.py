@@ -65,7 +65,7 @@ def _one_line(exc: BaseException) -> str:
 def main(argv: list[str] | None = None) -> int:
     from eval.cli.options import UsageError
     from eval.cli.parser import build_parser
-    from eval.pipeline import StageFailed
+    from eval.pipeline.stage import StageFailed
 
     args = None
     try:

@@ -1,5 +1,5 @@
 """The commands: each parses nothing itself (the parser is built in eval.cli.parser), turns its
-arguments into a RunConfig and runs stages of the one registry (eval.pipeline), then prints a
+arguments into a RunConfig and runs stages of the one registry (eval.pipeline.runner), then prints a
 short summary. Every failure is an exception that eval.cli.main turns into one line."""
 
 from __future__ import annotations
@@ -9,10 +9,10 @@ from pathlib import Path
 from eval.cli.options import config_from_args, describe
 from eval.cli.progress import Bars, StageBar
 from eval.config import RunConfig
-from eval.pipeline import Runner, get_stage, stage_names
+from eval.pipeline.runner import Runner, get_stage, stage_names
+from sgpg.contract.paths import RunPaths
 from sgpg.errors import InputError
 from sgpg.options import set_path
-from sgpg.paths import RunPaths
 
 STAGE_SECTIONS = {"scene": ("scene",), "plan": ("scene", "plan"), "fly": ("flight",),
                   "reconstruct": ("reconstruct",), "evaluate": ("evaluate",)}
@@ -94,7 +94,7 @@ def cmd_plan(args) -> int:
     if args.out is None:
         raise InputError("--out RUN is required (the run folder for plan.json and mission/)")
     run_stages(Path(args.out), cfg, ["scene", "plan"], args.overwrite, args.quiet)
-    from sgpg.records import PlanRecord
+    from sgpg.contract.records import PlanRecord
 
     paths = RunPaths(args.out)
     m = PlanRecord.from_json(paths.plan_json).metrics
@@ -107,11 +107,11 @@ def cmd_plan(args) -> int:
 def _primitives(args, cfg: RunConfig) -> int:
     """`plan --stage primitives`: the geometry only, as counts, a PNG and (with --plan-recording) a recording."""
     from scenes.config import scene_kind
-    from sgpg.camera import get_camera
-    from sgpg.geometry_stage import run_geometry
-    from sgpg.picture import PlanPicture
-    from sgpg.site import load_scene_proxy
-    from sgpg.viz import overview_png, save_plan_recording
+    from sgpg.geometry.camera import get_camera
+    from sgpg.plan.geometry_arrays import PlanPicture
+    from sgpg.plan.viz import overview_png, save_plan_recording
+    from sgpg.primitives.candidates import run_geometry
+    from sgpg.site.build import load_scene_proxy
 
     if scene_kind(cfg.scene.source) != "folder":
         raise InputError("--stage primitives needs --scene DIR, a scene folder")
@@ -179,7 +179,7 @@ def cmd_evaluate(args) -> int:
     done = _single(args, "evaluate")
     if done is None:
         return 0
-    from eval.harness import metrics
+    from eval.pipeline.harness import metrics
 
     m = metrics(done[1].root)
     print_metrics(m)
@@ -198,7 +198,7 @@ def print_metrics(m: dict) -> None:
 
 # -- run, demo -----------------------------------------------------------------------------------
 def _run(args, base: RunConfig) -> int:
-    from eval.harness import metrics, run_all
+    from eval.pipeline.harness import metrics, run_all
 
     cfg = _config(args, base, ALL_SECTIONS)
     if cfg is None:
@@ -236,7 +236,7 @@ def cmd_demo(args) -> int:
 
 # -- sweep, regress, overlap -----------------------------------------------------------------------
 def cmd_sweep(args) -> int:
-    from eval.sweep import expand, parse_list, run_sweep
+    from eval.experiments.sweep import expand, parse_list, run_sweep
 
     lists = {k: parse_list(getattr(args, k), k) for k in ("scene", "proxy", "planner", "gsd", "overlap")}
     base = set_path(RunConfig(), "scene.source", lists["scene"][0] if lists["scene"] else "mini")
@@ -256,7 +256,7 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_pareto(args) -> int:
-    from eval import pareto
+    from eval.experiments import pareto
 
     rows = pareto.read_sweeps(args.sweep)
     Path(args.out).mkdir(parents=True, exist_ok=True)
@@ -267,7 +267,7 @@ def cmd_pareto(args) -> int:
 
 
 def cmd_regress(args) -> int:
-    from eval.regress import regress
+    from eval.experiments.regress import regress
 
     ok, text = regress(Path(args.baseline), Path(args.run), update=args.update)
     print(text)
@@ -277,8 +277,11 @@ def cmd_regress(args) -> int:
 def cmd_overlap(args) -> int:
     import numpy as np
 
-    from sgpg.camera import Camera, get_camera
-    from sgpg.overlap import line_reconstructable_range, optimal_overlap
+    from sgpg.geometry.camera import Camera, get_camera
+    from sgpg.reconstructability.overlap import (
+        line_reconstructable_range,
+        optimal_overlap,
+    )
 
     custom = [args.width, args.height, args.focal_mm, args.pixel_um]
     if any(v is not None for v in custom):
@@ -304,11 +307,11 @@ def cmd_check(args) -> int:
     """The plan's 3D clearance to its proxy (or to the GT): exit 1 when the margin is broken."""
     import trimesh
 
-    from sgpg.clearance import check_flight
-    from sgpg.flightpath import FlightPath
-    from sgpg.proxy import load_proxy
-    from sgpg.raycast import Raycaster
-    from sgpg.records import PlanRecord, SceneRecord
+    from sgpg.contract.records import PlanRecord, SceneRecord
+    from sgpg.geometry.raycast import Raycaster
+    from sgpg.route.clearance import check_flight
+    from sgpg.route.flightpath import FlightPath
+    from sgpg.site.proxy import load_proxy
 
     paths = RunPaths(args.run)
     plan = PlanRecord.from_json(paths.plan_json)
@@ -323,7 +326,7 @@ def cmd_check(args) -> int:
     print(f"{args.against}: plan " + c.summary())
     ok = c.ok
     if (paths.mission / "index.json").is_file():
-        from sgpg.export import mission_clearance
+        from sgpg.mission import mission_clearance
 
         for name, d, at in mission_clearance(paths.mission, plan, scene, rc):
             bad = d < margin - 0.05

@@ -9,7 +9,7 @@ from pathlib import Path
 from eval.cli import commands as c
 from eval.cli.options import Parser, add_common_run_flags, add_section_flags
 from sgpg.constants import PLANNERS
-from sgpg.planner import PlanConfig
+from sgpg.plan.planner import PlanConfig
 
 DEFAULTS = PlanConfig()
 

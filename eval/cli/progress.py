@@ -35,7 +35,7 @@ class StageBar:
 
 
 class Bars:
-    """stage name -> StageBar (what eval.pipeline.Runner takes as `progress`)."""
+    """stage name -> StageBar (what eval.pipeline.runner.Runner takes as `progress`)."""
 
     def __init__(self, enabled: bool = True):
         self.enabled = enabled

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from eval.pipeline import Stage
-from sgpg.paths import RunPaths
+from eval.pipeline.stage import Stage
+from sgpg.contract.paths import RunPaths
 
 
 def outputs(cfg) -> tuple[str, ...]:
@@ -18,14 +18,14 @@ def inputs(paths: RunPaths, cfg) -> list[Path]:
 
 
 def run(src: RunPaths, out: RunPaths, cfg, progress) -> None:
-    from eval.evaluate import evaluate
-    from eval.report import write_report
+    from eval.reporting.report import write_report
+    from eval.scoring.evaluate import evaluate
 
     metrics, dist = evaluate(src, cfg.evaluate, progress)
     dist.save(out.distances)
     write_report(src, metrics, dist, out)
     if cfg.evaluate.recording:
-        from eval.recording import write_recording
+        from eval.reporting.recording import write_recording
 
         if progress:
             progress(5, 5, "recording")

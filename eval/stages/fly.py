@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from eval.pipeline import Stage, StageFailed
-from sgpg.paths import RunPaths
-from sgpg.records import PlanRecord
+from eval.pipeline.stage import Stage, StageFailed
+from sgpg.contract.paths import RunPaths
+from sgpg.contract.records import PlanRecord
 
 
 def inputs(paths: RunPaths, cfg) -> list[Path]:

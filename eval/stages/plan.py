@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from eval.pipeline import Stage
+from eval.pipeline.stage import Stage
+from sgpg.contract.paths import RunPaths
+from sgpg.contract.records import SceneRecord
 from sgpg.errors import InputError
-from sgpg.paths import RunPaths
-from sgpg.records import SceneRecord
 
 
 def outputs(cfg) -> tuple[str, ...]:
@@ -23,12 +23,12 @@ def inputs(paths: RunPaths, cfg) -> list[Path]:
 
 
 def run(src: RunPaths, out: RunPaths, cfg, progress) -> None:
-    from sgpg.plan_output import write_plan
-    from sgpg.planner import plan
+    from sgpg.plan.output import write_plan
+    from sgpg.plan.planner import plan
 
     scene = SceneRecord.from_folder(src.scene)
     if scene.origin is not None:              # refuse a height reference that cannot be had before planning
-        from sgpg.export import check_mission_request
+        from sgpg.mission import check_mission_request
 
         check_mission_request(cfg.plan.mission, scene)
     result = plan(src.scene, cfg.plan.planner, progress)

@@ -6,12 +6,12 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from eval.pipeline import Stage
-from sgpg.camera import Camera
+from eval.pipeline.stage import Stage
+from sgpg.contract.files import dumps
+from sgpg.contract.paths import RunPaths
+from sgpg.contract.records import PlanRecord, read_captures, write_text_atomic
 from sgpg.errors import InputError
-from sgpg.files import dumps
-from sgpg.paths import RunPaths
-from sgpg.records import PlanRecord, read_captures, write_text_atomic
+from sgpg.geometry.camera import Camera
 
 
 def inputs(paths: RunPaths, cfg) -> list[Path]:
@@ -30,8 +30,8 @@ def load_flight(src: RunPaths):
 
 
 def run(src: RunPaths, out: RunPaths, cfg, progress) -> None:
-    from eval.dense import run_dense
-    from eval.sfm import run_sfm
+    from eval.reconstruction.dense import run_dense
+    from eval.reconstruction.sfm import run_sfm
 
     camera, caps, targets = load_flight(src)
     rc = cfg.reconstruct

@@ -6,10 +6,10 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from eval.pipeline import Stage
+from eval.pipeline.stage import Stage
 from scenes.config import build_scene, scene_kind
-from sgpg.paths import RunPaths
-from sgpg.records import SceneRecord
+from sgpg.contract.paths import RunPaths
+from sgpg.contract.records import SceneRecord
 
 
 def inputs(paths: RunPaths, cfg) -> list[Path]:

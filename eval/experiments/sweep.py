@@ -1,0 +1,211 @@
+"""`sgpg sweep`: many runs over overlap ratios, proxies, planners, GSDs and scenes, with a table and plots.
+
+Grammar: each swept option takes a comma-separated list; an overlap item is F (both) or
+FORWARD-SIDE, in percent or fractions: `--overlap 45,53,56,60,66,66-33,66-8 --planner sgpg,oblique`.
+The runs are the Cartesian product, each in SWEEP/<name>/ (resumable like `sgpg run`). They run in
+worker processes by default (`--workers`), or as tasks on a Ray cluster with `--ray-address`
+(imported only then). Writes SWEEP/sweep.csv, SWEEP/sweep.md (the paper's table style) and one PNG
+plot per metric against each swept variable, and each planner's Pareto front of quality against images
+and energy (eval.experiments.pareto: SWEEP/pareto.md, pareto.csv, sweep_pareto.png).
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import logging
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+from eval.experiments import pareto
+from eval.config import RunConfig
+from eval.pipeline.harness import metrics, run_all
+from sgpg.constants import PLANNERS, PROXIES
+from sgpg.contract.paths import RunPaths
+from sgpg.contract.records import PlanRecord, read_json_file
+from sgpg.errors import InputError
+from sgpg.options import set_path
+from sgpg.parsing import parse_overlap
+
+log = logging.getLogger(__name__)
+
+SWEPT = ("scene", "proxy", "planner", "gsd", "overlap")
+PATHS = {"scene": "scene.source", "proxy": "plan.planner.proxy", "planner": "plan.planner.planner",
+         "gsd": "plan.planner.geometry.gsd_m"}
+COLUMNS = ["name", "scene", "proxy", "planner", "gsd_m", "forward", "side", "status", "n_images", "n_registered",
+           "reconstructable", "precision_0.1", "precision_90_m", "recall_0.1", "recall_90_m", "fscore_0.1",
+           "length_m", "time_s", "energy_j", "planning_s", "flown_time_s", "energy_flown_j"]
+
+
+def parse_list(text: str | None, kind: str) -> list:
+    if text is None:
+        return []
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if not items:
+        raise InputError(f"--{kind} has no values")
+    if kind == "overlap":
+        return [parse_overlap(t) for t in items]
+    if kind == "gsd":
+        try:
+            vals = [float(t) for t in items]
+        except ValueError:
+            raise InputError(f"--gsd values must be numbers, got {text!r}") from None
+        if any(not v > 0 for v in vals):
+            raise InputError("--gsd values must be > 0")
+        return vals
+    if kind == "proxy" and not set(items) <= set(PROXIES):
+        raise InputError(f"--proxy values must be among {', '.join(PROXIES)}, got {text!r}")
+    if kind == "planner" and not set(items) <= set(PLANNERS):
+        raise InputError(f"--planner values must be among {', '.join(PLANNERS)}, got {text!r}")
+    return items
+
+
+def expand(base: RunConfig, lists: dict[str, list]) -> list[tuple[str, RunConfig]]:
+    """Cartesian product of the swept lists applied to `base`; names say what differs."""
+    keys = [k for k in SWEPT if lists.get(k)]
+    out = []
+    for combo in itertools.product(*[lists[k] for k in keys]):
+        cfg, parts = base, []
+        for k, v in zip(keys, combo):
+            if k == "overlap":
+                cfg = set_path(set_path(cfg, "plan.planner.geometry.forward", v[0]), "plan.planner.geometry.side", v[1])
+                parts.append(f"ov{round(v[0] * 100)}-{round(v[1] * 100)}")
+            else:
+                cfg = set_path(cfg, PATHS[k], v)
+                parts.append(f"gsd{v:g}" if k == "gsd" else str(v if k != "scene" else Path(str(v)).name))
+        out.append(("_".join(parts) or "run", cfg))
+    return out
+
+
+def flown(out: Path) -> dict:
+    """Time and energy of the simulated flight (flight/summary.json), empty before the flight."""
+    p = RunPaths(out).flight_summary
+    try:
+        doc = read_json_file(p) if p.is_file() else {}
+    except Exception:           # a damaged summary is a missing one here; the fly stage reports it
+        return {}
+    return {k: doc[k] for k in ("flight_time_s", "energy_j") if k in doc}
+
+
+def _one(out: str, cfg: RunConfig, until: str = "evaluate") -> dict:
+    try:
+        run_all(Path(out), cfg, until=until)
+        if until == "evaluate":
+            return {**metrics(Path(out)), "flown": flown(Path(out))}
+        # a sweep that stops early (e.g. planning only) reports the plan's metrics
+        plan = PlanRecord.from_json(RunPaths(out).plan_json).metrics
+        return {"status": f"ok (until {until})", "n_images": plan["n_viewpoints"], "plan": plan}
+    except Exception as exc:            # a failed run is a row of the table, not the end of the sweep
+        m = metrics(Path(out))
+        return m if m else {"status": f"failed: {exc}"}
+
+
+def row(name: str, cfg: RunConfig, m: dict) -> dict:
+    plan = m.get("plan", {})
+    g = lambda d, k: (m.get(d) or {}).get(k)  # noqa: E731
+    pc = cfg.plan.planner
+    return {"name": name, "scene": cfg.scene.source, "proxy": pc.proxy, "planner": pc.planner,
+            "gsd_m": pc.geometry.gsd_m, "forward": pc.geometry.forward, "side": pc.geometry.side,
+            "status": m.get("status"), "n_images": m.get("n_images"), "n_registered": m.get("n_registered"),
+            "reconstructable": plan.get("reconstructable_fraction"), "precision_0.1": g("precision", "0.1"),
+            "precision_90_m": m.get("precision_90_m"), "recall_0.1": g("recall", "0.1"),
+            "recall_90_m": m.get("recall_90_m"), "fscore_0.1": g("fscore", "0.1"), "length_m": plan.get("path_length_m"),
+            "time_s": plan.get("flight_time_s"), "energy_j": plan.get("energy_j"),
+            "planning_s": plan.get("planning_time_s"), "flown_time_s": g("flown", "flight_time_s"),
+            "energy_flown_j": g("flown", "energy_j")}
+
+
+def _ray_results(out: Path, runs, until: str, ray_address: str, progress) -> dict[str, dict]:
+    try:
+        import ray
+    except ImportError:
+        raise InputError("--ray-address needs Ray: pip install 'sgpg[cluster]'") from None
+    ray.init(address=ray_address, log_to_driver=False)
+    try:
+        task = ray.remote(_one)
+        refs = {task.remote(str(out / n), c, until): n for n, c in runs}
+        results = {}
+        for k, ref in enumerate(refs):
+            results[refs[ref]] = ray.get(ref)
+            if progress:
+                progress(k + 1, len(runs), "runs")
+        return results
+    finally:
+        ray.shutdown()
+
+
+def run_sweep(out: Path, runs: list[tuple[str, RunConfig]], workers: int = 2, ray_address: str | None = None,
+              progress=None, until: str = "evaluate") -> list[dict]:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if ray_address:
+        results = _ray_results(out, runs, until, ray_address, progress)
+    else:
+        results = {}
+        with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
+            futs = {pool.submit(_one, str(out / n), c, until): n for n, c in runs}
+            for k, f in enumerate(as_completed(futs)):
+                results[futs[f]] = f.result()
+                if progress:
+                    progress(k + 1, len(runs), "runs")
+    rows = [row(n, c, results[n]) for n, c in runs]
+    write_outputs(out, rows, [k for k in SWEPT if len({_key(r, k) for r in rows}) > 1])
+    return rows
+
+
+def _key(r: dict, k: str):
+    return {"gsd": r["gsd_m"], "overlap": f"{round(r['forward'] * 100)}-{round(r['side'] * 100)}"}.get(k, r.get(k))
+
+
+def markdown_table(rows: list[dict]) -> str:
+    def pct(v):
+        return "-" if v is None else f"{100 * v:.2f}"
+
+    def num(v, d=3):
+        return "-" if v is None else f"{v:.{d}f}"
+
+    def kj(v):
+        return "-" if v is None else f"{v / 1000:.1f}"
+
+    head = ("| run | overlap | #imgs | reconstructable % | precision 0.1 m % | precision 90% m | recall 0.1 m % | "
+            "recall 90% m | F-score % | length m | time s | energy kJ | flown kJ | planning s |")
+    lines = [head, "|" + "|".join([" --- "] * (head.count("|") - 1)) + "|"]
+    for r in rows:
+        failed = r["status"] and not str(r["status"]).startswith("ok")
+        q = [pct(r["precision_0.1"]), num(r["precision_90_m"]), pct(r["recall_0.1"]), num(r["recall_90_m"]), pct(r["fscore_0.1"])]
+        if failed:
+            q = [str(r["status"])] + [""] * 4
+        lines.append(f"| {r['name']} | {round(r['forward'] * 100)}-{round(r['side'] * 100)}% | {r['n_images'] if r['n_images'] is not None else '-'} | "
+                     f"{pct(r['reconstructable'])} | " + " | ".join(q) + f" | {num(r['length_m'], 0)} | {num(r['time_s'], 0)} | "
+                     f"{kj(r['energy_j'])} | {kj(r.get('energy_flown_j'))} | {num(r['planning_s'], 1)} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_outputs(out: Path, rows: list[dict], swept: list[str]) -> None:
+    with open(out / "sweep.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=COLUMNS)
+        w.writeheader()
+        w.writerows(rows)
+    (out / "sweep.md").write_text(markdown_table(rows))
+    pareto.write(out, rows)
+    if not swept:
+        return
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    metrics = ["n_images", "reconstructable", "precision_0.1", "recall_0.1", "fscore_0.1", "length_m", "energy_j"]
+    for k in swept:
+        xs = [str(_key(r, k)) for r in rows]
+        fig, axes = plt.subplots(1, len(metrics), figsize=(3.2 * len(metrics), 3.2), dpi=100)
+        for ax, mname in zip(axes, metrics):
+            ys = [r[mname] if r[mname] is not None else float("nan") for r in rows]
+            ax.plot(range(len(xs)), ys, "o-")
+            ax.set_xticks(range(len(xs)))
+            ax.set_xticklabels(xs, rotation=45, fontsize=7)
+            ax.set_title(mname, fontsize=9)
+        fig.suptitle(f"metrics against {k}")
+        fig.tight_layout()
+        fig.savefig(out / f"sweep_{k}.png")
+        plt.close(fig)

@@ -1,0 +1,140 @@
+"""RUN/stages.json: what each finished stage ran with and produced, so that a run can resume.
+
+For every finished stage the ledger holds the hash of its config section, of its input files and of
+each of its outputs (files, or every file of a folder). A stage counts as up to date only when all
+three still match; an output that is missing or whose bytes changed (a killed process, a hand edit)
+makes it stale, so it is re-run, never trusted. An input plan.json is hashed without its wall-clock
+times, so that planning again with the same result does not make the flight stale. The ledger is
+written atomically, and a stage's entry is dropped before its outputs are replaced and written back
+only after they all are.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+from sgpg.contract.records import write_text_atomic
+
+log = logging.getLogger(__name__)
+
+LEDGER_FORMAT = 1
+_CACHE: dict[tuple, str] = {}
+
+
+def file_hash(path: Path) -> str:
+    """sha256 of a file's bytes, memoised on (path, size, mtime) within the process."""
+    st = os.stat(path)
+    key = (str(Path(path).resolve()), st.st_size, st.st_mtime_ns)
+    if key not in _CACHE:
+        h = hashlib.sha256()
+        with open(path, "rb") as f:
+            for chunk in iter(lambda: f.read(1 << 20), b""):
+                h.update(chunk)
+        _CACHE[key] = h.hexdigest()
+    return _CACHE[key]
+
+
+def path_hash(path: Path) -> str | None:
+    """Hash of a file, or of a folder (names and bytes of every file under it, links followed); None
+    when it does not exist."""
+    path = Path(path)
+    if path.is_file():
+        return file_hash(path)
+    if not path.is_dir():
+        return None
+    h = hashlib.sha256()
+    for root, dirs, files in os.walk(path, followlinks=True):
+        dirs.sort()
+        for name in sorted(files):
+            p = Path(root) / name
+            h.update(os.path.relpath(p, path).encode() + b"\0" + file_hash(p).encode())
+    return h.hexdigest()
+
+
+# wall-clock times in plan.json: a plan made again with the same result must not make the flight stale
+CLOCK_FIELDS = (("metrics", "planning_time_s"), ("diagnostics", "stage_seconds"), ("diagnostics", "route", "seconds"),
+                ("diagnostics", "route_compare", "seconds"))
+
+
+def _without_clocks(doc: dict) -> dict:
+    for keys in CLOCK_FIELDS:
+        d = doc
+        for k in keys[:-1]:
+            d = d.get(k) if isinstance(d, dict) else None
+        if isinstance(d, dict):
+            d.pop(keys[-1], None)
+    return doc
+
+
+def input_hash(path: Path) -> str | None:
+    """As path_hash, except that a plan.json is hashed without its wall-clock times."""
+    path = Path(path)
+    if path.name == "plan.json" and path.is_file():
+        try:
+            doc = json.loads(path.read_text())
+        except ValueError:              # not JSON: its bytes, and the reading stage reports it
+            return file_hash(path)
+        if isinstance(doc, dict):
+            return hashlib.sha256(json.dumps(_without_clocks(doc), sort_keys=True).encode()).hexdigest()
+    return path_hash(path)
+
+
+def inputs_hash(paths: list[Path]) -> str:
+    h = hashlib.sha256()
+    for p in paths:
+        h.update(Path(p).name.encode() + b"\0" + (input_hash(p) or "<missing>").encode())
+    return h.hexdigest()
+
+
+def config_hash(section) -> str:
+    data = asdict(section) if hasattr(section, "__dataclass_fields__") else section
+    return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def settings(section) -> dict:
+    """A config section as JSON-able data (what the ledger records a stage ran with)."""
+    return json.loads(json.dumps(asdict(section), default=str))
+
+
+class Ledger:
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        self.entries: dict[str, dict] = {}
+        if self.path.is_file():
+            try:
+                doc = json.loads(self.path.read_text())
+            except (json.JSONDecodeError, OSError):
+                log.warning("%s is unreadable: every stage will be redone", self.path)
+                doc = {}
+            if isinstance(doc, dict) and doc.get("format") == LEDGER_FORMAT and isinstance(doc.get("stages"), dict):
+                self.entries = doc["stages"]
+            elif doc:
+                log.info("%s is from an older sgpg: every stage will be redone", self.path)
+
+    def _save(self) -> None:
+        write_text_atomic(self.path, json.dumps({"format": LEDGER_FORMAT, "stages": self.entries}, indent=1) + "\n")
+
+    def up_to_date(self, stage: str, cfg_hash: str, in_hash: str, outputs: dict[str, Path]) -> bool:
+        e = self.entries.get(stage)
+        if not e or e.get("config") != cfg_hash or e.get("inputs") != in_hash:
+            return False
+        recorded = e.get("outputs", {})
+        return set(recorded) == set(outputs) and all(path_hash(p) == recorded[k] for k, p in outputs.items())
+
+    def drop(self, stage: str) -> None:
+        if self.entries.pop(stage, None) is not None:
+            self._save()
+
+    def complete(self, stage: str, cfg_hash: str, in_hash: str, outputs: dict[str, Path], seconds: float,
+                 settings: dict | None = None) -> None:
+        self.entries[stage] = {"config": cfg_hash, "inputs": in_hash,
+                               "outputs": {k: path_hash(p) for k, p in outputs.items()},
+                               "seconds": seconds, "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
+                               "settings": settings}
+        self._save()

@@ -1,0 +1,298 @@
+"""Structure from motion with pycolmap on the CPU: flight images -> a registered, aligned sparse model.
+
+Five steps, each a function: `extract` (SIFT; threads and image size in the config), `priors` (the
+capture positions as given to reconstruction, `position_reported` with simulated RTK noise, written
+as pose priors), `match` (spatial matching in 3D, `ignore_z=False`, between images within
+`max_pair_distance_m`, with the images whose footprints overlap on the plan's targets added
+(eval.reconstruction.pairs), or exhaustive for small sets), `map_images` (incremental mapping that uses
+the position priors) and `align` (a Sim3 alignment of the model to the reported positions,
+"positions imported" as in the paper). The camera is the plan's pinhole camera, held fixed (a
+calibrated camera, as for a mapping drone).
+
+When mapping fails or registers fewer than `min_registered_fraction` of the images, the result's
+status is "aerial triangulation failed" with the counts; nothing raises.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sgpg.contract.files import redirect_fd
+from sgpg.contract.records import CaptureRecord
+from sgpg.errors import InputError
+from sgpg.geometry.camera import Camera
+from sgpg.options import opt
+
+log = logging.getLogger(__name__)
+
+FAILED = "aerial triangulation failed"
+STEPS = ("features", "matching", "mapping", "alignment")
+
+
+@dataclass(frozen=True)
+class SfMConfig:
+    num_threads: int = opt(2, "threads of feature extraction, matching and mapping")
+    max_image_size: int = opt(1280, "images are downscaled to this size for SIFT, px")
+    max_num_features: int = opt(4096, "SIFT features per image (2,048 on zhlp's 520 images at 2 cm, about 3,200 an "
+                                "image: SfM 431 s instead of 487 s but the whole stage 768 s instead of 780 s, the same "
+                                "519 registered, F 95.53% against 95.50%; mini and town at 5 cm find fewer in most "
+                                "images: kept at 4,096)")
+    sift_first_octave: int = opt(0, "SIFT's first octave: 0 on the image as it is; -1 doubles it first (COLMAP's "
+                                 "default: 5x the extraction time, 3x the sparse points, same F-score on mini)")
+    exhaustive_below: int = opt(30, "fewer images than this are matched exhaustively")
+    max_pair_distance_m: float = opt(40.0, "spatial matching: largest distance between matched images, m")
+    max_neighbours: int = opt(15, "spatial matching: neighbours per image")
+    pairing: str = opt("plan", "image pairs to match: plan (the images whose footprints around the plan's targets "
+                       "overlap, eval.reconstruction.pairs, and the nearest centres), footprint (the first alone: on town's sgpg "
+                       "plan 37% fewer pairs for the same 377/378 registered, but mini's sgpg-share plan then "
+                       "registers 35 of 48 images instead of 42) or spatial (the second alone)",
+                       choices=("spatial", "footprint", "plan"))
+    footprint_axis_deg: float = opt(60.0, "plan pairing: largest angle between the optical axes of footprint partners, deg")
+    min_registered_fraction: float = opt(0.5, "aerial triangulation fails below this share of registered images")
+    prior_sigma_m: tuple[float, float, float] = opt((0.02, 0.02, 0.03), "1-sigma of the position priors, m")
+    seed: int = opt(0, "mapper's random seed")
+    mapper: str = opt("incremental", "incremental (COLMAP's mapper with the reported positions as priors) or global "
+                      "(GLOMAP's rotation averaging and global positioning, pycolmap.global_mapping)",
+                      choices=("incremental", "global"))
+    global_tracks_per_view: int = opt(300, "global mapper: the longest tracks are kept until every image has this many "
+                                      "for global positioning (0: all; all made the 20-image test model 45 s of its 64, "
+                                      "300 takes 1.5 s for the same model); retriangulation restores the rest")
+    ba_global_ratio: float = opt(1.1, "incremental mapping runs a global bundle adjustment each time the model grows by "
+                                 "this factor (COLMAP's 1.1; 1.4 maps zhlp's 520 images at 2 cm in 70% of the time "
+                                 "but cost town at 5 cm 1.2 points of F: kept at 1.1)")
+
+    def __post_init__(self):
+        if not 1.0 < self.ba_global_ratio <= 10.0:
+            raise InputError(f"ba_global_ratio must be in (1, 10], got {self.ba_global_ratio}")
+        if self.global_tracks_per_view < 0:
+            raise InputError(f"global_tracks_per_view must be 0 (all) or more, got {self.global_tracks_per_view}")
+        if self.mapper not in MAPPERS:           # the CLI checks choices; a library caller may not
+            raise InputError(f"sfm.mapper must be incremental or global, got {self.mapper!r}")
+
+
+@dataclass
+class SfMResult:
+    status: str
+    n_images: int
+    n_registered: int = 0
+    n_points: int = 0
+    reprojection_error_px: float | None = None
+    mean_gsd_m: float | None = None
+    alignment_error_m: float | None = None       # mean distance of aligned centres to the reported positions
+    seconds: dict = field(default_factory=dict)
+    reconstruction: object = None                # pycolmap.Reconstruction when ok
+
+    def to_dict(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k != "reconstruction"}
+
+
+def colmap_log(path: Path):
+    """COLMAP's own log (glog on stderr) goes to `path`."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return redirect_fd(2, path)
+
+
+def extract(db: Path, image_dir: Path, names: list[str], camera: Camera, cfg: SfMConfig, logfile: Path) -> None:
+    import pycolmap
+
+    reader = pycolmap.ImageReaderOptions()
+    reader.camera_model = "PINHOLE"
+    reader.camera_params = f"{camera.fx},{camera.fy},{camera.cx},{camera.cy}"
+    ext = pycolmap.FeatureExtractionOptions()
+    ext.num_threads = cfg.num_threads
+    ext.max_image_size = cfg.max_image_size
+    ext.sift.max_num_features = cfg.max_num_features
+    ext.sift.first_octave = cfg.sift_first_octave
+    ext.use_gpu = False
+    with colmap_log(logfile):
+        pycolmap.extract_features(db, image_dir, image_names=names, camera_mode=pycolmap.CameraMode.SINGLE,
+                                  reader_options=reader, extraction_options=ext, device=pycolmap.Device.cpu)
+
+
+def priors(db_path: Path, by_name: dict[str, CaptureRecord], cfg: SfMConfig) -> None:
+    """Pose priors from the reported (noisy) capture positions."""
+    import pycolmap
+
+    cov = np.diag(np.square(cfg.prior_sigma_m))
+    db = pycolmap.Database.open(db_path)
+    try:
+        for image in db.read_all_images():
+            prior = pycolmap.PosePrior()
+            prior.position = np.asarray(by_name[image.name].position_reported, float)
+            prior.position_covariance = cov
+            prior.coordinate_system = pycolmap.PosePriorCoordinateSystem.CARTESIAN
+            prior.corr_data_id = image.data_id
+            db.write_pose_prior(prior)
+    finally:
+        db.close()
+
+
+def match(db: Path, caps: list[CaptureRecord], cfg: SfMConfig, logfile: Path, camera: Camera | None = None,
+          targets: dict[int, np.ndarray] | None = None) -> None:
+    """Exhaustive below `exhaustive_below` images; else footprint and spatial pairs (plan), one kind alone;
+    spatial when the plan's targets are not known."""
+    import pycolmap
+
+    mopt = pycolmap.FeatureMatchingOptions()
+    mopt.num_threads = cfg.num_threads
+    mopt.use_gpu = False
+    with colmap_log(logfile):
+        if len(caps) < cfg.exhaustive_below:
+            pycolmap.match_exhaustive(db, matching_options=mopt, device=pycolmap.Device.cpu)
+        elif cfg.pairing in ("plan", "footprint") and targets and camera is not None:
+            pairing = pycolmap.ImportedPairingOptions()
+            pairing.match_list_path = str(_plan_pairs(db.parent / "pairs.txt", caps, camera, cfg, targets))
+            pycolmap.match_image_pairs(db, matching_options=mopt, pairing_options=pairing, device=pycolmap.Device.cpu)
+        else:
+            pair = pycolmap.SpatialPairingOptions()
+            pair.ignore_z = False
+            pair.max_distance = cfg.max_pair_distance_m
+            pair.max_num_neighbors = cfg.max_neighbours
+            pycolmap.match_spatial(db, matching_options=mopt, pairing_options=pair, device=pycolmap.Device.cpu)
+
+
+def _plan_pairs(path: Path, caps: list[CaptureRecord], camera: Camera, cfg: SfMConfig,
+                targets: dict[int, np.ndarray]) -> Path:
+    from eval.reconstruction.pairs import footprint_pairs, spatial_pairs, write_pairs
+
+    centres = np.array([c.position_reported for c in caps], float)
+    tg = np.array([targets.get(c.viewpoint_id, c.position_reported) for c in caps], float)
+    half_fov = float(np.arctan(camera.width / (2.0 * camera.fx)))
+    pairs = spatial_pairs(centres, cfg.max_neighbours, cfg.max_pair_distance_m) if cfg.pairing == "plan" else set()
+    spatial = len(pairs)
+    pairs |= footprint_pairs(centres, np.array([c.yaw_deg for c in caps]), np.array([c.pitch_deg for c in caps]), tg,
+                             half_fov, cfg.max_neighbours, cfg.footprint_axis_deg)
+    log.info("matching %d pairs: %d spatial, %d more from the footprints", len(pairs), spatial, len(pairs) - spatial)
+    write_pairs(path, [c.image_name for c in caps], pairs)
+    return path
+
+
+def _incremental(pycolmap, cfg: SfMConfig):
+    popt = pycolmap.IncrementalPipelineOptions()
+    popt.num_threads = cfg.num_threads
+    popt.use_prior_position = True
+    popt.ba_refine_focal_length = False
+    popt.ba_refine_principal_point = False
+    popt.ba_refine_extra_params = False
+    popt.random_seed = cfg.seed
+    popt.multiple_models = False
+    popt.ba_global_frames_ratio = cfg.ba_global_ratio
+    popt.ba_global_points_ratio = cfg.ba_global_ratio
+    return pycolmap.incremental_mapping, popt
+
+
+def _global(pycolmap, cfg: SfMConfig):
+    popt = pycolmap.GlobalPipelineOptions()
+    popt.num_threads = popt.mapper.num_threads = cfg.num_threads
+    popt.random_seed = popt.mapper.random_seed = cfg.seed
+    popt.multiple_models = False
+    ba = popt.mapper.bundle_adjustment
+    ba.refine_focal_length = ba.refine_principal_point = ba.refine_extra_params = False
+    ba.ceres.use_gpu = popt.mapper.global_positioning.use_gpu = False
+    if cfg.global_tracks_per_view:
+        popt.mapper.track_required_tracks_per_view = cfg.global_tracks_per_view
+    return pycolmap.global_mapping, popt
+
+
+MAPPERS = {"incremental": _incremental, "global": _global}
+
+
+def map_images(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logfile: Path):
+    """The largest model of the configured mapper (incremental or global), or None."""
+    import pycolmap
+
+    mapping, popt = MAPPERS[cfg.mapper](pycolmap, cfg)
+    try:
+        with colmap_log(logfile):
+            models = mapping(db, image_dir, sparse, popt)
+    except Exception as exc:          # pycolmap raises on degenerate input; a failed AT is a result
+        log.warning("mapping failed: %s", exc)
+        return None
+    return max(models.values(), key=lambda r: r.num_reg_images()) if models else None
+
+
+def align(rec, by_name: dict[str, CaptureRecord]) -> float | None:
+    """Sim3-align `rec` to the reported positions in place; the mean residual (m), or None on failure."""
+    import pycolmap
+
+    reg = [im for im in rec.images.values() if im.has_pose]
+    locs = np.array([by_name[im.name].position_reported for im in reg])
+    ransac = pycolmap.RANSACOptions()
+    ransac.max_error = 0.2
+    sim3 = pycolmap.align_reconstruction_to_locations(rec, [im.name for im in reg], locs, 3, ransac)
+    if sim3 is None:
+        return None
+    rec.transform(sim3)
+    centres = np.array([rec.images[im.image_id].projection_center() for im in reg])
+    return float(np.linalg.norm(centres - locs, axis=1).mean())
+
+
+def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir: Path, config: SfMConfig = SfMConfig(),
+            progress=None, targets: dict[int, np.ndarray] | None = None) -> SfMResult:
+    """Reconstruct the captures; writes out_dir/{database.db, sparse/, colmap.log} (out_dir fresh).
+    targets: the plan's target per viewpoint id (for footprint pairing)."""
+    out_dir = Path(out_dir)
+    sparse = out_dir / "sparse"
+    sparse.mkdir(parents=True, exist_ok=True)
+    by_name = {c.image_name: c for c in caps}
+    res = SfMResult(FAILED, len(caps))
+    if len(caps) < 3:
+        log.warning("only %d images: nothing to triangulate", len(caps))
+        return res
+    db, logfile, t = out_dir / "database.db", out_dir / "colmap.log", res.seconds
+
+    def step(k: int, run) -> object:
+        if progress:
+            progress(k, len(STEPS), STEPS[k])
+        t0 = time.perf_counter()
+        out = run()
+        t[f"{STEPS[k]}_s"] = time.perf_counter() - t0
+        return out
+
+    step(0, lambda: (extract(db, image_dir, list(by_name), camera, config, logfile), priors(db, by_name, config)))
+    step(1, lambda: match(db, caps, config, logfile, camera, targets))
+    rec = step(2, lambda: map_images(db, image_dir, sparse, config, logfile))
+    if rec is None:
+        log.warning("%s: no model", FAILED)
+        return res
+    res.n_registered, res.n_points = int(rec.num_reg_images()), int(rec.num_points3D())
+    if res.n_registered < max(3, config.min_registered_fraction * len(caps)):
+        log.warning("%s: %d of %d images registered", FAILED, res.n_registered, len(caps))
+        return res
+    res.alignment_error_m = step(3, lambda: align(rec, by_name))
+    if res.alignment_error_m is None:
+        log.warning("%s: alignment to the capture positions failed", FAILED)
+        return res
+    res.reprojection_error_px = float(rec.compute_mean_reprojection_error())
+    res.mean_gsd_m = mean_gsd(rec, camera)
+    for sub in sparse.iterdir():
+        import shutil
+
+        shutil.rmtree(sub) if sub.is_dir() else sub.unlink()
+    rec.write(sparse)
+    res.status, res.reconstruction = "ok", rec
+    log.info("SfM: %d/%d registered, %d points, reprojection %.3f px", res.n_registered, len(caps), res.n_points,
+             res.reprojection_error_px)
+    return res
+
+
+def mean_gsd(rec, camera: Camera) -> float:
+    """Mean over images of the median depth of their observed 3D points, over the focal length (m/px)."""
+    gsds = []
+    pts = {pid: p.xyz for pid, p in rec.points3D.items()}
+    for im in rec.images.values():
+        if not im.has_pose:
+            continue
+        ids = [p2d.point3D_id for p2d in im.points2D if p2d.has_point3D()]
+        if not ids:
+            continue
+        X = np.array([pts[i] for i in ids])
+        cfw = im.cam_from_world().matrix()
+        z = (X @ cfw[:, :3].T + cfw[:, 3])[:, 2]
+        gsds.append(np.median(z[z > 0]) / camera.fx)
+    return float(np.mean(gsds)) if gsds else float("nan")

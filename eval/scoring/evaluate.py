@@ -1,0 +1,124 @@
+"""Evaluation: the model against the ground truth -> a `MetricsRecord` and the distances that the
+report and the recording draw (`Distances`, saved as RUN/evaluation/distances.npz), so that neither
+of them loads the GT or the dense cloud again."""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from eval.reconstruction.sfm import FAILED
+from eval.scoring.metrics import (
+    FIGURE_CAP_M,
+    compare,
+    evaluated_gt_mesh,
+    flown_reconstructable_fraction,
+    sample_gt,
+)
+from sgpg.contract.paths import RunPaths
+from sgpg.contract.records import (
+    MetricsRecord,
+    PlanRecord,
+    SceneRecord,
+    read_captures,
+    read_json_file,
+)
+from sgpg.geometry.camera import Camera
+
+log = logging.getLogger(__name__)
+
+FIGURE_GT_POINTS = 150_000      # GT samples in the report's coverage picture
+RECORDING_DENSE_POINTS = 400_000
+
+
+@dataclass(frozen=True)
+class Distances:
+    gt_points: np.ndarray        # (n, 3) a subsample of the GT samples
+    gt_to_recon: np.ndarray      # (n,) their distance to the dense cloud, capped at FIGURE_CAP_M (inf: none near)
+    dense_points: np.ndarray     # (m, 3) a subsample of the dense cloud
+    dense_to_gt: np.ndarray      # (m,) their distance to the GT samples
+    sparse_points: np.ndarray    # (k, 3) the SfM points
+    sparse_to_gt: np.ndarray     # (k,)
+
+    def save(self, path: Path) -> None:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(path, **{f.name: getattr(self, f.name) for f in fields(self)})
+
+    @staticmethod
+    def load(path: Path) -> "Distances":
+        with np.load(path) as z:
+            return Distances(**{f.name: z[f.name] for f in fields(Distances)})
+
+
+def _subsample(points: np.ndarray, n: int, seed: int = 0) -> np.ndarray:
+    if len(points) <= n:
+        return points
+    return points[np.sort(np.random.default_rng(seed).choice(len(points), n, replace=False))]
+
+
+def _sparse_points(paths: RunPaths) -> np.ndarray:
+    if not (paths.sparse / "points3D.bin").is_file():
+        return np.zeros((0, 3))
+    import pycolmap
+
+    rec = pycolmap.Reconstruction(paths.sparse)
+    return np.array([p.xyz for p in rec.points3D.values()]).reshape(-1, 3)
+
+
+def _distances(paths: RunPaths, gt: np.ndarray, gt_tree: cKDTree, dense: np.ndarray, workers: int) -> Distances:
+    gsub = _subsample(gt, FIGURE_GT_POINTS)
+    if len(dense):
+        g2r = cKDTree(dense).query(gsub, distance_upper_bound=FIGURE_CAP_M + 0.01, workers=workers)[0]
+    else:
+        g2r = np.full(len(gsub), np.inf)
+    dsub = _subsample(dense, RECORDING_DENSE_POINTS)
+    sparse = _sparse_points(paths)
+    return Distances(gsub, g2r, dsub, gt_tree.query(dsub, workers=workers)[0] if len(dsub) else np.zeros(0),
+                     sparse, gt_tree.query(sparse, workers=workers)[0] if len(sparse) else np.zeros(0))
+
+
+def evaluate(paths: RunPaths, cfg, progress=None) -> tuple[MetricsRecord, Distances]:
+    """Metrics (file contract plus extras) and distances of the run at `paths`; cfg: EvaluateConfig."""
+    step = (lambda k, label: progress(k, 5, label)) if progress else (lambda k, label: None)
+    plan = PlanRecord.from_json(paths.plan_json)
+    scene = SceneRecord.from_folder(paths.scene)
+    caps = read_captures(paths.captures_json)
+    summary = read_json_file(paths.recon_summary)
+    t0 = time.perf_counter()
+    mc = cfg.metrics
+    step(0, "GT samples")
+    mesh = evaluated_gt_mesh(paths.scene, scene)
+    gt = sample_gt(mesh, mc.gt_density, mc.max_gt_points, mc.seed)
+    gt_tree = cKDTree(gt)
+    step(1, "precision and recall")
+    ok = summary.get("status") == "ok" and paths.dense_ply.is_file()
+    dense = _read_ply(paths.dense_ply) if ok else np.zeros((0, 3))
+    m = compare(dense, gt, mc, gt_tree)
+    status = m["status"] if ok else (summary.get("status") if summary.get("status") != "ok" else "no dense model")
+    step(2, "distances for the pictures")
+    dist = _distances(paths, gt, gt_tree, dense, mc.workers)
+    step(3, "flown reconstructable fraction")
+    sfm = summary.get("sfm", {})
+    flown = flown_reconstructable_fraction(mesh, caps, Camera.from_dict(plan.camera), plan.gsd_m)
+    n_reg = int(sfm.get("n_registered", 0))
+    if status == FAILED:
+        status = f"{FAILED} ({n_reg} of {len(caps)} images registered)"
+    extra = {"reprojection_error_px": sfm.get("reprojection_error_px"), "mean_gsd_m": sfm.get("mean_gsd_m"),
+             "alignment_error_m": sfm.get("alignment_error_m"), "n_dense_points": m["n_recon_points"],
+             "n_gt_points": m["n_gt_points"], "reconstructable_fraction_flown": flown, "plan": plan.metrics,
+             "seconds": {"evaluate_s": time.perf_counter() - t0, "reconstruct_s": summary.get("seconds")}}
+    record = MetricsRecord(status, m["precision"], m["recall"], m["fscore"], m["precision_90_m"], m["recall_90_m"],
+                           len(caps), n_reg, extra)
+    step(4, "done")
+    return record, dist
+
+
+def _read_ply(path: Path) -> np.ndarray:
+    import open3d as o3d
+
+    return np.asarray(o3d.io.read_point_cloud(str(path)).points)

@@ -1,0 +1,176 @@
+"""Mission files a drone can fly: QGroundControl .plan (PX4 and ArduPilot), DJI WPML .kmz, Litchi
+CSV, one file per sortie (more where a client's waypoint limit needs it), and one GeoJSON of all
+sorties; mission/index.json lists every file with its sortie, waypoints, heights and clearance.
+
+Every file is read back after it is written (sgpg.mission.readback) and its polyline, as the client
+flies it, is checked against the proxy's safety margin; a file that fails stops the export (the
+plan stage then writes nothing).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from sgpg.contract.files import dumps
+from sgpg.contract.records import SortieRecord, write_text_atomic
+from sgpg.errors import PlanningError
+from sgpg.mission.config import MissionConfig
+from sgpg.mission.geodesy import enu_to_geodetic
+from sgpg.mission.geojson import write_geojson
+from sgpg.mission.heights import Heights, origin_datum, resolve_heights
+from sgpg.mission.litchi import write_litchi
+from sgpg.mission.parts import FilePart, client_parts
+from sgpg.mission.qgc import write_qgc
+from sgpg.mission.readback import read_polylines
+from sgpg.mission.waypoints import waypoints
+from sgpg.mission.wpml import write_wpml
+from sgpg.route.clearance import polyline_clearance
+from sgpg.route.flightpath import FlightPath
+
+log = logging.getLogger(__name__)
+
+HEIGHT_WORDS = {"takeoff": "above the take-off point", "ellipsoid": "WGS84 ellipsoidal height",
+                "amsl": "above mean sea level (EGM96)"}
+# client -> (file extension, the heights it can write)
+CLIENTS = {"qgc": (".plan", ("takeoff", "amsl")), "dji": (".kmz", ("takeoff", "ellipsoid", "amsl")),
+           "litchi": (".csv", ("takeoff",))}
+
+
+@dataclass(frozen=True)
+class ExportContext:
+    plan: object                 # PlanRecord
+    scene: object                # SceneRecord (with a geodetic origin)
+    site: object                 # the planner's Site (SDSM, raycaster)
+    planner: object              # PlanConfig
+    mission: MissionConfig
+    heights: Heights
+    margin_m: float
+
+    @property
+    def speed(self) -> float:
+        return float(self.planner.uav.cruise_speed_ms)
+
+
+def plan_sorties(plan) -> tuple:
+    """The plan's sorties, or one covering the route for plans written before sorties."""
+    if plan.sorties:
+        return plan.sorties
+    return (SortieRecord(1, 0, len(plan.route), np.asarray(plan.legs[0]), np.asarray(plan.legs[-1]),
+                         float(plan.metrics.get("energy_j", 0.0)), float("inf")),)
+
+
+def takeoff_height(plan, scene) -> float:
+    """The take-off spot's height in the origin's datum (the ground under the hover point)."""
+    home = np.asarray(plan.home, float)
+    return float(enu_to_geodetic(np.array([[home[0], home[1], scene.ground_z]]), scene.origin)[0, 2])
+
+
+def rth_height(site, margin_m: float) -> float:
+    """A return-home height above the take-off point that clears the whole safety surface."""
+    top = float(np.nanmax(site.sdsm.safe)) if site.sdsm.safe.size else site.ground_z + margin_m
+    return max(20.0, np.ceil(top - site.ground_z + 0.5))
+
+
+def _file_name(client: str, tag: str, fp: FilePart, ext: str) -> str:
+    part = f"_p{fp.part}" if fp.parts > 1 else ""
+    return f"{client}{tag}_s{fp.sortie:02d}{part}{ext}"
+
+
+def _client_heights(ctx: ExportContext, client: str) -> Heights:
+    ok = CLIENTS[client][1]
+    if ctx.heights.ref in ok:
+        return ctx.heights
+    log.warning("%s files have no %s heights: they are written %s", client, ctx.heights.ref, HEIGHT_WORDS["takeoff"])
+    return replace(ctx.heights, ref="takeoff")
+
+
+def _write_client(ctx: ExportContext, client: str, limit: int, out: Path) -> list[dict]:
+    ext = CLIENTS[client][0]
+    heights = _client_heights(ctx, client)
+    parts = client_parts(ctx.plan, plan_sorties(ctx.plan), ctx.site, ctx.planner.uav, ctx.planner.battery,
+                         ctx.planner.geometry.max_altitude_m, "qgc" if client == "qgc" else client, limit, ctx.margin_m)
+    m, rows = ctx.mission, []
+    for fp in parts:
+        wps = waypoints(fp.flight, ctx.scene.origin, heights)
+        note = {"sortie": fp.sortie, "part": fp.part, "parts": fp.parts, "heights": HEIGHT_WORDS[heights.ref],
+                "photos": wps.photos}
+        if client == "qgc":
+            for fw in ("px4", "ardupilot"):
+                name = _file_name(client, f"_{fw}", fp, ext)
+                n = write_qgc(wps, out / name, fw, ctx.speed, m.photo_delay_s, note | {"firmware": fw})
+                rows.append({"file": name, "client": f"qgc-{fw}", "items": n} | note | {"waypoints": len(wps)})
+        elif client == "dji":
+            name = _file_name(client, "", fp, ext)
+            text = f"sgpg: sortie {fp.sortie}, part {fp.part} of {fp.parts}; heights {HEIGHT_WORDS[heights.ref]}"
+            n = write_wpml(wps, out / name, ctx.speed, m.photo_delay_s, rth_height(ctx.site, ctx.margin_m),
+                           m.dji_aircraft, text)
+            rows.append({"file": name, "client": f"dji-wpml-{m.dji_aircraft}", "waypoints": n} | note)
+        else:
+            name = _file_name(client, "", fp, ext)
+            n = write_litchi(wps, out / name, ctx.speed, m.photo_delay_s)
+            rows.append({"file": name, "client": "litchi", "waypoints": n} | note)
+    return rows
+
+
+def file_clearance(path: Path, heights: Heights, origin, home: np.ndarray, raycaster) -> tuple[float, list]:
+    """A written file read back: the smallest distance of its flown polylines to the mesh and where."""
+    worst, where = np.inf, []
+    for line in read_polylines(path, heights, origin):
+        for end in (line[0], line[-1]):
+            if np.linalg.norm(end[:2] - home[:2]) > 0.5:
+                raise PlanningError(f"{path.name} does not start and end over the take-off spot")
+        d, at = polyline_clearance(raycaster, line)
+        if d < worst:
+            worst, where = d, np.round(at, 1).tolist()
+    return float(worst), where
+
+
+def _check_file(ctx: ExportContext, path: Path) -> dict:
+    d, at = file_clearance(path, ctx.heights, ctx.scene.origin, np.asarray(ctx.plan.home, float), ctx.site.raycaster)
+    if d < ctx.margin_m - 0.05:
+        raise PlanningError(f"{path.name}, read back, flies {d:.2f} m from the proxy at {at}, inside the "
+                            f"{ctx.margin_m:g} m margin")
+    return {"min_clearance_to_proxy_m": round(d, 3)}
+
+
+def mission_clearance(folder: Path, plan, scene, raycaster, geoid_grid: str = MissionConfig().geoid_grid) -> list:
+    """(file, smallest distance, where) of every file that mission/index.json lists."""
+    from sgpg.contract.records import read_json_file
+
+    index = read_json_file(Path(folder) / "index.json")
+    heights = resolve_heights("takeoff", scene, takeoff_height(plan, scene), geoid_grid)
+    home = np.asarray(plan.home, float)
+    return [(f["file"], *file_clearance(Path(folder) / f["file"], heights, scene.origin, home, raycaster))
+            for f in index.get("files", [])]
+
+
+def check_mission_request(mission_cfg: MissionConfig, scene) -> None:
+    """InputError now, before planning, if the asked heights cannot be written for this scene."""
+    resolve_heights(mission_cfg.altitude_ref, scene, float(scene.origin[2]), mission_cfg.geoid_grid)
+
+
+def export_plan(plan, scene, site, planner_cfg, mission_cfg: MissionConfig, out: Path) -> dict:
+    """Write every client's files for `plan` (a PlanRecord) into folder `out`; returns the index."""
+    out = Path(out)
+    heights = resolve_heights(mission_cfg.altitude_ref, scene, takeoff_height(plan, scene), mission_cfg.geoid_grid)
+    ctx = ExportContext(plan, scene, site, planner_cfg, mission_cfg, heights, float(site.sdsm.margin_m))
+    limits = {"qgc": mission_cfg.qgc_max_items, "dji": mission_cfg.wpml_max_waypoints,
+              "litchi": mission_cfg.litchi_max_waypoints}
+    rows = []
+    for client, limit in limits.items():
+        rows += _write_client(ctx, client, limit, out)
+    sortie_wps = [waypoints(f, scene.origin, heights) for f in FlightPath.sorties_of(plan)]
+    write_geojson(sortie_wps, out / "mission.geojson", {v.id: v.primitive for v in plan.viewpoints}, heights.datum)
+    rows.append({"file": "mission.geojson", "client": "geojson", "sorties": len(sortie_wps)})
+    for r in rows:
+        r.update(_check_file(ctx, out / r["file"]))
+    index = {"format": 1, "altitude_reference": heights.ref, "origin_height_reference": origin_datum(scene),
+             "photo_delay_s": mission_cfg.photo_delay_s, "sorties": len(plan_sorties(plan)), "files": rows}
+    write_text_atomic(out / "index.json", dumps(index))
+    log.info("mission files: %d for %d sorties, closest to the proxy %.2f m", len(rows), index["sorties"],
+             min(r["min_clearance_to_proxy_m"] for r in rows))
+    return index

@@ -1,0 +1,93 @@
+"""Litchi mission CSV, the full column layout of Litchi Mission Hub's import/export:
+
+latitude, longitude, altitude(m), heading(deg), curvesize(m), rotationdir, gimbalmode,
+gimbalpitchangle, actiontype1, actionparam1, ... actiontype15, actionparam15, altitudemode,
+speed(m/s), poi_latitude, poi_longitude, poi_altitude(m), poi_altitudemode, photo_timeinterval,
+photo_distinterval.
+
+Heights are above the take-off point (altitudemode 0; Litchi has no absolute heights). curvesize 0:
+straight lines, a stop at every waypoint. rotationdir (0 clockwise, 1 counter-clockwise) is the
+shorter way from each waypoint's heading to the next one's. gimbalmode 2 interpolates the pitch
+between waypoints. A photo stop carries the actions tilt camera (5, pitch), stay (0, the photo
+delay in ms) and take photo (1); a further shot merged onto the same waypoint first rotates the
+aircraft (4, heading). Litchi wants waypoints at least 0.6 m apart: a pass-through point
+closer than that to its neighbour is left out, and photo stops closer than that share one waypoint
+(up to five photos, 15 actions). At most 99 waypoints per file (sgpg.mission.parts splits).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sgpg.contract.records import write_text_atomic
+from sgpg.mission.waypoints import Waypoint, Waypoints, shorter_cw
+
+N_ACTIONS = 15
+HEADER = (["latitude", "longitude", "altitude(m)", "heading(deg)", "curvesize(m)", "rotationdir", "gimbalmode",
+           "gimbalpitchangle"]
+          + [c for k in range(1, N_ACTIONS + 1) for c in (f"actiontype{k}", f"actionparam{k}")]
+          + ["altitudemode", "speed(m/s)", "poi_latitude", "poi_longitude", "poi_altitude(m)", "poi_altitudemode",
+             "photo_timeinterval", "photo_distinterval"])
+MIN_SPACING_M = 0.6
+ACTION_STAY, ACTION_PHOTO, ACTION_TILT = 0, 1, 5
+MAX_STAY_MS = 32767
+ACTION_ROTATE = 4
+
+
+@dataclass
+class Row:
+    w: Waypoint
+    actions: list[tuple[int, float]] = field(default_factory=list)
+    end_yaw: float = 0.0          # the heading after the row's actions (a merged shot may turn the aircraft)
+
+
+def _photo_actions(w: Waypoint, delay_s: float) -> list[tuple[int, float]]:
+    return [(ACTION_TILT, round(w.pitch_deg, 2)), (ACTION_STAY, min(int(round(delay_s * 1000)), MAX_STAY_MS)),
+            (ACTION_PHOTO, 0)]
+
+
+def litchi_rows(wps: Waypoints, delay_s: float) -> list[Row]:
+    """Waypoints merged to Litchi's spacing, with their actions."""
+    rows: list[Row] = []
+    for w in wps.points:
+        acts = _photo_actions(w, delay_s) if w.photo else []
+        if rows and np.linalg.norm(w.enu - rows[-1].w.enu) < MIN_SPACING_M:
+            prev = rows[-1]
+            if not w.photo:
+                continue
+            if not prev.actions:                      # a pass-through point right before a stop: the stop replaces it
+                rows[-1] = Row(w, acts, w.yaw_deg)
+                continue
+            more = [(ACTION_ROTATE, round(w.yaw_deg, 2))] + acts      # another shot from the same spot
+            if len(prev.actions) + len(more) <= N_ACTIONS:
+                prev.actions += more
+                prev.end_yaw = w.yaw_deg
+                continue
+        rows.append(Row(w, acts, w.yaw_deg))
+    return rows
+
+
+def _line(row: Row, nxt: Row, speed: float) -> list:
+    w = row.w
+    acts = row.actions + [(-1, 0)] * (N_ACTIONS - len(row.actions))
+    return ([f"{w.lat:.9f}", f"{w.lon:.9f}", f"{w.rel:.3f}", f"{w.yaw_deg % 360.0:.2f}", 0,
+             0 if shorter_cw(row.end_yaw, nxt.w.yaw_deg) else 1, 2, f"{w.pitch_deg:.2f}"]
+            + [v for a in acts for v in a]
+            + [0, speed, 0, 0, 0, 0, -1, -1])
+
+
+def write_litchi(wps: Waypoints, path: Path, speed: float, delay_s: float) -> int:
+    """Write one mission CSV; returns its number of waypoints."""
+    rows = litchi_rows(wps, delay_s)
+    buf = io.StringIO()
+    out = csv.writer(buf, lineterminator="\n")
+    out.writerow(HEADER)
+    for i, r in enumerate(rows):
+        out.writerow(_line(r, rows[min(i + 1, len(rows) - 1)], speed))
+    write_text_atomic(path, buf.getvalue())
+    return len(rows)

@@ -1,0 +1,88 @@
+"""QGroundControl .plan (JSON; mission version 2), one file per firmware, MAVLink commands:
+
+- take-off: MAV_CMD_NAV_TAKEOFF (22) above the take-off spot, to the hover point's height;
+- every waypoint: MAV_CMD_NAV_WAYPOINT (16), param1 hold 0 s, param4 yaw (PX4 turns to it; ArduPilot
+  ignores it);
+- at a photo stop, after its waypoint: ArduPilot only, MAV_CMD_CONDITION_YAW (115: absolute angle,
+  default rate, direction 0 = the shorter way from the heading the vehicle arrives with, whatever
+  its WP_YAW_BEHAVIOR made it; PX4 rejects a mission with this command);
+  MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW (1000: pitch, yaw 0 relative to the body, rates NaN,
+  flags 12 = GIMBAL_MANAGER_FLAGS_ROLL_LOCK | PITCH_LOCK: roll and pitch in the earth frame, so the
+  pitch is from the horizon); MAV_CMD_NAV_DELAY (93: param1 the photo delay, -1 for the clock
+  fields) so that the gimbal settles; MAV_CMD_IMAGE_START_CAPTURE (2000: camera 0, interval 0,
+  one image);
+- end: MAV_CMD_NAV_LAND (21) at the take-off spot (the last waypoint is straight above it).
+
+Frames: MAV_FRAME_GLOBAL_RELATIVE_ALT (3, heights above take-off; QGC AltitudeMode 1) or
+MAV_FRAME_GLOBAL (0, above mean sea level; AltitudeMode 2). MAVLink has no ellipsoidal frame.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from sgpg.contract.records import write_text_atomic
+from sgpg.mission.waypoints import Waypoints
+
+NAV_WAYPOINT, NAV_LAND, NAV_TAKEOFF, NAV_DELAY = 16, 21, 22, 93
+CONDITION_YAW, DO_GIMBAL_MANAGER_PITCHYAW, IMAGE_START_CAPTURE = 115, 1000, 2000
+FRAME_GLOBAL, FRAME_MISSION, FRAME_GLOBAL_RELATIVE_ALT = 0, 2, 3
+GIMBAL_EARTH_PITCH = 4 | 8          # GIMBAL_MANAGER_FLAGS_ROLL_LOCK | GIMBAL_MANAGER_FLAGS_PITCH_LOCK
+FIRMWARE = {"px4": 12, "ardupilot": 3}          # MAV_AUTOPILOT
+VEHICLE_QUADROTOR = 2
+NAN = float("nan")
+
+
+def _item(seq: int, command: int, frame: int, params: list, alt_mode: int | None = None) -> dict:
+    d = {"autoContinue": True, "command": command, "doJumpId": seq, "frame": frame,
+         "params": [None if (isinstance(p, float) and math.isnan(p)) else p for p in params], "type": "SimpleItem"}
+    if alt_mode is not None:
+        d.update({"AMSLAltAboveTerrain": None, "Altitude": params[6], "AltitudeMode": alt_mode})
+    return d
+
+
+def _height(w, amsl: bool) -> float:
+    return round(w.amsl if amsl else w.rel, 3)
+
+
+def _photo_items(w, firmware: str, delay_s: float) -> list[tuple[int, int, list]]:
+    out = []
+    if firmware == "ardupilot":
+        out.append((CONDITION_YAW, FRAME_MISSION, [round(w.yaw_deg % 360.0, 3), 0, 0, 0, 0, 0, 0]))
+    out += [(DO_GIMBAL_MANAGER_PITCHYAW, FRAME_MISSION, [round(w.pitch_deg, 3), 0.0, NAN, NAN, GIMBAL_EARTH_PITCH, 0, 0]),
+            (NAV_DELAY, FRAME_MISSION, [round(delay_s, 3), -1, -1, -1, 0, 0, 0]),
+            (IMAGE_START_CAPTURE, FRAME_MISSION, [0, 0, 1, 0, 0, 0, 0])]
+    return out
+
+
+def qgc_document(wps: Waypoints, firmware: str, speed: float, delay_s: float, note: dict) -> dict:
+    amsl = wps.heights.ref == "amsl"
+    frame, alt_mode = (FRAME_GLOBAL, 2) if amsl else (FRAME_GLOBAL_RELATIVE_ALT, 1)
+    lat0, lon0 = wps.take_off
+    pts = wps.points
+    items, seq = [], 0
+    items.append(_item(seq := seq + 1, NAV_TAKEOFF, frame, [0, 0, 0, NAN, lat0, lon0, _height(pts[0], amsl)], alt_mode))
+    for w in pts:
+        items.append(_item(seq := seq + 1, NAV_WAYPOINT, frame,
+                           [0, 0, 0, round(w.yaw_deg % 360.0, 3), w.lat, w.lon, _height(w, amsl)], alt_mode))
+        if w.photo:
+            for cmd, fr, params in _photo_items(w, firmware, delay_s):
+                items.append(_item(seq := seq + 1, cmd, fr, params))
+    items.append(_item(seq := seq + 1, NAV_LAND, frame, [0, 0, 0, NAN, lat0, lon0, 0.0], alt_mode))
+    home_alt = pts[0].amsl - pts[0].rel if pts[0].amsl is not None else wps.heights.takeoff_h   # display only
+    return {"fileType": "Plan", "groundStation": "QGroundControl", "version": 1,
+            "geoFence": {"circles": [], "polygons": [], "version": 2},
+            "rallyPoints": {"points": [], "version": 2},
+            "mission": {"cruiseSpeed": speed, "hoverSpeed": speed, "firmwareType": FIRMWARE[firmware],
+                        "globalPlanAltitudeMode": alt_mode, "vehicleType": VEHICLE_QUADROTOR, "version": 2,
+                        "plannedHomePosition": [lat0, lon0, round(home_alt, 3)], "items": items},
+            "sgpg": note}
+
+
+def write_qgc(wps: Waypoints, path: Path, firmware: str, speed: float, delay_s: float, note: dict) -> int:
+    """Write one .plan; returns its number of mission items."""
+    doc = qgc_document(wps, firmware, speed, delay_s, note)
+    write_text_atomic(path, json.dumps(doc, indent=1))
+    return len(doc["mission"]["items"])

@@ -1,0 +1,1 @@
+"""Planning end to end (planner), its size limits (limits), the files the plan stage writes (output) and its pictures (geometry_arrays, viz)."""

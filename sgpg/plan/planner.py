@@ -1,0 +1,373 @@
+"""Planning end to end, as one function: scene folder + `PlanConfig` -> `PlanResult` (nothing written).
+
+site (proxy, SDSM) -> viewpoints (SGP-G: geometry, V1, V2; or a grid baseline) -> route -> metrics
+-> the plan record. Writing plan.json and the mission files is sgpg.plan.output's job.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from sgpg.constants import DEFAULT_MARGIN_M, PLANNERS, PROXIES, SGPG_PLANNERS
+from sgpg.contract.records import PlanRecord, SceneRecord, SortieRecord, ViewpointRecord
+from sgpg.errors import InputError, PlanningError
+from sgpg.geometry.camera import Camera, get_camera
+from sgpg.geometry.raycast import Raycaster
+from sgpg.options import opt
+from sgpg.plan.geometry_arrays import PlanPicture
+from sgpg.plan.limits import check_plan_request
+from sgpg.planners.facades import ShareConfig
+from sgpg.planners.reverse_pass import PruneConfig, prune_views
+from sgpg.planners.selection import cam_rotations, sgpg_viewpoints, share_viewpoints
+from sgpg.primitives.candidates import Geometry, GeometryConfig, run_geometry
+from sgpg.primitives.sampling import KIND_NAMES, POINT, sample_visible_surface
+from sgpg.primitives.segment import visible_mesh
+from sgpg.primitives.viewpoints import Viewpoints
+from sgpg.reconstructability.heuristic import (
+    HeuristicConfig,
+    h_values,
+    reconstructable_fraction,
+    visibility,
+)
+from sgpg.reconstructability.submodular import SubmodularConfig
+from sgpg.route.clearance import check_flight
+from sgpg.route.energy import UAVParams, path_cost
+from sgpg.route.flightpath import FlightPath
+from sgpg.route.solver import Route, RouteConfig, solve_route
+from sgpg.route.sorties import BatteryConfig, Piece, Tour, cut_sorties, joined_legs
+from sgpg.site.build import Site, build_site
+from sgpg.site.proxy import load_proxy
+from sgpg.site.sdsm import SDSM
+
+log = logging.getLogger(__name__)
+
+PLANNER_HELP = ("planner: sgpg-share (the default, beyond the paper: one target grid per facade of coplanar "
+                "neighbouring polygons, one selection over every other candidate, stereo partners and a registrable "
+                "view graph), sgpg (the paper's method), sgpg-v1 (its polygon and line views only, the paper's overlap "
+                "study), sgpg-global (beyond the paper: sgpg's views less those no sample needs, the view graph kept "
+                "registrable), oblique (five-direction grid), nadir (one downward grid)")
+USELESS_BELOW = 0.5            # a plan reconstructing less than this share of the surface is flagged
+
+
+@dataclass(frozen=True)
+class PlanConfig:
+    geometry: GeometryConfig = opt(factory=GeometryConfig, help="GSD, overlap, SDSM, segmentation, primitives")
+    camera: str = opt("p4rtk_sim", "camera preset (p4rtk, p4rtk_field, smith2018, urbanscene, m300_p1_35, each "
+                      "also as NAME_sim, about 1000 px wide)", flag="camera")
+    proxy: str = opt("inter", "proxy to plan on", flag="proxy", choices=PROXIES)
+    planner: str = opt("sgpg-share", PLANNER_HELP, flag="planner", choices=PLANNERS)
+    seed: int = opt(0, "seed of the route search (ACO)", flag="route-seed", metavar="N")
+    heuristic: HeuristicConfig = opt(factory=HeuristicConfig, help="reconstructability heuristic H")
+    submodular: SubmodularConfig = opt(factory=SubmodularConfig, help="submodular selection (Eq. 5)")
+    prune: PruneConfig = opt(factory=PruneConfig, help="sgpg-global's reverse pass")
+    share: ShareConfig = opt(factory=ShareConfig, help="sgpg-share's facades")
+    route: RouteConfig = opt(factory=RouteConfig, help="route solver")
+    compare: bool = opt(False, "also solve the route with OR-Tools and report its energy (about 10 s more)",
+                        flag="compare", negate="no-compare")
+    uav: UAVParams = opt(factory=UAVParams, help="vehicle of the energy model (Eq. 6)")
+    battery: BatteryConfig = opt(factory=BatteryConfig, help="battery: sorties are cut to fit it")
+    uniform_per_m2: float = opt(1.0, "density of the uniform samples of the reconstructable fraction, per m^2")
+    max_uniform: int = opt(40_000, "most uniform samples of the reconstructable fraction")
+    alt_ring_deg: float = opt(20.0, "tilt of the extra candidates for unreconstructed polygon/line samples, deg")
+    timings: bool = opt(True, "write wall-clock times into plan.json", negate="no-timings",
+                        negate_help="write 0 for the wall-clock times, so that the same inputs give a byte-identical "
+                                    "plan.json")
+    force: bool = opt(False, "accept an overlap above 0.9 and work beyond the size limits", flag="force")
+    ablate_views: float = opt(0.0, "remove this share of the chosen views at random before routing (a research "
+                              "tool: what does each view buy?)", flag="ablate-views", metavar="FRACTION")
+    ablate_seed: int = opt(0, "seed of --ablate-views", flag="ablate-seed", metavar="S")
+
+    def __post_init__(self):
+        if self.planner not in PLANNERS:
+            raise InputError(f"unknown planner {self.planner!r}; choose one of {', '.join(PLANNERS)}")
+        if self.proxy not in PROXIES:
+            raise InputError(f"unknown proxy {self.proxy!r}; choose one of {', '.join(PROXIES)}")
+        if not 0.0 <= self.ablate_views < 1.0:
+            raise InputError(f"--ablate-views takes a share in [0, 1), got {self.ablate_views}")
+
+
+@dataclass
+class PlanResult:
+    record: PlanRecord
+    viewpoints: Viewpoints
+    route: Route
+    home: np.ndarray
+    site: Site
+    geometry: Geometry | None                  # SGP-G planners only
+    flight: FlightPath                         # the whole flight: home, legs, viewpoints, home
+    picture: PlanPicture
+    metrics: dict = field(default_factory=dict)
+    config: PlanConfig | None = None           # the config the plan was made with (margin resolved)
+
+    @property
+    def plan(self) -> dict:
+        """plan.json as a dict."""
+        return self.record.to_dict()
+
+
+def evaluate_views(points: np.ndarray, normals: np.ndarray, vp: Viewpoints, camera: Camera, dmax: float,
+                   hcfg: HeuristicConfig, raycaster: Raycaster | None) -> np.ndarray:
+    """H of sample points for viewpoints vp (with occlusion when a raycaster is given)."""
+    table = visibility(points, normals, vp.position, cam_rotations(vp), camera, dmax, hcfg, raycaster)
+    return h_values(table, dmax, hcfg)
+
+
+def choose_home(sdsm: SDSM, xy: tuple[float, float] | None = None) -> np.ndarray:
+    """Take-off hover point: over a free ground cell (no obstacle within the safety reach, inside the
+    proxy's extent; nearest the south-west corner unless given), at the safety margin plus 1 m; the
+    climb from the ground is vertical."""
+    if xy is None:
+        ok = sdsm.safe <= sdsm.ground_z + sdsm.margin_m + 0.05
+        if sdsm.extent is not None:
+            ny, nx = sdsm.shape
+            cx = sdsm.origin[0] + (np.arange(nx) + 0.5) * sdsm.cell_m
+            cy = sdsm.origin[1] + (np.arange(ny) + 0.5) * sdsm.cell_m
+            ok &= ((cy[:, None] >= sdsm.extent[0, 1]) & (cy[:, None] <= sdsm.extent[1, 1])
+                   & (cx[None, :] >= sdsm.extent[0, 0]) & (cx[None, :] <= sdsm.extent[1, 0]))
+        free = np.argwhere(ok)
+        if len(free) == 0:
+            raise PlanningError("no free ground cell for take-off; give a take-off point")
+        r, c = free[np.lexsort((free[:, 1], free[:, 0]))][0]
+        xy = (sdsm.origin[0] + (c + 0.5) * sdsm.cell_m, sdsm.origin[1] + (r + 0.5) * sdsm.cell_m)
+    z = float(sdsm.surface(np.array([xy]))[0]) + 1.0
+    return np.array([xy[0], xy[1], z])
+
+
+def resolve_margin(cfg: PlanConfig, scene: SceneRecord, diag: dict) -> PlanConfig:
+    """The config with the margin it will use: as given, or the default raised to cover the proxy's
+    recorded deficit (how far the GT rises above it) when that exceeds half the default."""
+    asked = cfg.geometry.sdsm.margin_m
+    deficit = ((scene.raw.get("proxies") or {}).get(cfg.proxy) or {}).get("deficit") or {}
+    worst = float(deficit.get("max_m", 0.0))
+    margin = DEFAULT_MARGIN_M if asked is None else float(asked)
+    if worst > 0.5 * margin:
+        text = (f"the {cfg.proxy} proxy is up to {worst:.2f} m below the GT ({100 * deficit.get('share_above_1m', 0):.1f}% "
+                f"of its footprint by more than 1 m)")
+        if asked is None:
+            margin = DEFAULT_MARGIN_M + worst
+            log.warning("%s: safety margin raised from %.1f to %.1f m (give --margin to keep your own)", text,
+                        DEFAULT_MARGIN_M, margin)
+        else:
+            log.warning("%s, more than half the %.1f m margin you gave", text, margin)
+    diag["margin"] = {"asked_m": asked, "used_m": margin, "proxy_deficit": deficit or None}
+    return replace(cfg, geometry=replace(cfg.geometry, sdsm=replace(cfg.geometry.sdsm, margin_m=margin)))
+
+
+def _viewpoints(site: Site, camera: Camera, cfg: PlanConfig, diag: dict, seconds: dict, progress):
+    """The planner's viewpoints, and the SGP-G geometry (None for the grid baselines)."""
+    if cfg.planner not in SGPG_PLANNERS:
+        from sgpg.planners.grids import grid_viewpoints
+
+        t0 = time.perf_counter()
+        vp = grid_viewpoints(cfg.planner, site, camera, cfg.geometry)
+        seconds.update(site.seconds)
+        seconds["optimisation_s"] = time.perf_counter() - t0
+        return vp, None
+    scaled = (lambda k, n, label: progress(k, 8, label)) if progress else None
+    geo = run_geometry(site.mesh, camera, cfg.geometry, site.ground_z, progress=scaled, site=site)
+    seconds.update(geo.seconds)
+    diag["geometry"] = geo.counts()
+    diag["unplaceable_sample_ids"] = geo.viewpoints.unplaceable.tolist()
+    t0 = time.perf_counter()
+    if cfg.planner == "sgpg-v1":
+        vp = geo.viewpoints.subset(geo.viewpoints.kind != POINT)
+    elif cfg.planner == "sgpg-share":
+        vp = share_viewpoints(geo, camera, cfg, diag, (lambda label: progress(5, 8, label)) if progress else None)
+    else:
+        step = (lambda label: progress(5, 8, label)) if progress else None
+        vp = sgpg_viewpoints(geo, camera, cfg, diag, step)
+        if cfg.planner == "sgpg-global":
+            if step:
+                step("reverse pass")
+            vp = _thinned(geo, camera, cfg, vp, diag)
+    seconds["optimisation_s"] = time.perf_counter() - t0
+    return vp, geo
+
+
+def _thinned(geo: Geometry, camera: Camera, cfg: PlanConfig, vp: Viewpoints, diag: dict) -> Viewpoints:
+    """sgpg-global: the views less those the reverse pass finds no sample needs (sgpg.planners.reverse_pass), judged on
+    the uniform samples the reconstructable fraction is measured on."""
+    upts, unor = sample_visible_surface(geo.segmentation.mesh, cfg.uniform_per_m2, cfg.max_uniform, cfg.seed)
+    dmax = cfg.heuristic.dmax_factor * camera.distance_for_gsd(cfg.geometry.gsd_m)
+    table = visibility(upts, unor, vp.position, cam_rotations(vp), camera, dmax, cfg.heuristic, geo.raycaster)
+    res = prune_views(table, np.ones(len(upts)), vp.position, vp.directions, vp.target, dmax, cfg.heuristic, cfg.prune)
+    ht = cfg.heuristic.ht
+    diag["reverse_pass"] = {"views_before": len(vp), "removed": len(res.order), "kept": int(res.keep.sum()),
+                            "removed_by_kind": {KIND_NAMES[k]: int((vp.kind[~res.keep] == k).sum()) for k in KIND_NAMES},
+                            "reconstructable_before": float((res.h_before >= ht).mean()),
+                            "reconstructable_after": float((res.h_after >= ht).mean())}
+    return vp.subset(res.keep)
+
+
+def _route(site: Site, vp: Viewpoints, cfg: PlanConfig, diag: dict, clock) -> tuple[np.ndarray, Route]:
+    home = choose_home(site.sdsm)
+    nodes = np.vstack([home, vp.position])
+    yaw_d, pitch_d = np.r_[0.0, np.degrees(vp.yaw)], np.r_[0.0, np.degrees(vp.pitch)]
+    rcfg = effective_route_config(cfg)
+    route = solve_route(nodes, yaw_d, pitch_d, site.sdsm, rcfg, cfg.uav)
+    diag["route"] = {"solver": route.solver, "energy_j": route.cost_j, "seconds": clock(route.seconds)}
+    if cfg.compare and route.solver != "ortools":
+        other = solve_route(nodes, yaw_d, pitch_d, site.sdsm, rcfg, cfg.uav, solver="ortools")
+        diag["route_compare"] = {"solver": other.solver, "energy_j": other.cost_j, "seconds": clock(other.seconds),
+                                 "ratio_to_primary": other.cost_j / max(route.cost_j, 1e-9)}
+    return home, route
+
+
+def _safe_route(site: Site, vp: Viewpoints, cfg: PlanConfig, diag: dict, clock, rounds: int = 3):
+    """Route the viewpoints, check the flight's 3D clearance to the proxy, drop the viewpoints that
+    break the margin and route again; a plan that still breaks it is refused, never returned."""
+    margin = cfg.geometry.sdsm.margin_m
+    keep = np.arange(len(vp))
+    dropped: list[int] = []
+    for _ in range(rounds):
+        home, route = _route(site, vp.subset(keep), cfg, diag, clock)
+        pieces = _cut_sorties(site, vp.subset(keep), home, route, cfg)
+        flight = _flight_path(home, vp.subset(keep), route)
+        c = check_flight(site.raycaster, flight, list(range(len(keep))), margin)
+        if c.ok:
+            break
+        if not c.close_viewpoints:          # legs between good viewpoints: the route itself is at fault
+            raise PlanningError(f"the route cannot keep the {margin:g} m margin: {c.summary()}")
+        dropped += keep[c.close_viewpoints].tolist()
+        log.warning("dropped %d viewpoints closer than the %.1f m margin to the proxy (ids before dropping: %s)",
+                    len(c.close_viewpoints), margin, keep[c.close_viewpoints].tolist()[:20])
+        keep = np.delete(keep, c.close_viewpoints)
+        if len(keep) == 0:
+            raise PlanningError("no viewpoint keeps the safety margin to the proxy")
+    else:
+        raise PlanningError(f"the plan still breaks the {margin:g} m margin after {rounds} rounds: {c.summary()}")
+    diag["clearance"] = c.to_dict() | {"dropped_viewpoints": sorted(dropped)}
+    return vp.subset(keep), home, route, flight, pieces
+
+
+def ablate(vp: Viewpoints, cfg: PlanConfig, diag: dict) -> Viewpoints:
+    """The views less a random share `cfg.ablate_views` of them (seeded), for sensitivity studies."""
+    if cfg.ablate_views <= 0.0:
+        return vp
+    rng = np.random.default_rng(cfg.ablate_seed)
+    n_drop = int(round(cfg.ablate_views * len(vp)))
+    drop = np.sort(rng.choice(len(vp), size=min(n_drop, len(vp) - 1), replace=False))
+    diag["ablation"] = {"fraction": cfg.ablate_views, "seed": cfg.ablate_seed, "views_before": int(len(vp)),
+                        "removed": int(len(drop))}
+    log.warning("ablation: %d of %d views removed at random (seed %d)", len(drop), len(vp), cfg.ablate_seed)
+    return vp.subset(np.setdiff1d(np.arange(len(vp)), drop))
+
+
+def _cut_sorties(site: Site, vp: Viewpoints, home: np.ndarray, route: Route, cfg: PlanConfig) -> list[Piece]:
+    """Cut the route into battery-sized sorties; the route's legs at inner boundaries become the
+    transits through home (route.legs is changed in place)."""
+    order = np.asarray(route.order[1:], np.int64) - 1
+    tour = Tour(np.asarray(home, float), site.ground_z, vp.position[order], np.degrees(vp.yaw[order]),
+                np.degrees(vp.pitch[order]), tuple(route.legs))
+    pieces = cut_sorties(tour, site.sdsm, cfg.uav, cfg.battery, cfg.geometry.max_altitude_m)
+    route.legs = joined_legs(tour, pieces)
+    return pieces
+
+
+def effective_route_config(cfg: PlanConfig) -> RouteConfig:
+    """The route config with the fields the plan sets (seed, altitude limit)."""
+    return replace(cfg.route, seed=cfg.seed, max_altitude_m=cfg.geometry.max_altitude_m)
+
+
+def _flight_path(home: np.ndarray, vp: Viewpoints, route: Route) -> FlightPath:
+    ids = range(len(vp))
+    return FlightPath.build(home, dict(zip(ids, vp.position)), dict(zip(ids, np.degrees(vp.yaw))),
+                            dict(zip(ids, np.degrees(vp.pitch))), [o - 1 for o in route.order[1:]], route.legs)
+
+
+def _reconstructable(site: Site, vp: Viewpoints, camera: Camera, cfg: PlanConfig, geo: Geometry | None, diag: dict):
+    """Share of uniform samples of the visible proxy surface with H >= HT for the plan's views."""
+    surface = geo.segmentation.mesh if geo is not None else visible_mesh(site.mesh, site.ground_z, cfg.geometry.segment)
+    upts, unor = sample_visible_surface(surface, cfg.uniform_per_m2, cfg.max_uniform, cfg.seed)
+    d_ref = camera.distance_for_gsd(cfg.geometry.gsd_m)
+    if cfg.planner not in SGPG_PLANNERS:
+        # a baseline may have had to fly higher than the GSD asks (obstacles): judge it at its own distance
+        d_ref = max(d_ref, float(np.median(np.linalg.norm(vp.target - vp.position, axis=1))))
+    diag["effective_gsd_m"] = d_ref / camera.fx
+    Hu = evaluate_views(upts, unor, vp, camera, cfg.heuristic.dmax_factor * d_ref, cfg.heuristic, site.raycaster)
+    diag["uniform_samples"] = int(len(upts))
+    diag["h_uniform"] = {"mean": float(Hu.mean()), "median": float(np.median(Hu))}
+    return reconstructable_fraction(Hu, cfg.heuristic)
+
+
+def plan(scene_dir: Path, cfg: PlanConfig, progress=None) -> PlanResult:
+    """Plan a mission on the scene's proxy (no files written)."""
+    t_start = time.perf_counter()
+    camera = get_camera(cfg.camera)
+    scene = SceneRecord.from_folder(scene_dir)
+    mesh = load_proxy(scene.proxy_path(Path(scene_dir), cfg.proxy))
+    check_plan_request(mesh, camera, cfg.geometry, cfg.force)
+    clock = (lambda v: v) if cfg.timings else (lambda v: 0.0)
+    diag: dict = {}
+    cfg = resolve_margin(cfg, scene, diag)
+    seconds: dict = {}
+    site = build_site(mesh, cfg.geometry.sdsm, scene.ground_z)
+    vp, geo = _viewpoints(site, camera, cfg, diag, seconds, progress)
+    if len(vp) == 0:
+        raise PlanningError("no viewpoint could be placed: every target is blocked or out of reach")
+    vp = ablate(vp, cfg, diag)
+    if progress:
+        progress(6, 8, "route")
+    t0 = time.perf_counter()
+    vp, home, route, flight, pieces = _safe_route(site, vp, cfg, diag, clock)
+    seconds["route_s"] = time.perf_counter() - t0
+    if progress:
+        progress(7, 8, "metrics")
+    t0 = time.perf_counter()
+    cost = path_cost(flight.points, flight.yaw_deg, flight.pitch_deg, flight.photo, cfg.uav)
+    recon = _reconstructable(site, vp, camera, cfg, geo, diag)
+    seconds["metrics_s"] = time.perf_counter() - t0
+    metrics = {"n_viewpoints": int(len(vp)), "path_length_m": cost.length_m, "flight_time_s": cost.time_s,
+               "energy_j": cost.energy_j, "planning_time_s": clock(time.perf_counter() - t_start),
+               "reconstructable_fraction": recon}
+    diag["stage_seconds"] = {k: clock(v) for k, v in seconds.items()}
+    diag["n_by_primitive"] = {KIND_NAMES[k]: int((vp.kind == k).sum()) for k in KIND_NAMES}
+    if recon < USELESS_BELOW:
+        log.warning("this plan is nearly useless: only %.0f%% of the surface is reconstructable (check the GSD, "
+                    "the overlap and the proxy's normals)", 100 * recon)
+    metrics["n_sorties"] = len(pieces)
+    record = plan_record(cfg, camera, vp, route, home, metrics, diag)
+    record = replace(record, sorties=_sortie_records(record, pieces, cfg))
+    if progress:
+        progress(8, 8, "done")
+    picture = PlanPicture.from_geometry(geo) if geo is not None else PlanPicture.empty()
+    return PlanResult(record, vp, route, home, site, geo, flight, picture, metrics, cfg)
+
+
+def _sortie_records(record: PlanRecord, pieces: list[Piece], cfg: PlanConfig) -> tuple[SortieRecord, ...]:
+    b = cfg.battery
+    out = []
+    for i, p in enumerate(pieces):
+        out.append(SortieRecord(i + 1, p.start, p.end, p.inbound, p.outbound, p.energy_eq6_j * b.energy_factor,
+                                b.budget_j, {"viewpoints": p.end - p.start, "energy_eq6_j": p.energy_eq6_j}))
+    record = replace(record, sorties=tuple(out))
+    flights = FlightPath.sorties_of(record)
+    for i, f in enumerate(flights):
+        cost = path_cost(f.points, f.yaw_deg, f.pitch_deg, f.photo, cfg.uav)
+        out[i].extra.update({"length_m": cost.length_m, "flight_time_s": cost.time_s})
+    return tuple(out)
+
+
+def plan_record(cfg: PlanConfig, camera: Camera, vp: Viewpoints, route: Route, home: np.ndarray, metrics: dict,
+                diag: dict) -> PlanRecord:
+    """The plan.json record (the file contract plus `home`, `config` and `diagnostics`)."""
+    from dataclasses import asdict
+
+    views = tuple(ViewpointRecord(i, vp.position[i], float(np.degrees(vp.yaw[i])), float(np.degrees(vp.pitch[i])),
+                                  vp.target[i], vp.normal[i], KIND_NAMES[int(vp.kind[i])], bool(vp.adjusted[i]))
+                  for i in range(len(vp)))
+    config = {"heuristic": asdict(cfg.heuristic), "submodular": asdict(cfg.submodular),
+              "route": asdict(effective_route_config(cfg)), "uav": asdict(cfg.uav), "sdsm": asdict(cfg.geometry.sdsm),
+              "battery": asdict(cfg.battery)}
+    if cfg.planner == "sgpg-global":
+        config["prune"] = asdict(cfg.prune)
+    if cfg.planner == "sgpg-share":
+        config["share"] = asdict(cfg.share)
+    return PlanRecord("scene", cfg.proxy, cfg.planner, cfg.seed, dict(camera.to_dict()), cfg.geometry.gsd_m,
+                      (cfg.geometry.forward, cfg.geometry.side), home, views, tuple(o - 1 for o in route.order[1:]),
+                      tuple(np.asarray(l).reshape(-1, 3) for l in route.legs), metrics, config, diag)

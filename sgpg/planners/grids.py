@@ -1,0 +1,72 @@
+"""Baseline planners that produce the same plan.json as SGP-G, so later stages treat them alike.
+
+- `oblique`: the regular five-direction pattern of oblique photogrammetry (the paper's field
+  baseline, section 4.4): stations on a grid at a fixed altitude, each taking a nadir image and
+  four obliques at pitch -45 deg towards north, east, south and west;
+- `nadir`: the same grid with nadir images only.
+The altitude is the distance that gives the asked GSD on the ground; if that is not above the
+highest obstacle plus the safety margin, the altitude is raised (and a warning logged). The grid
+spacing follows the nadir footprint and the overlap; it covers the proxy's bounds plus half a
+footprint so that the obliques at the border see the outer facades. Each view's target is where
+its optical axis meets the proxy (the ground plane if it meets nothing).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from sgpg.errors import InputError
+from sgpg.geometry.camera import Camera
+from sgpg.geometry.orientation import direction
+from sgpg.primitives.candidates import GeometryConfig
+from sgpg.primitives.sampling import GRID
+from sgpg.primitives.viewpoints import Viewpoints
+from sgpg.site.build import Site
+
+log = logging.getLogger(__name__)
+
+OBLIQUE_PITCH_DEG = -45.0
+
+
+def grid_viewpoints(kind: str, site: Site, camera: Camera, cfg: GeometryConfig) -> Viewpoints:
+    """The grid's viewpoints over the site's proxy, outside its SDSM."""
+    if kind not in ("oblique", "nadir"):
+        raise InputError(f"unknown baseline {kind!r} (oblique, nadir)")
+    sdsm = site.sdsm
+    alt = camera.distance_for_gsd(cfg.gsd_m)
+    need = float(sdsm.safe.max()) - sdsm.ground_z + 1.0
+    if alt < need:
+        log.warning("baseline altitude %.1f m for GSD %.3f is below the obstacles (%.1f m); flying at %.1f m",
+                    alt, cfg.gsd_m, need, need)
+        alt = need
+    if alt > cfg.max_altitude_m:
+        raise InputError(f"baseline altitude {alt:.0f} m exceeds the altitude limit {cfg.max_altitude_m:.0f} m")
+    fw, fh = camera.footprint(alt)
+    sx, sy = (1 - cfg.forward) * fw, (1 - cfg.side) * fh
+    lo, hi = site.mesh.bounds[0, :2] - [fw / 2, fh / 2], site.mesh.bounds[1, :2] + [fw / 2, fh / 2]
+    xs = np.arange(lo[0], hi[0] + 1e-9, sx)
+    ys = np.arange(lo[1], hi[1] + 1e-9, sy)
+    gx, gy = np.meshgrid(xs, ys)
+    gx[1::2] = gx[1::2, ::-1]                       # serpentine rows: a natural flying order
+    stations = np.c_[gx.ravel(), gy.ravel(), np.full(gx.size, sdsm.ground_z + alt)]
+    if kind == "nadir":
+        yaws, pitches = [0.0], [-90.0]
+    else:
+        yaws, pitches = [0.0, 0.0, 90.0, 180.0, -90.0], [-90.0] + [OBLIQUE_PITCH_DEG] * 4
+    pos = np.repeat(stations, len(yaws), axis=0)
+    yaw = np.radians(np.tile(yaws, len(stations)))
+    pitch = np.radians(np.tile(pitches, len(stations)))
+    ok = ~sdsm.inside(pos)
+    pos, yaw, pitch = pos[ok], yaw[ok], pitch[ok]
+    d = direction(yaw, pitch)
+    t, face = site.raycaster.cast(pos, d)
+    hit = np.isfinite(t)
+    t_ground = (pos[:, 2] - sdsm.ground_z) / np.maximum(-d[:, 2], 1e-9)
+    target = pos + d * np.where(hit, t, t_ground)[:, None]
+    normal = np.where(hit[:, None], site.raycaster.face_normals[np.where(hit, face, 0)], [0.0, 0.0, 1.0])
+    n = len(pos)
+    log.info("%s baseline: %d stations at %.1f m, %d views", kind, len(stations), alt, n)
+    return Viewpoints(pos, yaw, pitch, target, normal, np.full(n, GRID), np.arange(n), np.full(n, -1),
+                      np.zeros(n, bool))

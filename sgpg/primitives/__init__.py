@@ -1,0 +1,1 @@
+"""From a proxy to candidate viewpoints (paper sections 3.1.3-3.2.1): plane segmentation (segment), polygon, line and point primitives (extract), targets and samples (sampling), viewpoints at the GSD's distance with obstacle and occlusion adjustment (viewpoints), and the stage that runs them in order (candidates)."""

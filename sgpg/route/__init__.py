@@ -1,0 +1,1 @@
+"""The flight: a collision-free route (solver, section 3.3), the energy model (energy, Eq. 6), battery-sized sorties (sorties), the flight as one polyline (flightpath) and its clearance check (clearance)."""
