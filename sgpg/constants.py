@@ -26,8 +26,6 @@ MAX_SCENE_EXTENT_M = 20_000.0
 # "sgpg-global" goes beyond the paper: SGP-G's views thinned by one reverse pass over all of them (sgpg.planners.reverse_pass).
 # "sgpg-share" goes beyond the paper: polygon targets shared over facades of coplanar neighbours, then one
 # selection over every other candidate (sgpg.planners.facades, sgpg.planners.selection.share_viewpoints).
-PLANNERS = ("sgpg", "sgpg-v1", "sgpg-global", "sgpg-share", "oblique", "nadir")
-SGPG_PLANNERS = ("sgpg", "sgpg-v1", "sgpg-global", "sgpg-share")
 PROXIES = ("box", "coarse", "inter")
 
 DEFAULT_MARGIN_M = 2.0             # the safety margin around the proxy (the paper's SDSM margin)

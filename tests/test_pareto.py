@@ -3,8 +3,8 @@ import json
 
 import pytest
 
-from eval.experiments import pareto
 from eval.config import RunConfig
+from eval.experiments import pareto
 from eval.experiments.sweep import expand, flown, run_sweep
 from sgpg.options import set_path
 

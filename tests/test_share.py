@@ -223,13 +223,13 @@ def test_shared_partners_give_every_lonely_view_its_partners_with_fewer_views(mi
 
 
 def test_level_views_get_the_partners_they_want_and_the_others_keep_min_partners(mini_scene):
-    import sgpg.planners.selection as selection
+    import sgpg.planners.share as share_planner
     from sgpg.plan.planner import PlanConfig, plan
     from sgpg.planners.partners import target_partners, wanted_partners
     from sgpg.primitives.candidates import GeometryConfig
 
     seen = {}
-    real = selection.with_partners
+    real = share_planner.with_partners
 
     def spy(geo, cfg, s, vp, visibility_of, diag, key="partners"):
         out = real(geo, cfg, s, vp, visibility_of, diag, key)
@@ -238,11 +238,11 @@ def test_level_views_get_the_partners_they_want_and_the_others_keep_min_partners
 
     geo = GeometryConfig(0.05, 0.53, 0.53)
     base = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False, share=ShareConfig(level_partners=0)))
-    selection.with_partners = spy
+    share_planner.with_partners = spy
     try:
         lvl = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False, share=ShareConfig(level_partners=3)))
     finally:
-        selection.with_partners = real
+        share_planner.with_partners = real
     want = wanted_partners(seen["before"], seen["cfg"].share)
     level = np.abs(np.degrees(seen["before"].pitch)) < 20.0
     assert (want[level] == 3).all() and (want[~level] == 2).all() and level.any() and (~level).any()

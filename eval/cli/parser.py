@@ -8,8 +8,8 @@ from pathlib import Path
 
 from eval.cli import commands as c
 from eval.cli.options import Parser, add_common_run_flags, add_section_flags
-from sgpg.constants import PLANNERS
 from sgpg.plan.planner import PlanConfig
+from sgpg.planners.registry import NAMES as PLANNERS
 
 DEFAULTS = PlanConfig()
 

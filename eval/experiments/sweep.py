@@ -17,15 +17,16 @@ import logging
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-from eval.experiments import pareto
 from eval.config import RunConfig
+from eval.experiments import pareto
 from eval.pipeline.harness import metrics, run_all
-from sgpg.constants import PLANNERS, PROXIES
+from sgpg.constants import PROXIES
 from sgpg.contract.paths import RunPaths
 from sgpg.contract.records import PlanRecord, read_json_file
 from sgpg.errors import InputError
 from sgpg.options import set_path
 from sgpg.parsing import parse_overlap
+from sgpg.planners.registry import NAMES as PLANNERS
 
 log = logging.getLogger(__name__)
 

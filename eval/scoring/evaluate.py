@@ -28,7 +28,9 @@ from sgpg.contract.records import (
     read_captures,
     read_json_file,
 )
+from sgpg.errors import InputError
 from sgpg.geometry.camera import Camera
+from sgpg.reconstructability.heuristic import HeuristicConfig
 
 log = logging.getLogger(__name__)
 
@@ -53,6 +55,18 @@ class Distances:
     def load(path: Path) -> "Distances":
         with np.load(path) as z:
             return Distances(**{f.name: z[f.name] for f in fields(Distances)})
+
+
+def recorded_heuristic(plan: PlanRecord) -> HeuristicConfig:
+    """The heuristic settings plan.json records (config.heuristic), for judging the flight as it was planned;
+    the defaults for a plan that records none. Keys this version does not know are refused in one line."""
+    given = (plan.config or {}).get("heuristic")
+    if not given:
+        return HeuristicConfig()
+    unknown = set(given) - {f.name for f in fields(HeuristicConfig)}
+    if unknown:
+        raise InputError(f"plan.json config.heuristic has keys this version does not know: {', '.join(sorted(unknown))}")
+    return HeuristicConfig(**given)
 
 
 def _subsample(points: np.ndarray, n: int, seed: int = 0) -> np.ndarray:
@@ -104,7 +118,8 @@ def evaluate(paths: RunPaths, cfg, progress=None) -> tuple[MetricsRecord, Distan
     dist = _distances(paths, gt, gt_tree, dense, mc.workers)
     step(3, "flown reconstructable fraction")
     sfm = summary.get("sfm", {})
-    flown = flown_reconstructable_fraction(mesh, caps, Camera.from_dict(plan.camera), plan.gsd_m)
+    flown = flown_reconstructable_fraction(mesh, caps, Camera.from_dict(plan.camera), plan.gsd_m,
+                                           heuristic=recorded_heuristic(plan))
     n_reg = int(sfm.get("n_registered", 0))
     if status == FAILED:
         status = f"{FAILED} ({n_reg} of {len(caps)} images registered)"

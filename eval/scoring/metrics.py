@@ -130,12 +130,14 @@ def evaluated_gt_mesh(scene_dir, scene) -> trimesh.Trimesh:
 
 
 def flown_reconstructable_fraction(mesh: trimesh.Trimesh, captures: list, camera, gsd_m: float,
-                                   per_m2: float = 1.0, seed: int = 0) -> float:
-    """Share of uniform GT samples with H >= HT for the flown camera poses (occlusion by the GT)."""
+                                   per_m2: float = 1.0, seed: int = 0, heuristic=None) -> float:
+    """Share of uniform GT samples with H >= HT for the flown camera poses (occlusion by the GT), judged by
+    the heuristic settings the plan was made with (`heuristic`, a HeuristicConfig; its defaults if None)."""
     from sgpg.geometry.raycast import Raycaster
     from sgpg.reconstructability.heuristic import (
         HeuristicConfig,
         h_values,
+        reach_m,
         reconstructable_fraction,
         visibility,
     )
@@ -148,7 +150,7 @@ def flown_reconstructable_fraction(mesh: trimesh.Trimesh, captures: list, camera
     P = np.array([c.cam_from_world for c in captures], float)
     R = P[:, :, :3]
     C = np.einsum("nji,nj->ni", R, -P[:, :, 3])
-    cfg = HeuristicConfig()
-    dmax = cfg.dmax_factor * camera.distance_for_gsd(gsd_m)
+    cfg = heuristic or HeuristicConfig()
+    dmax = reach_m(camera, gsd_m, cfg)
     table = visibility(np.asarray(pts), nor, C, R, camera, dmax, cfg, Raycaster(mesh))
     return reconstructable_fraction(h_values(table, dmax, cfg), cfg)

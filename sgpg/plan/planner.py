@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sgpg.constants import DEFAULT_MARGIN_M, PLANNERS, PROXIES, SGPG_PLANNERS
+from sgpg.constants import DEFAULT_MARGIN_M, PROXIES
 from sgpg.contract.records import PlanRecord, SceneRecord, SortieRecord, ViewpointRecord
 from sgpg.errors import InputError, PlanningError
 from sgpg.geometry.camera import Camera, get_camera
@@ -21,11 +21,13 @@ from sgpg.geometry.raycast import Raycaster
 from sgpg.options import opt
 from sgpg.plan.geometry_arrays import PlanPicture
 from sgpg.plan.limits import check_plan_request
+from sgpg.planners.context import PlannerContext
 from sgpg.planners.facades import ShareConfig
-from sgpg.planners.reverse_pass import PruneConfig, prune_views
-from sgpg.planners.selection import cam_rotations, sgpg_viewpoints, share_viewpoints
+from sgpg.planners.registry import DEFAULT_PLANNER, NAMES, get_planner, planner_help
+from sgpg.planners.reverse_pass import PruneConfig
+from sgpg.planners.selection import cam_rotations
 from sgpg.primitives.candidates import Geometry, GeometryConfig, run_geometry
-from sgpg.primitives.sampling import KIND_NAMES, POINT, sample_visible_surface
+from sgpg.primitives.sampling import KIND_NAMES, sample_visible_surface
 from sgpg.primitives.segment import visible_mesh
 from sgpg.primitives.viewpoints import Viewpoints
 from sgpg.reconstructability.heuristic import (
@@ -46,11 +48,6 @@ from sgpg.site.sdsm import SDSM
 
 log = logging.getLogger(__name__)
 
-PLANNER_HELP = ("planner: sgpg-share (the default, beyond the paper: one target grid per facade of coplanar "
-                "neighbouring polygons, one selection over every other candidate, stereo partners and a registrable "
-                "view graph), sgpg (the paper's method), sgpg-v1 (its polygon and line views only, the paper's overlap "
-                "study), sgpg-global (beyond the paper: sgpg's views less those no sample needs, the view graph kept "
-                "registrable), oblique (five-direction grid), nadir (one downward grid)")
 USELESS_BELOW = 0.5            # a plan reconstructing less than this share of the surface is flagged
 
 
@@ -60,7 +57,7 @@ class PlanConfig:
     camera: str = opt("p4rtk_sim", "camera preset (p4rtk, p4rtk_field, smith2018, urbanscene, m300_p1_35, each "
                       "also as NAME_sim, about 1000 px wide)", flag="camera")
     proxy: str = opt("inter", "proxy to plan on", flag="proxy", choices=PROXIES)
-    planner: str = opt("sgpg-share", PLANNER_HELP, flag="planner", choices=PLANNERS)
+    planner: str = opt(DEFAULT_PLANNER, planner_help(), flag="planner", choices=NAMES)
     seed: int = opt(0, "seed of the route search (ACO)", flag="route-seed", metavar="N")
     heuristic: HeuristicConfig = opt(factory=HeuristicConfig, help="reconstructability heuristic H")
     submodular: SubmodularConfig = opt(factory=SubmodularConfig, help="submodular selection (Eq. 5)")
@@ -83,8 +80,7 @@ class PlanConfig:
     ablate_seed: int = opt(0, "seed of --ablate-views", flag="ablate-seed", metavar="S")
 
     def __post_init__(self):
-        if self.planner not in PLANNERS:
-            raise InputError(f"unknown planner {self.planner!r}; choose one of {', '.join(PLANNERS)}")
+        get_planner(self.planner)
         if self.proxy not in PROXIES:
             raise InputError(f"unknown proxy {self.proxy!r}; choose one of {', '.join(PROXIES)}")
         if not 0.0 <= self.ablate_views < 1.0:
@@ -159,49 +155,23 @@ def resolve_margin(cfg: PlanConfig, scene: SceneRecord, diag: dict) -> PlanConfi
 
 
 def _viewpoints(site: Site, camera: Camera, cfg: PlanConfig, diag: dict, seconds: dict, progress):
-    """The planner's viewpoints, and the SGP-G geometry (None for the grid baselines)."""
-    if cfg.planner not in SGPG_PLANNERS:
-        from sgpg.planners.grids import grid_viewpoints
-
-        t0 = time.perf_counter()
-        vp = grid_viewpoints(cfg.planner, site, camera, cfg.geometry)
-        seconds.update(site.seconds)
-        seconds["optimisation_s"] = time.perf_counter() - t0
-        return vp, None
-    scaled = (lambda k, n, label: progress(k, 8, label)) if progress else None
-    geo = run_geometry(site.mesh, camera, cfg.geometry, site.ground_z, progress=scaled, site=site)
-    seconds.update(geo.seconds)
-    diag["geometry"] = geo.counts()
-    diag["unplaceable_sample_ids"] = geo.viewpoints.unplaceable.tolist()
-    t0 = time.perf_counter()
-    if cfg.planner == "sgpg-v1":
-        vp = geo.viewpoints.subset(geo.viewpoints.kind != POINT)
-    elif cfg.planner == "sgpg-share":
-        vp = share_viewpoints(geo, camera, cfg, diag, (lambda label: progress(5, 8, label)) if progress else None)
+    """The planner's viewpoints (sgpg.planners.registry), and the SGP-G geometry (None for the grid baselines)."""
+    planner = get_planner(cfg.planner)
+    geo = None
+    if planner.primitives:
+        scaled = (lambda k, n, label: progress(k, 8, label)) if progress else None
+        geo = run_geometry(site.mesh, camera, cfg.geometry, site.ground_z, progress=scaled, site=site)
+        seconds.update(geo.seconds)
+        diag["geometry"] = geo.counts()
+        diag["unplaceable_sample_ids"] = geo.viewpoints.unplaceable.tolist()
     else:
-        step = (lambda label: progress(5, 8, label)) if progress else None
-        vp = sgpg_viewpoints(geo, camera, cfg, diag, step)
-        if cfg.planner == "sgpg-global":
-            if step:
-                step("reverse pass")
-            vp = _thinned(geo, camera, cfg, vp, diag)
+        seconds.update(site.seconds)
+    step = (lambda label: progress(5, 8, label)) if progress and planner.primitives else (lambda label: None)
+    t0 = time.perf_counter()
+    planned = planner.run(PlannerContext(site, camera, geo, step), planner.settings(cfg))
     seconds["optimisation_s"] = time.perf_counter() - t0
-    return vp, geo
-
-
-def _thinned(geo: Geometry, camera: Camera, cfg: PlanConfig, vp: Viewpoints, diag: dict) -> Viewpoints:
-    """sgpg-global: the views less those the reverse pass finds no sample needs (sgpg.planners.reverse_pass), judged on
-    the uniform samples the reconstructable fraction is measured on."""
-    upts, unor = sample_visible_surface(geo.segmentation.mesh, cfg.uniform_per_m2, cfg.max_uniform, cfg.seed)
-    dmax = cfg.heuristic.dmax_factor * camera.distance_for_gsd(cfg.geometry.gsd_m)
-    table = visibility(upts, unor, vp.position, cam_rotations(vp), camera, dmax, cfg.heuristic, geo.raycaster)
-    res = prune_views(table, np.ones(len(upts)), vp.position, vp.directions, vp.target, dmax, cfg.heuristic, cfg.prune)
-    ht = cfg.heuristic.ht
-    diag["reverse_pass"] = {"views_before": len(vp), "removed": len(res.order), "kept": int(res.keep.sum()),
-                            "removed_by_kind": {KIND_NAMES[k]: int((vp.kind[~res.keep] == k).sum()) for k in KIND_NAMES},
-                            "reconstructable_before": float((res.h_before >= ht).mean()),
-                            "reconstructable_after": float((res.h_after >= ht).mean())}
-    return vp.subset(res.keep)
+    diag.update(planned.diagnostics)
+    return planned.viewpoints, geo
 
 
 def _route(site: Site, vp: Viewpoints, cfg: PlanConfig, diag: dict, clock) -> tuple[np.ndarray, Route]:
@@ -285,7 +255,7 @@ def _reconstructable(site: Site, vp: Viewpoints, camera: Camera, cfg: PlanConfig
     surface = geo.segmentation.mesh if geo is not None else visible_mesh(site.mesh, site.ground_z, cfg.geometry.segment)
     upts, unor = sample_visible_surface(surface, cfg.uniform_per_m2, cfg.max_uniform, cfg.seed)
     d_ref = camera.distance_for_gsd(cfg.geometry.gsd_m)
-    if cfg.planner not in SGPG_PLANNERS:
+    if not get_planner(cfg.planner).primitives:
         # a baseline may have had to fly higher than the GSD asks (obstacles): judge it at its own distance
         d_ref = max(d_ref, float(np.median(np.linalg.norm(vp.target - vp.position, axis=1))))
     diag["effective_gsd_m"] = d_ref / camera.fx
@@ -364,10 +334,8 @@ def plan_record(cfg: PlanConfig, camera: Camera, vp: Viewpoints, route: Route, h
     config = {"heuristic": asdict(cfg.heuristic), "submodular": asdict(cfg.submodular),
               "route": asdict(effective_route_config(cfg)), "uav": asdict(cfg.uav), "sdsm": asdict(cfg.geometry.sdsm),
               "battery": asdict(cfg.battery)}
-    if cfg.planner == "sgpg-global":
-        config["prune"] = asdict(cfg.prune)
-    if cfg.planner == "sgpg-share":
-        config["share"] = asdict(cfg.share)
+    for section in get_planner(cfg.planner).recorded:
+        config[section] = asdict(getattr(cfg, section))
     return PlanRecord("scene", cfg.proxy, cfg.planner, cfg.seed, dict(camera.to_dict()), cfg.geometry.gsd_m,
                       (cfg.geometry.forward, cfg.geometry.side), home, views, tuple(o - 1 for o in route.order[1:]),
                       tuple(np.asarray(l).reshape(-1, 3) for l in route.legs), metrics, config, diag)

@@ -28,6 +28,8 @@ from shapely.geometry import Polygon
 from sgpg.errors import InputError
 from sgpg.geometry.camera import Camera
 from sgpg.options import opt
+from sgpg.planners.context import SelectionConfig
+from sgpg.planners.reverse_pass import PruneConfig
 from sgpg.primitives.extract import PolygonPrimitive, Primitives
 from sgpg.primitives.sampling import POLYGON, Samples, SamplingConfig, edge_grid
 
@@ -94,6 +96,15 @@ class ShareConfig:
             raise InputError(f"share links must be 1 or 2, got {self.links}")
         if self.grid not in ("edge", "centred"):
             raise InputError(f"share grid must be edge or centred, got {self.grid!r}")
+
+
+@dataclass(frozen=True)
+class ShareSettings(SelectionConfig):
+    """What sgpg-share reads: the selection's settings, its own, and the stereo pair rules its partners are
+    judged by."""
+
+    share: ShareConfig
+    prune: PruneConfig
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,7 @@ from sgpg.primitives.viewpoints import Viewpoints, valid_views
 from sgpg.reconstructability.heuristic import ViewTable
 
 if TYPE_CHECKING:
-    from sgpg.plan.planner import PlanConfig
+    from sgpg.planners.facades import ShareSettings
     from sgpg.primitives.candidates import Geometry
     from sgpg.primitives.sampling import Samples
 
@@ -54,7 +54,7 @@ def turned(vp: Viewpoints, deg: float, about: str = "up") -> np.ndarray:
     return vp.target + rot
 
 
-def turned_views(geo: Geometry, cfg: PlanConfig, vp: Viewpoints, deg: float, about: str) -> tuple[Viewpoints, np.ndarray]:
+def turned_views(geo: Geometry, cfg: ShareSettings, vp: Viewpoints, deg: float, about: str) -> tuple[Viewpoints, np.ndarray]:
     """The valid views of vp turned by deg (see turned), looking at their targets, and which of vp they are."""
     pos = turned(vp, deg, about)
     ok = valid_views(vp.target, pos, geo.sdsm, geo.raycaster, cfg.geometry.viewpoints(), vp.normal)
@@ -84,7 +84,7 @@ def wanted_partners(vp: Viewpoints, share) -> np.ndarray:
     return np.where(level, share.most_partners, share.min_partners)
 
 
-def with_partners(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibility_of, diag: dict,
+def with_partners(geo: Geometry, cfg: ShareSettings, s: Samples, vp: Viewpoints, visibility_of, diag: dict,
                   key: str = "partners") -> Viewpoints:
     """The views and, for each view with fewer stereo partners on its own target (target_partners) than it
     wants (wanted_partners), the turned views it lacks: each lonely view's own (share.shared_partners off),
@@ -136,7 +136,7 @@ def partner_matrix(t, cand: Viewpoints, views: Viewpoints, pcfg) -> np.ndarray:
     return m
 
 
-def _shared_partners(geo: Geometry, cfg: PlanConfig, lonely: Viewpoints, need: np.ndarray, visibility_of):
+def _shared_partners(geo: Geometry, cfg: ShareSettings, lonely: Viewpoints, need: np.ndarray, visibility_of):
     """Greedy cover: of the lonely views' turned views (+-partner_deg, +-2 partner_deg about their targets),
     the one that is a partner of the most views still short goes next (ties: the first), until none is short
     or no candidate helps. Returns the chosen views and what each lonely view still lacks."""
@@ -195,12 +195,12 @@ def pieces(g, links: int) -> tuple[int, np.ndarray]:
     return len(comps), label
 
 
-def bridge_candidates(geo: Geometry, cfg: PlanConfig, vp: Viewpoints) -> Viewpoints:
+def bridge_candidates(geo: Geometry, cfg: ShareSettings, vp: Viewpoints) -> Viewpoints:
     """Views of vp tilted +-40 and +-20 deg about their camera's right axis (about the target), valid ones."""
     return Viewpoints.concat([turned_views(geo, cfg, vp, deg, "right")[0] for deg in (40.0, -40.0, 20.0, -20.0)])
 
 
-def bridged(geo: Geometry, cfg: PlanConfig, s: Samples, vp: Viewpoints, visibility_of, diag: dict,
+def bridged(geo: Geometry, cfg: ShareSettings, s: Samples, vp: Viewpoints, visibility_of, diag: dict,
             most: int = 50, passes: int = 10) -> Viewpoints:
     """The views and, while the match graph (match_graph) falls into pieces, the tilted view (bridge_candidates)
     that matches views of both the largest piece and another, most matches first (at most `most` of them).

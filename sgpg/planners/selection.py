@@ -9,16 +9,14 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass, replace
 from functools import lru_cache
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from sgpg.geometry.camera import Camera
 from sgpg.geometry.orientation import world_from_cam
-from sgpg.planners.facades import shared_polygon_samples
-from sgpg.planners.partners import bridged, with_partners
+from sgpg.planners.context import Planned, PlannerContext, SelectionConfig, dmax
 from sgpg.primitives.candidates import Geometry
-from sgpg.primitives.sampling import KIND_NAMES, LINE, POINT, POLYGON, Samples
+from sgpg.primitives.sampling import KIND_NAMES, LINE, POINT, Samples
 from sgpg.primitives.viewpoints import Viewpoints, cone_directions, place_viewpoints
 from sgpg.reconstructability.heuristic import (
     ViewTable,
@@ -29,9 +27,6 @@ from sgpg.reconstructability.heuristic import (
 from sgpg.reconstructability.overlap import line_reconstructable_range
 from sgpg.reconstructability.submodular import select
 
-if TYPE_CHECKING:
-    from sgpg.plan.planner import PlanConfig
-
 log = logging.getLogger(__name__)
 
 
@@ -41,11 +36,11 @@ def cam_rotations(vp: Viewpoints) -> np.ndarray:
 
 
 @lru_cache(maxsize=32)
-def _line_range(camera: Camera, forward: float, side: float) -> tuple[float, float]:
+def line_range(camera: Camera, forward: float, side: float) -> tuple[float, float]:
     return line_reconstructable_range(camera, forward, side)
 
 
-def _extra_line_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, lo: float, hi: float,
+def extra_line_viewpoints(geo: Geometry, camera: Camera, cfg: SelectionConfig, lo: float, hi: float,
                            s: Samples | None = None) -> Viewpoints | None:
     """Two more viewpoints per sample of a non-reconstructable line, along its polygons' normals
     (samples s, the geometry's by default)."""
@@ -62,7 +57,7 @@ def _extra_line_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, lo: f
     return replace(vp, sample=idx[vp.sample], unplaceable=np.zeros(0, np.int64))
 
 
-def _alternative_candidates(geo: Geometry, camera: Camera, cfg: PlanConfig, rows: np.ndarray,
+def alternative_candidates(geo: Geometry, camera: Camera, cfg: SelectionConfig, rows: np.ndarray,
                             s: Samples | None = None) -> Viewpoints | None:
     """Candidates for unreconstructable polygon/line samples: views tilted alt_ring_deg around n."""
     if len(rows) == 0:
@@ -77,13 +72,8 @@ def _alternative_candidates(geo: Geometry, camera: Camera, cfg: PlanConfig, rows
     return replace(vp, sample=idx[vp.sample], normal=s.normal[idx[vp.sample]], unplaceable=np.zeros(0, np.int64))
 
 
-def _dmax(camera: Camera, cfg: PlanConfig) -> float:
-    """The largest view distance H counts (dmax_factor times the shooting distance of the GSD)."""
-    return cfg.heuristic.dmax_factor * camera.distance_for_gsd(cfg.geometry.gsd_m)
-
-
-def _visibility(geo: Geometry, camera: Camera, cfg: PlanConfig, s: Samples, vp: Viewpoints):
-    return visibility(s.position, s.normal, vp.position, cam_rotations(vp), camera, _dmax(camera, cfg), cfg.heuristic,
+def selection_visibility(geo: Geometry, camera: Camera, cfg: SelectionConfig, s: Samples, vp: Viewpoints):
+    return visibility(s.position, s.normal, vp.position, cam_rotations(vp), camera, dmax(camera, cfg), cfg.heuristic,
                       geo.raycaster)
 
 
@@ -93,19 +83,19 @@ class SeenBy:
 
     geo: Geometry
     camera: Camera
-    cfg: PlanConfig
+    cfg: SelectionConfig
     s: Samples
 
     def __call__(self, views: Viewpoints) -> ViewTable:
-        return _visibility(self.geo, self.camera, self.cfg, self.s, views)
+        return selection_visibility(self.geo, self.camera, self.cfg, self.s, views)
 
     def grown(self, table: ViewTable, n_old: int, views: Viewpoints) -> ViewTable:
         """The table of `views`, given `table` of their first n_old (only rows near the new views change)."""
         return visibility_grown(table, n_old, self.s.position, self.s.normal, views.position, cam_rotations(views),
-                                self.camera, _dmax(self.camera, self.cfg), self.cfg.heuristic, self.geo.raycaster)
+                                self.camera, dmax(self.camera, self.cfg), self.cfg.heuristic, self.geo.raycaster)
 
 
-def _select_more(geo: Geometry, camera: Camera, cfg: PlanConfig, s: Samples, v1: Viewpoints, t1, H1: np.ndarray,
+def select_more(geo: Geometry, camera: Camera, cfg: SelectionConfig, s: Samples, v1: Viewpoints, t1, H1: np.ndarray,
                  cands: list, diag: dict, step) -> Viewpoints:
     """V1 and the views the submodular selection (Eq. 5) takes from the candidates for the samples
     V1 leaves unreconstructed."""
@@ -116,9 +106,9 @@ def _select_more(geo: Geometry, camera: Camera, cfg: PlanConfig, s: Samples, v1:
         diag["submodular"] = {"selected": 0, "stop_reason": "no candidates"}
         return v1
     step("visibility of the candidates")
-    tc = _visibility(geo, camera, cfg, s, cand)
+    tc = selection_visibility(geo, camera, cfg, s, cand)
     step("submodular selection")
-    logbook, H = select(H1, s.area, t1, tc, len(cand), _dmax(camera, cfg), cfg.heuristic, cfg.submodular)
+    logbook, H = select(H1, s.area, t1, tc, len(cand), dmax(camera, cfg), cfg.heuristic, cfg.submodular)
     diag["submodular"] = {"selected": len(logbook.selected), "stop_reason": logbook.stop_reason,
                           "idle_views_taken_back": logbook.dropped_idle,
                           "eh": logbook.eh, "delta_h": logbook.delta_h, "recon_share": logbook.recon_share}
@@ -128,78 +118,36 @@ def _select_more(geo: Geometry, camera: Camera, cfg: PlanConfig, s: Samples, v1:
     return Viewpoints.concat([v1, v2])
 
 
-def _v1_state(geo: Geometry, camera: Camera, cfg: PlanConfig, s: Samples, v1: Viewpoints, diag: dict, step):
+def v1_state(geo: Geometry, camera: Camera, cfg: SelectionConfig, s: Samples, v1: Viewpoints, diag: dict, step):
     """The visibility table and H of the samples for V1, and which samples it leaves unreconstructed."""
     step("visibility of V1")
-    t1 = _visibility(geo, camera, cfg, s, v1)
-    H1 = h_values(t1, _dmax(camera, cfg), cfg.heuristic)
+    t1 = selection_visibility(geo, camera, cfg, s, v1)
+    H1 = h_values(t1, dmax(camera, cfg), cfg.heuristic)
     un = H1 < cfg.heuristic.ht
     diag["samples"] = len(s)
     diag["unrecon_after_v1"] = {KIND_NAMES[k]: int((un & (s.kind == k)).sum()) for k in KIND_NAMES}
     return t1, H1, un
 
 
-def sgpg_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, diag: dict, step=None) -> Viewpoints:
-    """V1 (polygons + lines, with extra line views) and V2 (submodular over point candidates).
-
-    step(label): called as each sub-step starts (progress)."""
-    step = step or (lambda label: None)
+def sgpg_viewpoints(ctx: PlannerContext, cfg: SelectionConfig) -> Planned:
+    """The paper's method: V1 (polygons + lines, with extra line views) and V2 (submodular over point
+    candidates and the tilted alternatives)."""
+    geo, camera, step, diag = ctx.geometry, ctx.camera, ctx.step, {}
     vp = geo.viewpoints
     s = geo.samples
-    lo, hi = _line_range(camera, cfg.geometry.forward, cfg.geometry.side)
+    lo, hi = line_range(camera, cfg.geometry.forward, cfg.geometry.side)
     diag["line_theta_range_deg"] = [lo, hi]
     v1 = vp.subset(vp.kind != POINT)
-    extra = _extra_line_viewpoints(geo, camera, cfg, lo, hi)
+    extra = extra_line_viewpoints(geo, camera, cfg, lo, hi)
     if extra is not None:
         v1 = Viewpoints.concat([v1, extra])
     diag["extra_line_viewpoints"] = 0 if extra is None else len(extra)
-    t1, H1, un = _v1_state(geo, camera, cfg, s, v1, diag, step)
-    alt = _alternative_candidates(geo, camera, cfg, np.flatnonzero(un & (s.kind != POINT)))
-    return _select_more(geo, camera, cfg, s, v1, t1, H1, [vp.subset(vp.kind == POINT), alt], diag, step)
+    t1, H1, un = v1_state(geo, camera, cfg, s, v1, diag, step)
+    alt = alternative_candidates(geo, camera, cfg, np.flatnonzero(un & (s.kind != POINT)))
+    return Planned(select_more(geo, camera, cfg, s, v1, t1, H1, [vp.subset(vp.kind == POINT), alt], diag, step), diag)
 
 
-def share_viewpoints(geo: Geometry, camera: Camera, cfg: PlanConfig, diag: dict, step=None) -> Viewpoints:
-    """sgpg-share: V1 is the views of the facades' shared polygon targets (sgpg.planners.facades); one submodular
-    selection then takes, for the samples V1 leaves unreconstructed, from every other candidate: the
-    line samples' own views, the extra views of lines the overlap model rejects, the point views, the
-    views of sample-only polygon points and the tilted alternatives."""
-    step = step or (lambda label: None)
-    poly, is_target, groups = shared_polygon_samples(geo.primitives, camera, cfg.geometry.sampling(), cfg.share)
-    hidden = geo.raycaster.inside_solid(poly.position + poly.normal * 1e-3, poly.normal)
-    poly, is_target = poly.subset(~hidden), is_target[~hidden]
-    rest = geo.samples.subset(geo.samples.kind != POLYGON)
-    s = Samples(*(np.concatenate([getattr(poly, f), getattr(rest, f)]) for f in Samples.__dataclass_fields__))
-    target = np.r_[is_target, np.zeros(len(rest), bool)]
-    diag["share"] = {"polygons": len(geo.primitives.polygons), "facades": len(groups),
-                     "largest_facade": max(len(f.members) for f in groups), "targets": int(target.sum()),
-                     "sample_only": int((~is_target).sum()), "hidden": int(hidden.sum())}
-    vcfg = cfg.geometry.viewpoints()
-    seen_by = SeenBy(geo, camera, cfg, s)
-    v1 = place_viewpoints(s, camera, geo.sdsm, geo.raycaster, vcfg, mask=target)
-    if cfg.share.most_partners > 0 and cfg.share.early_partners:
-        step("stereo partners of V1")
-        v1 = with_partners(geo, cfg, s, v1, seen_by, diag, "partners_v1")
-    t1, H1, un = _v1_state(geo, camera, cfg, s, v1, diag, step)
-    lo, hi = _line_range(camera, cfg.geometry.forward, cfg.geometry.side)
-    diag["line_theta_range_deg"] = [lo, hi]
-    # the line and point samples' own views were placed by the geometry stage: reuse them, renumbered
-    # into s (rest follows the polygon samples); only the sample-only polygon points are placed here
-    rest_row = np.cumsum(geo.samples.kind != POLYGON) - 1 + len(poly)
-    placed = replace(geo.viewpoints.subset(geo.viewpoints.kind != POLYGON), unplaceable=np.zeros(0, np.int64))
-    placed = replace(placed, sample=rest_row[placed.sample])
-    lone = un & ~target & (s.kind == POLYGON)
-    cands = [place_viewpoints(s, camera, geo.sdsm, geo.raycaster, vcfg, mask=lone) if lone.any() else None,
-             placed.subset((placed.kind == LINE) & un[placed.sample]),
-             _extra_line_viewpoints(geo, camera, cfg, lo, hi, s),
-             placed.subset(placed.kind == POINT),
-             _alternative_candidates(geo, camera, cfg, np.flatnonzero(un & (s.kind != POINT)), s)]
-    cands = [c if c is None else replace(c, unplaceable=np.zeros(0, np.int64)) for c in cands]
-    own_stop = replace(cfg, submodular=replace(cfg.submodular, lam=cfg.share.lam))
-    vp = _select_more(geo, camera, own_stop, s, v1, t1, H1, cands, diag, step)
-    if cfg.share.most_partners > 0:
-        step("stereo partners")
-        vp = with_partners(geo, cfg, s, vp, seen_by, diag)
-    if cfg.share.bridge:
-        step("view graph")
-        vp = bridged(geo, cfg, s, vp, seen_by, diag)
-    return replace(vp, unplaceable=v1.unplaceable)
+def v1_viewpoints(ctx: PlannerContext, cfg: SelectionConfig) -> Planned:
+    """sgpg-v1: the paper's polygon and line views only, no extra line views and no V2 (its overlap study)."""
+    vp = ctx.geometry.viewpoints
+    return Planned(vp.subset(vp.kind != POINT))

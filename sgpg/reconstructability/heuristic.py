@@ -42,6 +42,16 @@ class HeuristicConfig:
     max_views_per_sample: int = opt(48, "nearest visible views kept per sample")
 
 
+def reach_at(distance_m: float, cfg: HeuristicConfig) -> float:
+    """dmax of Eq. 2 for views shot from distance_m: the largest view distance H counts."""
+    return cfg.dmax_factor * distance_m
+
+
+def reach_m(camera: Camera, gsd_m: float, cfg: HeuristicConfig) -> float:
+    """dmax of Eq. 2 for a GSD: dmax_factor times the distance that gives the GSD."""
+    return reach_at(camera.distance_for_gsd(gsd_m), cfg)
+
+
 def _logistic(x, k, x0):
     return 1.0 / (1.0 + np.exp(-k * (x - x0)))
 

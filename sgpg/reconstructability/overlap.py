@@ -31,7 +31,7 @@ import numpy as np
 
 from sgpg.geometry.camera import Camera
 from sgpg.geometry.orientation import world_from_cam, yaw_pitch_of
-from sgpg.reconstructability.heuristic import HeuristicConfig, h_values, visibility
+from sgpg.reconstructability.heuristic import HeuristicConfig, h_values, reach_at, visibility
 
 ROW0 = 0.0   # first polygon row on the boundary (edge-to-edge grid, sgpg.primitives.sampling)
 SEARCH = np.round(np.arange(0.66, 0.33 - 1e-9, -0.01), 2)
@@ -53,7 +53,7 @@ def _views_looking(positions: np.ndarray, targets: np.ndarray, nadir_yaw: float 
 
 
 def _h_over(points, normals, positions, cam_R, camera, dm, cfg):
-    dmax = cfg.dmax_factor * dm
+    dmax = reach_at(dm, cfg)
     table = visibility(points, normals, positions, cam_R, camera, dmax, cfg)
     return h_values(table, dmax, cfg)
 
@@ -132,7 +132,7 @@ def line_model_h(camera: Camera, theta_deg: float, forward: float, side: float,
         nors.append(np.tile(n, (len(p), 1)))
         face_of.append(np.full(len(p), k))
     pts, nors, face_of = np.concatenate(pts), np.concatenate(nors), np.concatenate(face_of)
-    dmax = cfg.dmax_factor * dm
+    dmax = reach_at(dm, cfg)
     table = visibility(pts, nors, positions, cam_R, camera, dmax, cfg)
     # occlusion by the other face: does the ray s -> v cross the other half-plane?
     for k, (u, n) in enumerate(faces):
