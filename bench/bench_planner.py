@@ -35,11 +35,11 @@ def main() -> None:
                 for proxy in proxies:
                     cfg = PlanConfig(GeometryConfig(0.02), proxy=proxy, planner=planner)
                     r = plan(scene, cfg)
-                    m = r.metrics
+                    m = {**r.metrics, "planning_time_s": r.timings["planning_time_s"]}
                     rows.append({"scene": name, "proxy": proxy, "planner": planner, **m,
                                  "route_energy_aco_j": r.plan["diagnostics"]["route"]["energy_j"],
                                  "route_energy_ortools_j": r.plan["diagnostics"].get("route_compare", {}).get("energy_j")})
-                    stages[f"{name}/{proxy}/{planner}"] = r.plan["diagnostics"]["stage_seconds"]
+                    stages[f"{name}/{proxy}/{planner}"] = r.timings["stage_seconds"]
                     print(f"{name:7s} {proxy:7s} {planner:8s} {m['n_viewpoints']:5d} vp {m['path_length_m']:7.0f} m "
                           f"{m['flight_time_s']:6.0f} s {m['energy_j'] / 1e3:7.1f} kJ plan {m['planning_time_s']:5.1f} s "
                           f"recon {100 * m['reconstructable_fraction']:5.1f}%", flush=True)

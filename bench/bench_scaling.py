@@ -68,7 +68,7 @@ def child(kind: str, value: int, workdir: Path, planner: str) -> dict:
     area = (bounds["max"][0] - bounds["min"][0]) * (bounds["max"][1] - bounds["min"][1])
     return {"kind": kind, "value": value, "planner": planner, "site_area_m2": area, "proxy_faces": int(faces),
             "viewpoints": r.metrics["n_viewpoints"], "samples": d.get("samples"),
-            "planning_s": r.metrics["planning_time_s"], "stage_s": d["stage_seconds"],
+            "planning_s": r.timings["planning_time_s"], "stage_s": r.timings["stage_seconds"],
             "reconstructable": r.metrics["reconstructable_fraction"],
             "rss_after_imports_mb": rss0, "peak_rss_mb": _rss_mb()}
 

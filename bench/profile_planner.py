@@ -53,7 +53,7 @@ def main() -> None:
     data = json.loads(path.read_text()) if path.exists() else {"benchmark": "profile", "runs": {}}
     data["machine"] = machine()
     data["runs"][a.label] = {"date": time.strftime("%Y-%m-%d %H:%M"), "scene": a.scene,
-                             "wall_s": wall, "cpu_s": cpu, "stage_s": r.plan["diagnostics"]["stage_seconds"],
+                             "wall_s": wall, "cpu_s": cpu, "stage_s": r.timings["stage_seconds"],
                              "viewpoints": r.metrics["n_viewpoints"], "energy_j": r.metrics["energy_j"],
                              "path_length_m": r.metrics["path_length_m"]}
     path.write_text(json.dumps(data, indent=1))

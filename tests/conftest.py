@@ -19,5 +19,5 @@ def mini_plan(mini_scene):
     from sgpg.primitives.candidates import GeometryConfig
     from sgpg.route.solver import RouteConfig
 
-    cfg = PlanConfig(GeometryConfig(0.03), proxy="inter", planner="sgpg", timings=False, route=RouteConfig(iterations=15))
+    cfg = PlanConfig(GeometryConfig(0.03), proxy="inter", planner="sgpg", route=RouteConfig(iterations=15))
     return plan(mini_scene, cfg), cfg

@@ -67,7 +67,7 @@ def test_plan_cli_errors_are_one_line(mini_scene, tmp_path, capsys):
 
 
 def test_plan_cli_byte_identical(mini_scene, tmp_path):
-    args = ["-q", "plan", "--scene", str(mini_scene), "--proxy", "box", "--gsd", "0.04", "--no-timings", "--no-compare"]
+    args = ["-q", "plan", "--scene", str(mini_scene), "--proxy", "box", "--gsd", "0.04", "--no-compare"]
     assert main(args + ["--out", str(tmp_path / "a")]) == 0
     assert main(args + ["--out", str(tmp_path / "b")]) == 0
     assert (tmp_path / "a" / "plan.json").read_bytes() == (tmp_path / "b" / "plan.json").read_bytes()

@@ -265,12 +265,12 @@ def test_inverted_proxy_is_fixed_with_a_warning(mini_scene, tmp_path, capsys):
     m.invert()
     m.export(scene / "proxy_box.obj")
     assert main(["-q", "plan", "--scene", str(scene), "--proxy", "box", "--gsd", "0.05", "--out", str(tmp_path / "r"),
-                 "--no-timings"]) == 0
+                ]) == 0
     err = capsys.readouterr().err
     assert "normals" in err and "inward" in err
     good = tmp_path / "good"
     assert main(["-q", "plan", "--scene", str(mini_scene), "--proxy", "box", "--gsd", "0.05", "--out", str(good),
-                 "--no-timings"]) == 0
+                ]) == 0
     a = json.loads((tmp_path / "r" / "plan.json").read_text())["metrics"]
     b = json.loads((good / "plan.json").read_text())["metrics"]
     assert a["n_viewpoints"] == b["n_viewpoints"] and a["reconstructable_fraction"] >= 0.9

@@ -78,6 +78,23 @@ def test_regress_update_and_missing(tmp_path):
     assert regress(base, run)[0]
 
 
+def test_the_gate_judges_no_wall_clock_time(tmp_path):
+    """A baseline is made of deterministic quantities only, and one that lists a time is refused in one line."""
+    made = make_baseline(_metrics(), "mini")["metrics"]
+    assert "plan.planning_time_s" not in made and not [k for k in made if "seconds" in k]
+    base = tmp_path / "timed.json"
+    base.write_text(json.dumps({"name": "mini", "metrics": {"plan.planning_time_s": {
+        "value": 1.4, "direction": "cost", "abs": 5.0, "rel": 1.0}}}))
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "metrics.json").write_text(json.dumps(_metrics()))
+    with pytest.raises(InputError, match="wall-clock time"):
+        regress(base, run)
+    from eval.cli import main
+
+    assert main(["regress", "--baseline", str(base), "--run", str(run)]) == 2
+
+
 def test_regress_update_keeps_a_baselines_own_metrics_and_tolerances(tmp_path):
     run = tmp_path / "run"
     run.mkdir()
@@ -184,8 +201,7 @@ def test_ray_sweep_on_a_local_cluster_matches_the_process_pool(tmp_path, mini_sc
     started = subprocess.run(start, env=env, capture_output=True, text=True, timeout=120)
     assert started.returncode == 0, started.stdout[-2000:] + started.stderr[-2000:]
     try:
-        base = set_path(_cfg(scene=str(mini_scene), gsd=0.05, proxy="box", planner="sgpg-v1"),
-                        "plan.planner.timings", False)
+        base = _cfg(scene=str(mini_scene), gsd=0.05, proxy="box", planner="sgpg-v1")
         runs = expand(base, {"overlap": [(0.45, 0.45), (0.66, 0.66)]})
         os.environ["RAY_AUTH_TOKEN"] = token
         on_ray = run_sweep(tmp_path / "ray_sweep", runs, until="plan", ray_address=f"127.0.0.1:{port}")
@@ -200,22 +216,19 @@ def test_ray_sweep_on_a_local_cluster_matches_the_process_pool(tmp_path, mini_sc
                (tmp_path / "pool_sweep" / name / "plan.json").read_bytes()
 
 
-def test_plan_inputs_are_hashed_without_wall_clock_times(tmp_path):
-    """Planning again with the same result (other timings) keeps the flight up to date; another plan does not."""
+def test_plan_json_holds_no_wall_clock_time_so_planning_again_keeps_the_flight(tmp_path, mini_scene):
+    """Two plans of the same inputs are byte-identical without any flag; their times are in planning/timings.json."""
+    from eval.cli import main
     from eval.pipeline.ledger import inputs_hash
+    from sgpg.contract.paths import RunPaths
 
-    plan = {"metrics": {"planning_time_s": 3.9, "n_viewpoints": 2}, "viewpoints": [[0, 0, 1]],
-            "diagnostics": {"stage_seconds": {"route_s": 1.1}, "route": {"seconds": 0.9, "energy_j": 5.0}}}
-    p = tmp_path / "plan.json"
-    p.write_text(json.dumps(plan))
-    before = inputs_hash([p])
-    plan["metrics"]["planning_time_s"] = 4.2
-    plan["diagnostics"]["stage_seconds"]["route_s"] = 1.3
-    plan["diagnostics"]["route"]["seconds"] = 1.0
-    p.write_text(json.dumps(plan, indent=1))
-    assert inputs_hash([p]) == before
-    plan["diagnostics"]["route"]["energy_j"] = 5.5
-    p.write_text(json.dumps(plan))
-    assert inputs_hash([p]) != before
-    p.write_text("{not json")
-    assert inputs_hash([p]) != before
+    args = ["-q", "plan", "--scene", str(mini_scene), "--gsd", "0.05", "--proxy", "box", "--planner", "sgpg-v1"]
+    a, b = RunPaths(tmp_path / "a"), RunPaths(tmp_path / "b")
+    assert main(args + ["--out", str(a.root)]) == 0 and main(args + ["--out", str(b.root)]) == 0
+    assert a.plan_json.read_bytes() == b.plan_json.read_bytes()
+    assert inputs_hash([a.plan_json]) == inputs_hash([b.plan_json])
+    plan = json.loads(a.plan_json.read_text())
+    assert "planning_time_s" not in plan["metrics"] and "stage_seconds" not in plan["diagnostics"]
+    assert "seconds" not in plan["diagnostics"]["route"]
+    times = json.loads(a.plan_timings.read_text())
+    assert times["planning_time_s"] > 0 and times["stage_seconds"]["route_s"] > 0

@@ -256,7 +256,7 @@ def test_collapsed_decimation_is_repaired(tmp_path, monkeypatch):
 
 
 def test_margin_is_raised_to_cover_the_deficit(mini_scene, tmp_path, capsys):
-    args = ["-q", "plan", "--scene", str(mini_scene), "--gsd", "0.05", "--proxy", "box", "--no-timings"]
+    args = ["-q", "plan", "--scene", str(mini_scene), "--gsd", "0.05", "--proxy", "box"]
     assert main(args + ["--out", str(tmp_path / "a")]) == 0
     err = capsys.readouterr().err
     assert "below the GT" in err and "margin raised from 2.0 to" in err

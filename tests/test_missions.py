@@ -84,7 +84,7 @@ def sortie_plan(mini_scene):
     from sgpg.primitives.candidates import GeometryConfig
     from sgpg.route.solver import RouteConfig
 
-    cfg = PlanConfig(GeometryConfig(0.03), timings=False, route=RouteConfig(iterations=10),
+    cfg = PlanConfig(GeometryConfig(0.03), route=RouteConfig(iterations=10),
                      battery=BatteryConfig(capacity_wh=60.0))
     return plan(mini_scene, cfg)
 
@@ -397,7 +397,7 @@ def test_builtin_scene_exports_clear_the_ground_truth(name, tmp_path):
 
     scene_dir = tmp_path / name
     write_scene(get_spec(name, 0, **SIZES.get(name, {})), scene_dir)
-    result = plan(scene_dir, PlanConfig(timings=False))
+    result = plan(scene_dir, PlanConfig())
     scene = SceneRecord.from_folder(scene_dir)
     out = tmp_path / "mission"
     out.mkdir()

@@ -14,8 +14,8 @@ from sgpg.primitives.candidates import GeometryConfig
 from sgpg.route.solver import RouteConfig
 
 CONTRACT_VIEW_KEYS = {"id", "position", "yaw_deg", "pitch_deg", "target", "normal", "primitive"}
-CONTRACT_METRICS = {"n_viewpoints", "path_length_m", "flight_time_s", "energy_j", "planning_time_s",
-                    "reconstructable_fraction"}
+# planning_time_s, a wall-clock time, is in planning/timings.json so that plan.json is deterministic
+CONTRACT_METRICS = {"n_viewpoints", "path_length_m", "flight_time_s", "energy_j", "reconstructable_fraction"}
 
 
 def test_plan_contract(mini_plan):
@@ -72,7 +72,7 @@ def test_plan_is_deterministic(mini_scene, mini_plan):
 
 @pytest.mark.parametrize("kind", ["oblique", "nadir"])
 def test_baselines_make_plans(mini_scene, kind):
-    cfg = PlanConfig(GeometryConfig(0.03), planner=kind, proxy="box", timings=False,
+    cfg = PlanConfig(GeometryConfig(0.03), planner=kind, proxy="box",
                      route=RouteConfig(iterations=5))
     r = plan(mini_scene, cfg)
     vp = r.viewpoints
@@ -146,7 +146,7 @@ def test_plan_command_writes_run_folder(mini_scene, tmp_path, capsys):
     assert (run / "scene").is_symlink() and (run / "scene" / "scene.json").is_file()          # linked scene
     assert {"qgc_px4_s01.plan", "qgc_ardupilot_s01.plan", "dji_s01.kmz", "litchi_s01.csv", "mission.geojson",
             "index.json"} <= {p.name for p in (run / "mission").iterdir()}
-    assert {p.name for p in (run / "planning").iterdir()} == {"geometry.npz", "flight_polyline.npz"}
+    assert {p.name for p in (run / "planning").iterdir()} == {"geometry.npz", "flight_polyline.npz", "timings.json"}
     capsys.readouterr()
     assert main(args) == 0 and "up to date" in capsys.readouterr().out       # same settings: nothing to do
     assert main(args[:-2] + ["--set", "plan.planner.route.iterations=4"]) == 2    # other settings: protected

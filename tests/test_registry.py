@@ -54,7 +54,7 @@ def test_the_table_has_one_row_per_planner():
 
 @pytest.mark.parametrize("name", ["sgpg", "sgpg-v1"])
 def test_a_planner_returns_its_diagnostics_and_writes_nothing_shared(mini_scene, name):
-    cfg = PlanConfig(GeometryConfig(0.05), planner=name, timings=False)
+    cfg = PlanConfig(GeometryConfig(0.05), planner=name)
     from sgpg.geometry.camera import get_camera
     from sgpg.site.build import build_site
 

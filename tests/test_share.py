@@ -108,9 +108,9 @@ def test_sgpg_share_plans_fewer_views_than_sgpg_and_is_deterministic(mini_scene)
     from sgpg.primitives.candidates import GeometryConfig
 
     geo = GeometryConfig(0.05, 0.53, 0.53)
-    paper = plan(mini_scene, PlanConfig(geo, planner="sgpg", timings=False))
-    share = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False))
-    again = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False))
+    paper = plan(mini_scene, PlanConfig(geo, planner="sgpg"))
+    share = plan(mini_scene, PlanConfig(geo, planner="sgpg-share"))
+    again = plan(mini_scene, PlanConfig(geo, planner="sgpg-share"))
     assert share.metrics["n_viewpoints"] < 0.7 * paper.metrics["n_viewpoints"]
     assert share.metrics["reconstructable_fraction"] >= paper.metrics["reconstructable_fraction"] - 0.05
     assert share.plan["diagnostics"]["share"]["facades"] < share.plan["diagnostics"]["share"]["polygons"]
@@ -214,8 +214,8 @@ def test_shared_partners_give_every_lonely_view_its_partners_with_fewer_views(mi
     from sgpg.primitives.candidates import GeometryConfig
 
     geo = GeometryConfig(0.05, 0.53, 0.53)
-    own = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False, share=ShareConfig(min_partners=3)))
-    shared = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False,
+    own = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", share=ShareConfig(min_partners=3)))
+    shared = plan(mini_scene, PlanConfig(geo, planner="sgpg-share",
                                          share=ShareConfig(min_partners=3, shared_partners=True)))
     a, b = own.plan["diagnostics"]["share"]["partners"], shared.plan["diagnostics"]["share"]["partners"]
     assert a["lonely"] == b["lonely"] > 0
@@ -237,10 +237,10 @@ def test_level_views_get_the_partners_they_want_and_the_others_keep_min_partners
         return out
 
     geo = GeometryConfig(0.05, 0.53, 0.53)
-    base = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False, share=ShareConfig(level_partners=0)))
+    base = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", share=ShareConfig(level_partners=0)))
     share_planner.with_partners = spy
     try:
-        lvl = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", timings=False, share=ShareConfig(level_partners=3)))
+        lvl = plan(mini_scene, PlanConfig(geo, planner="sgpg-share", share=ShareConfig(level_partners=3)))
     finally:
         share_planner.with_partners = real
     want = wanted_partners(seen["before"], seen["cfg"].share)

@@ -197,7 +197,7 @@ def _sortie_run(mini_scene, tmp_path, battery_wh: float = 60.0):
     run = tmp_path / "run"
     run.mkdir()
     os.symlink(mini_scene, run / "scene")
-    cfg = PlanConfig(GeometryConfig(0.03), timings=False, route=RouteConfig(iterations=5),
+    cfg = PlanConfig(GeometryConfig(0.03), route=RouteConfig(iterations=5),
                      battery=BatteryConfig(capacity_wh=battery_wh))
     plan(mini_scene, cfg).record.write(run / "plan.json")
     return run

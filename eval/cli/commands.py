@@ -94,13 +94,14 @@ def cmd_plan(args) -> int:
     if args.out is None:
         raise InputError("--out RUN is required (the run folder for plan.json and mission/)")
     run_stages(Path(args.out), cfg, ["scene", "plan"], args.overwrite, args.quiet)
-    from sgpg.contract.records import PlanRecord
+    from sgpg.contract.records import PlanRecord, read_plan_timings
 
     paths = RunPaths(args.out)
     m = PlanRecord.from_json(paths.plan_json).metrics
+    seconds = read_plan_timings(paths).get("planning_time_s")
     print(f"plan -> {paths.plan_json}: {m['n_viewpoints']} viewpoints, {m['path_length_m']:.0f} m, "
           f"{m['flight_time_s']:.0f} s, {m['energy_j'] / 1000:.1f} kJ, reconstructable "
-          f"{100 * m['reconstructable_fraction']:.1f}%, planned in {m['planning_time_s']:.1f} s")
+          f"{100 * m['reconstructable_fraction']:.1f}%" + (f", planned in {seconds:.1f} s" if seconds is not None else ""))
     return 0
 
 

@@ -3,8 +3,9 @@
 The baseline JSON holds, per metric, the value and a tolerance (absolute `abs` and relative `rel`;
 the allowance is the larger of the two) and its direction: quality metrics (precision, recall,
 F-score, reconstructable fraction, registered images) fail when they drop by more than the
-allowance; cost metrics (images, path length, flight time, energy, planning time) fail when they
-rise by more. A run whose status is not "ok" fails. `--update` rewrites the baseline's values from the run
+allowance; cost metrics (images, path length, planned flight time, energy) fail when they rise by more.
+The gate judges deterministic quantities only: a baseline that lists a wall-clock time is refused
+(times are measured by the benchmarks). A run whose status is not "ok" fails. `--update` rewrites the baseline's values from the run
 (an existing baseline keeps its name, note, metrics and tolerances).
 """
 
@@ -29,8 +30,8 @@ DEFAULTS = {
     "plan.path_length_m": ("cost", 0, 0.05),
     "plan.flight_time_s": ("cost", 0, 0.05),
     "plan.energy_j": ("cost", 0, 0.05),
-    "plan.planning_time_s": ("cost", 5.0, 1.0),
 }
+
 
 
 @dataclass
@@ -111,6 +112,10 @@ def load_run_metrics(path: Path) -> dict[str, dict]:
     return runs
 
 
+def _wall_clock(metric: str) -> bool:
+    return metric == "plan.planning_time_s" or metric.startswith("timings.") or "seconds" in metric
+
+
 def _check_baseline(doc, where: str) -> dict[str, dict]:
     """{name: baseline} of a baseline file (one baseline, or a map of names to baselines), validated."""
     if not isinstance(doc, dict):
@@ -119,6 +124,9 @@ def _check_baseline(doc, where: str) -> dict[str, dict]:
     for name, b in docs.items():
         d = Doc(b, f"{where}[{name}]")
         for k, e in d.dict("metrics").items():
+            if _wall_clock(k):
+                raise InputError(f"{where}[{name}].metrics.{k} is a wall-clock time: times vary with the machine's "
+                                 "load and belong to a benchmark (bench/), not to the regression gate")
             ed = Doc(e, f"{where}[{name}].metrics.{k}")
             ed.num("value"), ed.num("abs", 0.0, optional=True), ed.num("rel", 0.0, optional=True)
             ed.str("direction", ("quality", "cost"))

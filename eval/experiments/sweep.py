@@ -22,7 +22,7 @@ from eval.experiments import pareto
 from eval.pipeline.harness import metrics, run_all
 from sgpg.constants import PROXIES
 from sgpg.contract.paths import RunPaths
-from sgpg.contract.records import PlanRecord, read_json_file
+from sgpg.contract.records import PlanRecord, read_json_file, read_plan_timings
 from sgpg.errors import InputError
 from sgpg.options import set_path
 from sgpg.parsing import parse_overlap
@@ -91,11 +91,12 @@ def flown(out: Path) -> dict:
 def _one(out: str, cfg: RunConfig, until: str = "evaluate") -> dict:
     try:
         run_all(Path(out), cfg, until=until)
+        timings = read_plan_timings(RunPaths(out))
         if until == "evaluate":
-            return {**metrics(Path(out)), "flown": flown(Path(out))}
+            return {**metrics(Path(out)), "flown": flown(Path(out)), "timings": timings}
         # a sweep that stops early (e.g. planning only) reports the plan's metrics
         plan = PlanRecord.from_json(RunPaths(out).plan_json).metrics
-        return {"status": f"ok (until {until})", "n_images": plan["n_viewpoints"], "plan": plan}
+        return {"status": f"ok (until {until})", "n_images": plan["n_viewpoints"], "plan": plan, "timings": timings}
     except Exception as exc:            # a failed run is a row of the table, not the end of the sweep
         m = metrics(Path(out))
         return m if m else {"status": f"failed: {exc}"}
@@ -112,7 +113,7 @@ def row(name: str, cfg: RunConfig, m: dict) -> dict:
             "precision_90_m": m.get("precision_90_m"), "recall_0.1": g("recall", "0.1"),
             "recall_90_m": m.get("recall_90_m"), "fscore_0.1": g("fscore", "0.1"), "length_m": plan.get("path_length_m"),
             "time_s": plan.get("flight_time_s"), "energy_j": plan.get("energy_j"),
-            "planning_s": plan.get("planning_time_s"), "flown_time_s": g("flown", "flight_time_s"),
+            "planning_s": g("timings", "planning_time_s"), "flown_time_s": g("flown", "flight_time_s"),
             "energy_flown_j": g("flown", "energy_j")}
 
 

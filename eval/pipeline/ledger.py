@@ -3,8 +3,8 @@
 For every finished stage the ledger holds the hash of its config section, of its input files and of
 each of its outputs (files, or every file of a folder). A stage counts as up to date only when all
 three still match; an output that is missing or whose bytes changed (a killed process, a hand edit)
-makes it stale, so it is re-run, never trusted. An input plan.json is hashed without its wall-clock
-times, so that planning again with the same result does not make the flight stale. The ledger is
+makes it stale, so it is re-run, never trusted. plan.json holds no wall-clock time (those are in
+planning/timings.json), so planning again with the same result leaves the flight up to date. The ledger is
 written atomically, and a stage's entry is dropped before its outputs are replaced and written back
 only after they all are.
 """
@@ -57,38 +57,10 @@ def path_hash(path: Path) -> str | None:
     return h.hexdigest()
 
 
-# wall-clock times in plan.json: a plan made again with the same result must not make the flight stale
-CLOCK_FIELDS = (("metrics", "planning_time_s"), ("diagnostics", "stage_seconds"), ("diagnostics", "route", "seconds"),
-                ("diagnostics", "route_compare", "seconds"))
-
-
-def _without_clocks(doc: dict) -> dict:
-    for keys in CLOCK_FIELDS:
-        d = doc
-        for k in keys[:-1]:
-            d = d.get(k) if isinstance(d, dict) else None
-        if isinstance(d, dict):
-            d.pop(keys[-1], None)
-    return doc
-
-
-def input_hash(path: Path) -> str | None:
-    """As path_hash, except that a plan.json is hashed without its wall-clock times."""
-    path = Path(path)
-    if path.name == "plan.json" and path.is_file():
-        try:
-            doc = json.loads(path.read_text())
-        except ValueError:              # not JSON: its bytes, and the reading stage reports it
-            return file_hash(path)
-        if isinstance(doc, dict):
-            return hashlib.sha256(json.dumps(_without_clocks(doc), sort_keys=True).encode()).hexdigest()
-    return path_hash(path)
-
-
 def inputs_hash(paths: list[Path]) -> str:
     h = hashlib.sha256()
     for p in paths:
-        h.update(Path(p).name.encode() + b"\0" + (input_hash(p) or "<missing>").encode())
+        h.update(Path(p).name.encode() + b"\0" + (path_hash(p) or "<missing>").encode())
     return h.hexdigest()
 
 

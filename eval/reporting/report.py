@@ -13,7 +13,7 @@ import numpy as np
 from eval.scoring.evaluate import Distances
 from eval.scoring.metrics import FIGURE_CAP_M
 from sgpg.contract.paths import RunPaths
-from sgpg.contract.records import MetricsRecord, PlanRecord
+from sgpg.contract.records import MetricsRecord, PlanRecord, read_plan_timings
 from sgpg.route.flightpath import FlightPath
 
 KIND_COLOURS = (("polygon", "tab:blue"), ("line", "tab:red"), ("point", "gold"), ("grid", "tab:green"))
@@ -90,7 +90,7 @@ def markdown(paths: RunPaths, plan: PlanRecord, m: MetricsRecord) -> str:
              f"overlap {plan.overlap[0]:g}/{plan.overlap[1]:g}.", "", "## Plan", ""]
     lines += _table(["viewpoints", "length (m)", "flight time (s)", "energy (kJ)", "planning (s)", "reconstructable (%)"],
                     [pm.get("n_viewpoints"), _fmt(pm.get("path_length_m"), digits=0), _fmt(pm.get("flight_time_s"), digits=0),
-                     _fmt((pm.get("energy_j") or 0) / 1000, digits=1), _fmt(pm.get("planning_time_s"), digits=1),
+                     _fmt((pm.get("energy_j") or 0) / 1000, digits=1), _fmt(read_plan_timings(paths).get("planning_time_s"), digits=1),
                      _fmt(pm.get("reconstructable_fraction"), pct=True)])
     lines += ["## Flight", ""]
     lines += _table(["status", "captures", "time sim (s)", "energy sim (kJ)", "sim / Eq. 6 energy",

@@ -57,6 +57,11 @@ class RunPaths:
         return self.planning / "flight_polyline.npz"
 
     @property
+    def plan_timings(self) -> Path:
+        """The planner's wall-clock seconds (kept out of plan.json, which the same inputs make byte-identical)."""
+        return self.planning / "timings.json"
+
+    @property
     def plan_rrd(self) -> Path:
         return self.root / "plan.rrd"
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from sgpg.contract.files import dumps
-from sgpg.contract.paths import inside
+from sgpg.contract.paths import RunPaths, inside
 from sgpg.contract.validate import Doc, matrix, number, vector
 from sgpg.errors import InputError
 
@@ -46,6 +46,16 @@ def read_json_file(path: Path):
     except json.JSONDecodeError as exc:
         hint = " (truncated?)" if exc.pos >= len(text.rstrip()) - 1 else ""
         raise InputError(f"{path} is not valid JSON{hint}: {exc.msg} at line {exc.lineno}") from None
+
+
+def read_plan_timings(paths: RunPaths) -> dict:
+    """The planner's wall-clock seconds (planning/timings.json: planning_time_s, stage_seconds), or {} when
+    the run has none or they cannot be read (times are for people, never for a decision)."""
+    try:
+        doc = read_json_file(paths.plan_timings) if paths.plan_timings.is_file() else {}
+    except InputError:
+        return {}
+    return doc if isinstance(doc, dict) else {}
 
 
 def write_text_atomic(path: Path, text: str) -> None:

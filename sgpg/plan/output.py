@@ -1,5 +1,6 @@
 """The plan stage's files: plan.json (written last), mission/ (every client's format), plan.png, and
-planning/ (the geometry picture and the flight polyline that the report and the recording read).
+planning/ (the geometry picture and the flight polyline that the report and the recording read, and the
+planner's wall-clock times).
 
 `write_plan` writes into any folder laid out as a run (the pipeline gives it a staging folder and
 moves the outputs into place once everything is written)."""
@@ -9,8 +10,9 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
+from sgpg.contract.files import dumps
 from sgpg.contract.paths import RunPaths
-from sgpg.contract.records import SceneRecord
+from sgpg.contract.records import SceneRecord, write_text_atomic
 from sgpg.mission.config import MissionConfig
 from sgpg.plan.planner import PlanResult
 
@@ -33,6 +35,7 @@ def write_plan(result: PlanResult, scene: SceneRecord, out: RunPaths, rerun_file
     out.planning.mkdir(exist_ok=True)
     result.picture.save(out.plan_geometry)
     result.flight.save(out.flight_polyline)
+    write_text_atomic(out.plan_timings, dumps(result.timings, ndigits=3))
     written = [out.planning]
     out.mission.mkdir(exist_ok=True)
     if scene.origin is None:

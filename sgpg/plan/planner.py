@@ -71,9 +71,6 @@ class PlanConfig:
     uniform_per_m2: float = opt(1.0, "density of the uniform samples of the reconstructable fraction, per m^2")
     max_uniform: int = opt(40_000, "most uniform samples of the reconstructable fraction")
     alt_ring_deg: float = opt(20.0, "tilt of the extra candidates for unreconstructed polygon/line samples, deg")
-    timings: bool = opt(True, "write wall-clock times into plan.json", negate="no-timings",
-                        negate_help="write 0 for the wall-clock times, so that the same inputs give a byte-identical "
-                                    "plan.json")
     force: bool = opt(False, "accept an overlap above 0.9 and work beyond the size limits", flag="force")
     ablate_views: float = opt(0.0, "remove this share of the chosen views at random before routing (a research "
                               "tool: what does each view buy?)", flag="ablate-views", metavar="FRACTION")
@@ -99,6 +96,7 @@ class PlanResult:
     picture: PlanPicture
     metrics: dict = field(default_factory=dict)
     config: PlanConfig | None = None           # the config the plan was made with (margin resolved)
+    timings: dict = field(default_factory=dict)  # wall-clock seconds: planning_time_s, stage_seconds (not in plan.json)
 
     @property
     def plan(self) -> dict:
@@ -174,28 +172,30 @@ def _viewpoints(site: Site, camera: Camera, cfg: PlanConfig, diag: dict, seconds
     return planned.viewpoints, geo
 
 
-def _route(site: Site, vp: Viewpoints, cfg: PlanConfig, diag: dict, clock) -> tuple[np.ndarray, Route]:
+def _route(site: Site, vp: Viewpoints, cfg: PlanConfig, diag: dict, seconds: dict) -> tuple[np.ndarray, Route]:
     home = choose_home(site.sdsm)
     nodes = np.vstack([home, vp.position])
     yaw_d, pitch_d = np.r_[0.0, np.degrees(vp.yaw)], np.r_[0.0, np.degrees(vp.pitch)]
     rcfg = effective_route_config(cfg)
     route = solve_route(nodes, yaw_d, pitch_d, site.sdsm, rcfg, cfg.uav)
-    diag["route"] = {"solver": route.solver, "energy_j": route.cost_j, "seconds": clock(route.seconds)}
+    diag["route"] = {"solver": route.solver, "energy_j": route.cost_j}
+    seconds["route_solver_s"] = route.seconds
     if cfg.compare and route.solver != "ortools":
         other = solve_route(nodes, yaw_d, pitch_d, site.sdsm, rcfg, cfg.uav, solver="ortools")
-        diag["route_compare"] = {"solver": other.solver, "energy_j": other.cost_j, "seconds": clock(other.seconds),
+        seconds["route_compare_s"] = other.seconds
+        diag["route_compare"] = {"solver": other.solver, "energy_j": other.cost_j,
                                  "ratio_to_primary": other.cost_j / max(route.cost_j, 1e-9)}
     return home, route
 
 
-def _safe_route(site: Site, vp: Viewpoints, cfg: PlanConfig, diag: dict, clock, rounds: int = 3):
+def _safe_route(site: Site, vp: Viewpoints, cfg: PlanConfig, diag: dict, seconds: dict, rounds: int = 3):
     """Route the viewpoints, check the flight's 3D clearance to the proxy, drop the viewpoints that
     break the margin and route again; a plan that still breaks it is refused, never returned."""
     margin = cfg.geometry.sdsm.margin_m
     keep = np.arange(len(vp))
     dropped: list[int] = []
     for _ in range(rounds):
-        home, route = _route(site, vp.subset(keep), cfg, diag, clock)
+        home, route = _route(site, vp.subset(keep), cfg, diag, seconds)
         pieces = _cut_sorties(site, vp.subset(keep), home, route, cfg)
         flight = _flight_path(home, vp.subset(keep), route)
         c = check_flight(site.raycaster, flight, list(range(len(keep))), margin)
@@ -272,7 +272,6 @@ def plan(scene_dir: Path, cfg: PlanConfig, progress=None) -> PlanResult:
     scene = SceneRecord.from_folder(scene_dir)
     mesh = load_proxy(scene.proxy_path(Path(scene_dir), cfg.proxy))
     check_plan_request(mesh, camera, cfg.geometry, cfg.force)
-    clock = (lambda v: v) if cfg.timings else (lambda v: 0.0)
     diag: dict = {}
     cfg = resolve_margin(cfg, scene, diag)
     seconds: dict = {}
@@ -284,7 +283,7 @@ def plan(scene_dir: Path, cfg: PlanConfig, progress=None) -> PlanResult:
     if progress:
         progress(6, 8, "route")
     t0 = time.perf_counter()
-    vp, home, route, flight, pieces = _safe_route(site, vp, cfg, diag, clock)
+    vp, home, route, flight, pieces = _safe_route(site, vp, cfg, diag, seconds)
     seconds["route_s"] = time.perf_counter() - t0
     if progress:
         progress(7, 8, "metrics")
@@ -293,9 +292,8 @@ def plan(scene_dir: Path, cfg: PlanConfig, progress=None) -> PlanResult:
     recon = _reconstructable(site, vp, camera, cfg, geo, diag)
     seconds["metrics_s"] = time.perf_counter() - t0
     metrics = {"n_viewpoints": int(len(vp)), "path_length_m": cost.length_m, "flight_time_s": cost.time_s,
-               "energy_j": cost.energy_j, "planning_time_s": clock(time.perf_counter() - t_start),
+               "energy_j": cost.energy_j,
                "reconstructable_fraction": recon}
-    diag["stage_seconds"] = {k: clock(v) for k, v in seconds.items()}
     diag["n_by_primitive"] = {KIND_NAMES[k]: int((vp.kind == k).sum()) for k in KIND_NAMES}
     if recon < USELESS_BELOW:
         log.warning("this plan is nearly useless: only %.0f%% of the surface is reconstructable (check the GSD, "
@@ -306,7 +304,8 @@ def plan(scene_dir: Path, cfg: PlanConfig, progress=None) -> PlanResult:
     if progress:
         progress(8, 8, "done")
     picture = PlanPicture.from_geometry(geo) if geo is not None else PlanPicture.empty()
-    return PlanResult(record, vp, route, home, site, geo, flight, picture, metrics, cfg)
+    timings = {"planning_time_s": time.perf_counter() - t_start, "stage_seconds": seconds}
+    return PlanResult(record, vp, route, home, site, geo, flight, picture, metrics, cfg, timings)
 
 
 def _sortie_records(record: PlanRecord, pieces: list[Piece], cfg: PlanConfig) -> tuple[SortieRecord, ...]:
