@@ -13,13 +13,17 @@ from sgpg.planners.reverse_pass import (
     _DenseCover,
     _Graph,
     contributions,
-    overlap_graph,
     prune_views,
 )
 from sgpg.reconstructability.heuristic import HeuristicConfig, h_values, visibility
+from sgpg.reconstructability.viewgraph import overlap_graph
 
 CFG = HeuristicConfig()
 CAM = get_camera("p4rtk_sim")
+
+
+def _graph_rules(cfg):
+    return cfg.pairs, cfg.min_overlap, cfg.max_match_view_angle_deg
 
 
 def _site(seed=0):
@@ -59,9 +63,9 @@ def test_reverse_pass_keeps_every_reconstructable_sample_and_a_connected_graph()
     assert (fresh[recon] >= CFG.ht).all()                # nothing reconstructable was lost
     np.testing.assert_allclose(fresh, res.h_after, atol=1e-9)
     # the kept views' graph, built afresh: every view keeps two stereo partners (or all it had), one component
-    before = overlap_graph(t, np.ones(len(pts)), pos, axes, tg, cfg)
+    before = overlap_graph(t, np.ones(len(pts)), pos, axes, tg, *_graph_rules(cfg))
     t2 = visibility(pts, nor, pos[kept], R[kept], CAM, dmax, CFG)
-    nb = overlap_graph(t2, np.ones(len(pts)), pos[kept], axes[kept], tg[kept], cfg)
+    nb = overlap_graph(t2, np.ones(len(pts)), pos[kept], axes[kept], tg[kept], *_graph_rules(cfg))
     had = np.asarray(before.sum(axis=1)).ravel()[kept]
     assert (had >= cfg.min_neighbours).mean() > 0.5
     assert (np.asarray(nb.sum(axis=1)).ravel() >= np.minimum(had, cfg.min_neighbours)).all()

@@ -167,10 +167,10 @@ def test_target_partners_count_views_within_the_pair_rules():
 
 def test_the_match_graph_links_views_of_one_surface_and_not_a_level_view_with_a_nadir_one():
     from sgpg.geometry.orientation import direction, yaw_pitch_of
-    from sgpg.planners.partners import match_graph
     from sgpg.planners.selection import cam_rotations
     from sgpg.primitives.viewpoints import Viewpoints
     from sgpg.reconstructability.heuristic import HeuristicConfig, visibility
+    from sgpg.reconstructability.viewgraph import match_graph
 
     rng = np.random.default_rng(0)
     pts = np.c_[rng.uniform(-10, 10, 2000), rng.uniform(-10, 10, 2000), np.zeros(2000)]
@@ -256,7 +256,7 @@ def test_level_views_get_the_partners_they_want_and_the_others_keep_min_partners
 def test_a_piece_one_link_holds_is_apart_when_two_links_are_asked():
     from scipy import sparse
 
-    from sgpg.planners.partners import pieces
+    from sgpg.reconstructability.viewgraph import pieces
 
     # two triangles of views and a tail of one view, each joined to the rest by a single link
     edges = [(0, 1), (1, 2), (0, 2), (3, 4), (4, 5), (3, 5), (2, 3), (5, 6)]

@@ -35,6 +35,15 @@ from eval.reconstruction.dense_refs import select_references
 from eval.reconstruction.voxels import VoxelFusion
 from sgpg.errors import InputError
 from sgpg.options import opt
+from sgpg.reconstructability.pairs import (
+    DENSE_MAX_FORWARD,
+    MAX_AXIS_ANGLE_DEG,
+    MAX_PARALLAX_DEG,
+    MIN_PARALLAX_DEG,
+    PairRules,
+    parallax_deg,
+    stereo_pair,
+)
 
 log = logging.getLogger(__name__)
 
@@ -45,9 +54,9 @@ SGBM_MODES = {"sgbm": cv2.STEREO_SGBM_MODE_SGBM, "3way": cv2.STEREO_SGBM_MODE_SG
 class DenseConfig:
     method: str = opt("sgbm", "dense stereo: sgbm (OpenCV, CPU) or patchmatch (COLMAP, CUDA only)",
                       choices=("sgbm", "patchmatch"))
-    min_parallax_deg: float = opt(4.0, "smallest parallax of a stereo pair, deg")
-    max_parallax_deg: float = opt(35.0, "largest parallax of a stereo pair, deg")
-    max_axis_angle_deg: float = opt(40.0, "largest angle between a pair's optical axes, deg")
+    min_parallax_deg: float = opt(MIN_PARALLAX_DEG, "smallest parallax of a stereo pair, deg")
+    max_parallax_deg: float = opt(MAX_PARALLAX_DEG, "largest parallax of a stereo pair, deg")
+    max_axis_angle_deg: float = opt(MAX_AXIS_ANGLE_DEG, "largest angle between a pair's optical axes, deg")
     min_texture: float = opt(4.0, "pixels with a local grey-level standard deviation below this are masked")
     consistency: float = opt(0.01, "depths agree within this share of the depth")
     pixel_step: int = opt(1, "keep the depth of every pixel_step-th pixel in each direction (2: a quarter of the "
@@ -73,6 +82,12 @@ class DenseConfig:
     reference_cell_gsd: float = opt(20.0, "side of reference_cover's cells, in ground sampling distances")
     max_images: int | None = opt(None, "reference images to process (default all; fewer for quick looks)",
                                  flag="dense-max-images", metavar="N")
+
+    @property
+    def pairs(self) -> PairRules:
+        """Its stereo pair rules (sgpg.reconstructability.pairs, the planners' too), with the forward limit of
+        rectification."""
+        return PairRules(self.min_parallax_deg, self.max_parallax_deg, self.max_axis_angle_deg, DENSE_MAX_FORWARD)
 
     def __post_init__(self):
         if not 0.0 <= self.max_gsd_m <= 1.0:
@@ -127,18 +142,14 @@ def _pairs(rec, cfg: DenseConfig) -> dict[int, list[int]]:
             continue
         focus = np.median(np.array([pts[p] for p in obs[a]]), axis=0)
         row = shared.getrow(a)
-        cands = []
-        for b, n in zip(row.indices, row.data):
-            j = ids[b]
-            if b == a or n < 30:
-                continue
-            u, w = centres[i] - focus, centres[j] - focus
-            par = np.degrees(np.arccos(np.clip(u @ w / np.linalg.norm(u) / np.linalg.norm(w), -1, 1)))
-            ax = np.degrees(np.arccos(np.clip(rots[i][2] @ rots[j][2], -1, 1)))
-            base = rots[i] @ (centres[j] - centres[i])        # baseline in camera i
-            sideways = abs(base[2]) <= 0.4 * np.linalg.norm(base)  # rectification degenerates for forward motion
-            if cfg.min_parallax_deg <= par <= cfg.max_parallax_deg and ax <= cfg.max_axis_angle_deg and sideways:
-                cands.append((int(n) * min(par, 15.0), j))
+        keep = (row.indices != a) & (row.data >= 30)
+        others, counts = [ids[b] for b in row.indices[keep]], row.data[keep]
+        if not others:
+            continue
+        cj = np.array([centres[j] for j in others])
+        ok = stereo_pair(focus, centres[i], rots[i][2], cj, np.array([rots[j][2] for j in others]), cfg.pairs)
+        par = parallax_deg(focus, centres[i], cj)
+        cands = [(int(n) * min(pr, 15.0), j) for n, pr, j, good in zip(counts, par, others, ok) if good]
         if len(cands) >= cfg.min_agree:
             out[i] = [j for _, j in sorted(cands, reverse=True)[:cfg.n_neighbours]]
     return out

@@ -22,14 +22,13 @@ import logging
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
-import networkx as nx
 import numpy as np
-from scipy import sparse
-from scipy.sparse.csgraph import connected_components
 
 from sgpg.geometry.orientation import yaw_pitch_of
 from sgpg.primitives.viewpoints import Viewpoints, valid_views
 from sgpg.reconstructability.heuristic import ViewTable
+from sgpg.reconstructability.pairs import stereo_pair
+from sgpg.reconstructability.viewgraph import match_graph, pieces
 
 if TYPE_CHECKING:
     from sgpg.planners.facades import ShareSettings
@@ -122,14 +121,8 @@ def partner_matrix(t, cand: Viewpoints, views: Viewpoints, pcfg) -> np.ndarray:
     rows = t.view[views.sample]                                     # (n, K) candidates seeing each target
     ok = rows >= 0
     r = np.where(ok, rows, 0)
-    ray = views.position - views.target
-    ray /= np.linalg.norm(ray, axis=1, keepdims=True)
-    other = cand.position[r] - views.target[:, None, :]
-    par = np.degrees(np.arccos(np.clip(np.einsum("nkj,nj->nk", other, ray) / np.linalg.norm(other, axis=2), -1, 1)))
-    ok &= (par >= pcfg.min_parallax_deg) & (par <= pcfg.max_parallax_deg)
-    ok &= np.einsum("nkj,nj->nk", cand.directions[r], views.directions) >= np.cos(np.radians(pcfg.max_axis_angle_deg))
-    base = cand.position[r] - views.position[:, None, :]
-    ok &= np.abs(np.einsum("nkj,nj->nk", base, views.directions)) <= pcfg.max_forward * np.linalg.norm(base, axis=2)
+    ok &= stereo_pair(views.target[:, None, :], views.position[:, None, :], views.directions[:, None, :],
+                      cand.position[r], cand.directions[r], pcfg.pairs)
     m = np.zeros((len(cand), len(views)), bool)
     n_idx, k_idx = np.nonzero(ok)
     m[rows[n_idx, k_idx], n_idx] = True
@@ -160,39 +153,10 @@ def _shared_partners(geo: Geometry, cfg: ShareSettings, lonely: Viewpoints, need
     return cand.subset(np.array(chosen, np.int64)), need
 
 
-def match_graph(t, areas: np.ndarray, axes: np.ndarray, min_overlap: float, max_axis_deg: float):
-    """(m, m) sparse bool: views that SfM can match: they see at least min_overlap of the smaller one's
-    footprint (area of the samples each sees, table t) and their optical axes are within max_axis_deg."""
-    r, k = np.nonzero(t.valid)
-    inc = sparse.csr_matrix((areas[r], (r, t.view[r, k])), shape=(len(areas), len(axes)))
-    shared = (inc.T @ (inc > 0)).tocoo()                     # shared[v, w] = area of v's samples w also sees
-    foot = np.asarray(inc.sum(axis=0)).ravel()
-    v, w = shared.row, shared.col
-    ok = (v != w) & (shared.data >= min_overlap * np.minimum(foot[v], foot[w]))
-    ok &= np.einsum("ij,ij->i", axes[v], axes[w]) >= np.cos(np.radians(max_axis_deg))
-    return sparse.csr_matrix((np.ones(int(ok.sum()), bool), (v[ok], w[ok])), shape=(len(axes), len(axes)))
-
-
 def side_by_side(t, tc, m: int):
     """One table of two view sets' tables over the same samples: t's m views, then tc's (numbered from m)."""
     return ViewTable(np.hstack([t.view, np.where(tc.valid, tc.view + m, -1)]), np.hstack([t.dirs, tc.dirs]),
                      np.hstack([t.dist, tc.dist]), np.hstack([t.cosn, tc.cosn]))
-
-
-def pieces(g, links: int) -> tuple[int, np.ndarray]:
-    """(count, label per view) of the pieces of the match graph g: its connected components (links 1) or
-    its 2-edge-connected components (links 2: pieces that no single link holds to the rest)."""
-    if links == 1:
-        return connected_components(g, directed=False)
-    g = g.tocoo()
-    graph = nx.Graph()
-    graph.add_nodes_from(range(g.shape[0]))
-    graph.add_edges_from(zip(g.row.tolist(), g.col.tolist()))
-    label = np.zeros(g.shape[0], np.int64)
-    comps = sorted((sorted(c) for c in nx.k_edge_components(graph, 2)), key=lambda c: c[0])
-    for k, comp in enumerate(comps):
-        label[comp] = k
-    return len(comps), label
 
 
 def bridge_candidates(geo: Geometry, cfg: ShareSettings, vp: Viewpoints) -> Viewpoints:

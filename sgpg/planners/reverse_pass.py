@@ -35,6 +35,8 @@ from scipy import sparse
 from sgpg.errors import InputError
 from sgpg.options import opt
 from sgpg.reconstructability.heuristic import HeuristicConfig, ViewTable, pair_terms
+from sgpg.reconstructability.pairs import MAX_AXIS_ANGLE_DEG, MAX_PARALLAX_DEG, MIN_PARALLAX_DEG, PairRules
+from sgpg.reconstructability.viewgraph import overlap_graph
 
 log = logging.getLogger(__name__)
 
@@ -43,9 +45,11 @@ log = logging.getLogger(__name__)
 class PruneConfig:
     min_overlap: float = opt(0.3, "sgpg-global: a neighbour sees at least this share of a view's footprint")
     min_neighbours: int = opt(2, "sgpg-global: every kept view keeps at least this many neighbours")
-    max_axis_angle_deg: float = opt(40.0, "sgpg-global: a neighbour's optical axis is within this angle, deg")
-    min_parallax_deg: float = opt(4.0, "sgpg-global: a neighbour sees the view's target at least this parallax, deg")
-    max_parallax_deg: float = opt(35.0, "sgpg-global: ... and at most this parallax, deg")
+    max_axis_angle_deg: float = opt(MAX_AXIS_ANGLE_DEG, "planners' stereo pairs: a partner's optical axis is within "
+                                    "this angle, deg (the dense stage's rule)")
+    min_parallax_deg: float = opt(MIN_PARALLAX_DEG, "planners' stereo pairs: a partner sees the view's target at least "
+                                  "this parallax, deg (the dense stage's rule)")
+    max_parallax_deg: float = opt(MAX_PARALLAX_DEG, "planners' stereo pairs: ... and at most this parallax, deg")
     max_forward: float = opt(1.0, "sgpg-share: a stereo partner's baseline runs at most this share along the view's "
                              "optical axis (1: no limit, the default; 0.4 is the dense stage's rectification rule, "
                              "which turns sgpg-share with links 2 on mini and town at 5 cm to 70 and 424 views)")
@@ -55,6 +59,11 @@ class PruneConfig:
     min_depth_views: int = opt(20, "sgpg-global: a removal may not leave a sample fewer views that give it a depth "
                                "(fewer lose F fast: bench/bench_global.py)")
     h_keep: float = opt(1.0, "sgpg-global: a view may go only if every reconstructable sample keeps H >= h_keep x HT")
+
+    @property
+    def pairs(self) -> PairRules:
+        """The stereo pair rules the planners judge partners by (sgpg.reconstructability.pairs)."""
+        return PairRules(self.min_parallax_deg, self.max_parallax_deg, self.max_axis_angle_deg, self.max_forward)
 
     def __post_init__(self):
         if not 0.0 < self.min_overlap <= 1.0:
@@ -98,29 +107,6 @@ def contributions(table: ViewTable, dmax: float, hcfg: HeuristicConfig, block: i
         c[:, np.arange(K), np.arange(K)] = 0.0
         out[sl] = c.sum(axis=2)
     return out
-
-
-def overlap_graph(table: ViewTable, areas: np.ndarray, centres: np.ndarray, axes: np.ndarray, targets: np.ndarray,
-                  cfg: PruneConfig) -> sparse.csr_matrix:
-    """(m, m) boolean: [v, w] when view w is a stereo partner of view v: it sees at least min_overlap of v's
-    footprint, its optical axis is within max_axis_angle_deg of v's, and it sees v's target (centres,
-    axes, targets: (m, 3)) at a parallax within [min_parallax_deg, max_parallax_deg]."""
-    m = len(axes)
-    r, k = np.nonzero(table.valid & (table.cosn >= np.cos(np.radians(cfg.max_match_view_angle_deg))))
-    inc = sparse.csr_matrix((np.ones(len(r)), (r, table.view[r, k])), shape=(len(areas), m))
-    shared = (inc.T @ sparse.diags(areas) @ inc).tocsr()          # shared[v, w] = area both see
-    foot = shared.diagonal()
-    shared.setdiag(0.0)
-    shared.eliminate_zeros()
-    coo = shared.tocoo()
-    v, w = coo.row, coo.col
-    ok = coo.data >= cfg.min_overlap * np.maximum(foot[v], 1e-12)
-    ok &= np.einsum("ij,ij->i", axes[v], axes[w]) >= np.cos(np.radians(cfg.max_axis_angle_deg))
-    a, b = centres[v] - targets[v], centres[w] - targets[v]
-    cos_par = np.einsum("ij,ij->i", a, b) / np.maximum(np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-12)
-    par = np.degrees(np.arccos(np.clip(cos_par, -1.0, 1.0)))
-    ok &= (par >= cfg.min_parallax_deg) & (par <= cfg.max_parallax_deg)
-    return sparse.csr_matrix((np.ones(int(ok.sum()), bool), (v[ok], w[ok])), shape=(m, m))
 
 
 class _Graph:
@@ -208,7 +194,8 @@ def prune_views(table: ViewTable, areas: np.ndarray, centres: np.ndarray, axes: 
     valid = table.valid.copy()
     H = contrib.sum(axis=1) / 2.0
     h_before = H.copy()
-    partners = overlap_graph(table, areas, centres, axes, targets, cfg)
+    partners = overlap_graph(table, areas, centres, axes, targets, cfg.pairs, cfg.min_overlap,
+                             cfg.max_match_view_angle_deg)
     graph = _Graph(partners, cfg.min_neighbours)
     cover = _DenseCover(table.view, valid, partners, cfg.agree, cfg.min_depth_views)
     cells = _cells_by_view(table.view, m)
