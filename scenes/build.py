@@ -14,6 +14,7 @@ from scenes.model import SceneSpec, ground_pieces
 from scenes.proxies import PROXY_KINDS, build_proxies
 from scenes.texture import MATERIALS, Material
 from sgpg.contract.files import atomic_dir
+from sgpg.contract.paths import SceneFiles
 from sgpg.contract.records import SCENE_FORMAT, SceneRecord
 
 log = logging.getLogger(__name__)
@@ -61,7 +62,7 @@ def write_scene(spec: SceneSpec, out: Path, overwrite: bool = False, progress=No
             proxies[kind].export(tmp / f"proxy_{kind}.obj", include_normals=False)
         times["proxies_s"] = time.perf_counter() - t0
         doc = scene_json(spec, textured, proxies, deficits)
-        SceneRecord.from_dict(doc, f"{out / 'scene.json'}", tmp).write(tmp / "scene.json")   # written as it will be read
+        SceneRecord.from_dict(doc, str(SceneFiles(out).scene_json), tmp).write(SceneFiles(tmp).scene_json)   # as it will be read
     log.info("scene %s written to %s (%d GT faces)", spec.name, out, textured.n_faces)
     return SceneResult(out, textured.n_faces, {k: len(m.faces) for k, m in proxies.items()},
                        textured.texture_px, times, deficits)

@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from sgpg.contract.paths import SceneFiles
 from sgpg.errors import InputError
 from sgpg.options import opt
 from sgpg.parsing import parse_bbox, parse_origin
@@ -51,13 +52,13 @@ def scene_kind(source: str) -> str:
     if source in SCENES and not p.exists():
         return "builtin"
     if p.is_dir():
-        if p.suffix.lower() in SUPPORTED + (".json",) and not (p / "scene.json").is_file():
+        if p.suffix.lower() in SUPPORTED + (".json",) and not SceneFiles(p).scene_json.is_file():
             raise InputError(f"{p} is a directory, not a mesh or CityJSON file")
-        if not (p / "scene.json").is_file():
+        if not SceneFiles(p).scene_json.is_file():
             raise InputError(f"{p} is a folder without scene.json (make one with `sgpg scene NAME --out {p}`)")
         return "folder"
     if p.is_file():
-        if p.name == "scene.json":
+        if p.name == SceneFiles(p.parent).scene_json.name:
             raise InputError(f"{p} is the scene file; give its folder {p.parent}")
         if p.suffix.lower() in SUPPORTED or p.suffix.lower() == ".json":
             return "mesh"

@@ -9,12 +9,13 @@ Any contact of the vehicle with the scene outside take-off and landing ends the 
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from sgpg.contract.records import PlanRecord
+from sgpg.contract.summaries import FlightSummary
 from sgpg.geometry.camera import Camera
 from sim.camera import degrade, render
 from sim.config import FlightConfig
@@ -26,27 +27,6 @@ from sim.vehicle import Vehicle
 from sim.world import World
 
 log = logging.getLogger(__name__)
-
-
-@dataclass
-class FlightSummary:
-    status: str
-    captures: int
-    planned: int
-    flight_time_s: float
-    energy_j: float
-    max_tracking_error_m: float
-    mean_tracking_error_m: float
-    real_time_factor: float
-    render_fps: float
-    crash_location: list | None = None
-    not_settled: int = 0
-    planned_flight_time_s: float | None = None     # the planner's Eq. 6 estimate
-    planned_energy_j: float | None = None
-    time_ratio_sim_to_plan: float | None = None
-    energy_ratio_sim_to_plan: float | None = None
-    captures_format: int = 1
-    sorties: list = field(default_factory=list)    # per battery: energy and time drawn, planned, share left
 
 
 def motion(cfg: FlightConfig, plan: PlanRecord) -> Motion:
@@ -182,10 +162,13 @@ def _summary(plan: PlanRecord, physics: Physics, rec: Recorder, shutter: Shutter
     pt, pe = (m.get("flight_time_s"), m.get("energy_j")) if whole else (None, None)
     n = max(len(rec.captures), 1)
     return FlightSummary(
-        status, len(rec.captures), planned, physics.t, physics.energy,
-        float(max(rec.track_err, default=0.0)), float(np.mean(rec.track_err)) if rec.track_err else 0.0,
-        physics.sim_s / max(physics.wall, 1e-9), n / max(shutter.seconds, 1e-9), crash_at, not_settled, pt, pe,
-        physics.t / pt if pt else None, physics.energy / pe if pe else None, sorties=_sortie_use(plan, used))
+        status=status, captures=len(rec.captures), planned=planned, flight_time_s=physics.t, energy_j=physics.energy,
+        max_tracking_error_m=float(max(rec.track_err, default=0.0)),
+        mean_tracking_error_m=float(np.mean(rec.track_err)) if rec.track_err else 0.0,
+        real_time_factor=physics.sim_s / max(physics.wall, 1e-9), render_fps=n / max(shutter.seconds, 1e-9),
+        crash_location=crash_at, not_settled=not_settled, planned_flight_time_s=pt, planned_energy_j=pe,
+        time_ratio_sim_to_plan=physics.t / pt if pt else None,
+        energy_ratio_sim_to_plan=physics.energy / pe if pe else None, sorties=_sortie_use(plan, used))
 
 
 def with_realism(cfg: FlightConfig, **changes) -> FlightConfig:

@@ -4,14 +4,13 @@
 from __future__ import annotations
 
 import csv
-from dataclasses import asdict
 from pathlib import Path
 
 import cv2
 import numpy as np
 
-from sgpg.contract.files import dumps
-from sgpg.contract.records import CaptureRecord, write_captures, write_text_atomic
+from sgpg.contract.paths import FlightFiles
+from sgpg.contract.records import CaptureRecord, write_captures
 from sgpg.geometry.orientation import decompose
 
 TELEMETRY_COLUMNS = ["t_s", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "w0", "w1", "w2", "w3",
@@ -21,9 +20,10 @@ TELEMETRY_COLUMNS = ["t_s", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "y
 class Recorder:
     def __init__(self, flight_dir: Path, telemetry_hz: float, write_depth: bool = False):
         self.dir = Path(flight_dir)
-        (self.dir / "images").mkdir(parents=True, exist_ok=True)
+        self.files = FlightFiles(self.dir)
+        self.files.images.mkdir(parents=True, exist_ok=True)
         if write_depth:
-            (self.dir / "depth_debug").mkdir(exist_ok=True)
+            self.files.depth_debug.mkdir(exist_ok=True)
         self.period = 1.0 / telemetry_hz
         self.next_t = 0.0
         self.rows: list[list] = []
@@ -45,10 +45,10 @@ class Recorder:
               noise: np.ndarray, t_s: float, energy_j: float, settled: bool, timing: dict | None = None) -> None:
         """Save one photograph (rgb (h, w, 3) uint8) and its capture record."""
         k = len(self.captures)
-        name = f"images/{k:04d}.png"
+        name = FlightFiles.image_name(k)
         cv2.imwrite(str(self.dir / name), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
         if depth is not None:
-            np.save(self.dir / "depth_debug" / f"{k:04d}.npy", depth.astype(np.float32))
+            np.save(self.files.depth_file(k), depth.astype(np.float32))
         cfw = np.concatenate([R_wc.T, (-R_wc.T @ centre)[:, None]], axis=1)
         yaw, pitch, roll = decompose(R_wc)
         err = float(np.linalg.norm(centre - np.asarray(vp.position)))
@@ -60,10 +60,10 @@ class Recorder:
 
     def write(self, summary) -> None:
         """captures.json, telemetry.csv and summary.json (the summary last: it marks a complete flight)."""
-        write_captures(self.dir / "captures.json", self.captures)
-        with open(self.dir / "telemetry.csv", "w", newline="") as f:
+        write_captures(self.files.captures_json, self.captures)
+        with open(self.files.telemetry_csv, "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(TELEMETRY_COLUMNS)
             for row in self.rows:
                 w.writerow([f"{v:.5f}" if isinstance(v, float) else v for v in row])
-        write_text_atomic(self.dir / "summary.json", dumps(asdict(summary)))
+        summary.write(self.files.summary)

@@ -210,7 +210,8 @@ def test_ray_sweep_on_a_local_cluster_matches_the_process_pool(tmp_path, mini_sc
         os.environ.pop("RAY_AUTH_TOKEN", None)
         subprocess.run([str(ray_cli), "stop", "--force"], env=env, capture_output=True, timeout=120)
         shutil.rmtree(ray_tmp, ignore_errors=True)
-    assert on_ray == local
+    timeless = lambda rows: [{k: v for k, v in r.items() if k != "planning_s"} for r in rows]  # noqa: E731 (wall-clock)
+    assert timeless(on_ray) == timeless(local) and all(r["planning_s"] > 0 for r in on_ray + local)
     for name, _ in runs:
         assert (tmp_path / "ray_sweep" / name / "plan.json").read_bytes() == \
                (tmp_path / "pool_sweep" / name / "plan.json").read_bytes()

@@ -72,10 +72,14 @@ def test_planning_only_sweep_writes_the_fronts(tmp_path, mini_scene):
 def test_flown_reads_the_flight_summary(tmp_path):
     assert flown(tmp_path) == {}
     (tmp_path / "flight").mkdir()
-    (tmp_path / "flight" / "summary.json").write_text(json.dumps({"flight_time_s": 741.0, "energy_j": 509e3, "x": 1}))
+    from sgpg.contract.summaries import FlightSummary
+
+    FlightSummary(status="ok", captures=9, planned=9, flight_time_s=741.0, energy_j=509e3, max_tracking_error_m=0.1,
+                  mean_tracking_error_m=0.05, real_time_factor=4.0, render_fps=2.0).write(tmp_path / "flight" / "summary.json")
     assert flown(tmp_path) == {"flight_time_s": 741.0, "energy_j": 509e3}
-    (tmp_path / "flight" / "summary.json").write_text("{trunc")
-    assert flown(tmp_path) == {}
+    for damaged in ("{trunc", json.dumps({"flight_time_s": 741.0, "energy_j": 509e3})):    # truncated; keys missing
+        (tmp_path / "flight" / "summary.json").write_text(damaged)
+        assert flown(tmp_path) == {}
 
 
 def test_pareto_command_joins_sweeps(tmp_path, capsys):

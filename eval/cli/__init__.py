@@ -14,6 +14,7 @@ import time
 import traceback
 from pathlib import Path
 
+from sgpg.contract.paths import RunPaths
 from sgpg.errors import SgpgError
 
 log = logging.getLogger("sgpg")
@@ -41,7 +42,7 @@ def _setup_logging(verbosity: int, run: Path | None) -> None:
     root.addHandler(console)
     root.setLevel(logging.DEBUG if verbosity >= 2 else logging.INFO)
     if run is not None:
-        fh = logging.FileHandler(run / "sgpg.log")
+        fh = logging.FileHandler(RunPaths(run).log_file)
         fh.setLevel(logging.INFO)
         fh.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
         root.addHandler(fh)

@@ -15,6 +15,7 @@ from eval.pipeline.runner import Runner, stage_names
 from sgpg.contract.files import dumps
 from sgpg.contract.paths import RunPaths
 from sgpg.contract.records import MetricsRecord, read_json_file, write_text_atomic
+from sgpg.contract.status import failed_at
 
 log = logging.getLogger(__name__)
 
@@ -26,7 +27,7 @@ def record_failure(paths: RunPaths, stage: str, exc: BaseException) -> None:
     except Exception:            # a damaged metrics file is replaced by the failure record
         doc = {}
     doc = doc if isinstance(doc, dict) else {}
-    doc["status"] = f"failed at {stage}: {reason}"
+    doc["status"] = failed_at(stage, reason)
     doc.setdefault("format", MetricsRecord("x", {}, {}, {}, None, None, 0, 0).format)
     write_text_atomic(paths.metrics_json, dumps(doc))
     log.error("stage %s failed: %s", stage, reason)

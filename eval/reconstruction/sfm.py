@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from sgpg.contract.files import redirect_fd
+from sgpg.contract.paths import ReconFiles
 from sgpg.contract.records import CaptureRecord
 from sgpg.errors import InputError
 from sgpg.geometry.camera import Camera
@@ -237,14 +238,15 @@ def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir:
     """Reconstruct the captures; writes out_dir/{database.db, sparse/, colmap.log} (out_dir fresh).
     targets: the plan's target per viewpoint id (for footprint pairing)."""
     out_dir = Path(out_dir)
-    sparse = out_dir / "sparse"
+    files = ReconFiles(out_dir)
+    sparse = files.sparse
     sparse.mkdir(parents=True, exist_ok=True)
     by_name = {c.image_name: c for c in caps}
     res = SfMResult(FAILED, len(caps))
     if len(caps) < 3:
         log.warning("only %d images: nothing to triangulate", len(caps))
         return res
-    db, logfile, t = out_dir / "database.db", out_dir / "colmap.log", res.seconds
+    db, logfile, t = files.database, files.colmap_log, res.seconds
 
     def step(k: int, run) -> object:
         if progress:

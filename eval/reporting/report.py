@@ -6,6 +6,7 @@ metrics and distances evaluation computed."""
 from __future__ import annotations
 
 import json
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +15,7 @@ from eval.scoring.evaluate import Distances
 from eval.scoring.metrics import FIGURE_CAP_M
 from sgpg.contract.paths import RunPaths
 from sgpg.contract.records import MetricsRecord, PlanRecord, read_plan_timings
+from sgpg.contract.summaries import FlightSummary
 from sgpg.route.flightpath import FlightPath
 
 KIND_COLOURS = (("polygon", "tab:blue"), ("line", "tab:red"), ("point", "gold"), ("grid", "tab:green"))
@@ -83,7 +85,7 @@ def _table(head: list[str], row: list) -> list[str]:
 
 
 def markdown(paths: RunPaths, plan: PlanRecord, m: MetricsRecord) -> str:
-    flight = _load(paths.flight_summary)
+    flight = asdict(FlightSummary.read(paths.flight_summary)) if paths.flight_summary.is_file() else {}
     pm, scene = plan.metrics, _load(paths.scene_json)
     lines = [f"# Run report: {paths.root.name}", "",
              f"Scene `{scene.get('name', '?')}`, proxy `{plan.proxy}`, planner `{plan.planner}`, GSD {plan.gsd_m} m/px, "

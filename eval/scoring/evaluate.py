@@ -26,8 +26,9 @@ from sgpg.contract.records import (
     PlanRecord,
     SceneRecord,
     read_captures,
-    read_json_file,
 )
+from sgpg.contract.status import Outcome
+from sgpg.contract.summaries import ReconSummary
 from sgpg.errors import InputError
 from sgpg.geometry.camera import Camera
 from sgpg.reconstructability.heuristic import HeuristicConfig
@@ -102,7 +103,7 @@ def evaluate(paths: RunPaths, cfg, progress=None) -> tuple[MetricsRecord, Distan
     plan = PlanRecord.from_json(paths.plan_json)
     scene = SceneRecord.from_folder(paths.scene)
     caps = read_captures(paths.captures_json)
-    summary = read_json_file(paths.recon_summary)
+    summary = ReconSummary.read(paths.recon_summary)
     t0 = time.perf_counter()
     mc = cfg.metrics
     step(0, "GT samples")
@@ -110,23 +111,23 @@ def evaluate(paths: RunPaths, cfg, progress=None) -> tuple[MetricsRecord, Distan
     gt = sample_gt(mesh, mc.gt_density, mc.max_gt_points, mc.seed)
     gt_tree = cKDTree(gt)
     step(1, "precision and recall")
-    ok = summary.get("status") == "ok" and paths.dense_ply.is_file()
+    ok = summary.outcome is Outcome.OK and paths.dense_ply.is_file()
     dense = _read_ply(paths.dense_ply) if ok else np.zeros((0, 3))
     m = compare(dense, gt, mc, gt_tree)
-    status = m["status"] if ok else (summary.get("status") if summary.get("status") != "ok" else "no dense model")
+    status = m["status"] if ok else (summary.status if summary.outcome is not Outcome.OK else Outcome.NO_DENSE_MODEL.value)
     step(2, "distances for the pictures")
     dist = _distances(paths, gt, gt_tree, dense, mc.workers)
     step(3, "flown reconstructable fraction")
-    sfm = summary.get("sfm", {})
+    sfm = summary.sfm
     flown = flown_reconstructable_fraction(mesh, caps, Camera.from_dict(plan.camera), plan.gsd_m,
                                            heuristic=recorded_heuristic(plan))
-    n_reg = int(sfm.get("n_registered", 0))
+    n_reg = summary.n_registered
     if status == FAILED:
         status = f"{FAILED} ({n_reg} of {len(caps)} images registered)"
     extra = {"reprojection_error_px": sfm.get("reprojection_error_px"), "mean_gsd_m": sfm.get("mean_gsd_m"),
              "alignment_error_m": sfm.get("alignment_error_m"), "n_dense_points": m["n_recon_points"],
              "n_gt_points": m["n_gt_points"], "reconstructable_fraction_flown": flown, "plan": plan.metrics,
-             "seconds": {"evaluate_s": time.perf_counter() - t0, "reconstruct_s": summary.get("seconds")}}
+             "seconds": {"evaluate_s": time.perf_counter() - t0, "reconstruct_s": summary.seconds}}
     record = MetricsRecord(status, m["precision"], m["recall"], m["fscore"], m["precision_90_m"], m["recall_90_m"],
                            len(caps), n_reg, extra)
     step(4, "done")

@@ -7,6 +7,7 @@ from pathlib import Path
 from eval.pipeline.stage import Stage, StageFailed
 from sgpg.contract.paths import RunPaths
 from sgpg.contract.records import PlanRecord
+from sgpg.contract.status import Outcome
 
 
 def inputs(paths: RunPaths, cfg) -> list[Path]:
@@ -18,7 +19,7 @@ def run(src: RunPaths, out: RunPaths, cfg, progress) -> None:
 
     plan = PlanRecord.from_json(src.plan_json)
     s = fly(plan, src.scene, out.flight, cfg.flight, progress)
-    if s.status != "ok":
+    if s.outcome is not Outcome.OK:
         raise StageFailed(f"flight {s.status} at {s.crash_location} after {s.captures} of {s.planned} captures "
                           f"(kept in flight/)")
 

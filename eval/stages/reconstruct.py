@@ -7,9 +7,10 @@ import time
 from pathlib import Path
 
 from eval.pipeline.stage import Stage
-from sgpg.contract.files import dumps
 from sgpg.contract.paths import RunPaths
-from sgpg.contract.records import PlanRecord, read_captures, write_text_atomic
+from sgpg.contract.records import PlanRecord, read_captures
+from sgpg.contract.status import Outcome
+from sgpg.contract.summaries import ReconSummary
 from sgpg.errors import InputError
 from sgpg.geometry.camera import Camera
 
@@ -37,15 +38,15 @@ def run(src: RunPaths, out: RunPaths, cfg, progress) -> None:
     rc = cfg.reconstruct
     t0 = time.perf_counter()
     sfm = run_sfm(caps, src.images, camera, out.recon, rc.sfm, progress=progress, targets=targets)
-    summary = {"sfm": sfm.to_dict(), "status": sfm.status}
-    if sfm.status == "ok":
+    summary = ReconSummary(status=sfm.status, sfm=sfm.to_dict())
+    if Outcome.of(sfm.status) is Outcome.OK:
         dense = run_dense(sfm.reconstruction, src.images, camera.K, out.dense_ply, rc.dense, progress=progress,
                           sparse_dir=out.sparse, gsd_m=sfm.mean_gsd_m)
-        summary["dense"] = dense.__dict__ | {"path": "dense.ply" if dense.path else None}
-        if dense.status != "ok":
-            summary["status"] = dense.status
-    summary["seconds"] = time.perf_counter() - t0
-    write_text_atomic(out.recon_summary, dumps(summary))
+        summary.dense = dense.__dict__ | {"path": out.recon_files.rel(out.dense_ply) if dense.path else None}
+        if Outcome.of(dense.status) is not Outcome.OK:
+            summary.status = dense.status
+    summary.seconds = time.perf_counter() - t0
+    summary.write(out.recon_summary)
 
 
 STAGE = Stage("reconstruct", "reconstruct", lambda cfg: ("recon",), inputs, run)

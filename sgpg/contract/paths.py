@@ -15,11 +15,82 @@ from sgpg.errors import InputError
 
 
 @dataclass(frozen=True)
-class RunPaths:
+class _Folder:
     root: Path
 
     def __post_init__(self):
         object.__setattr__(self, "root", Path(self.root))
+
+    def rel(self, path: Path) -> str:
+        return os.path.relpath(path, self.root)
+
+
+class SceneFiles(_Folder):
+    """A scene folder (RUN/scene, or one made by `sgpg scene` anywhere)."""
+
+    @property
+    def scene_json(self) -> Path:
+        return self.root / "scene.json"
+
+
+class FlightFiles(_Folder):
+    """A flight folder (RUN/flight): what the simulator writes, wherever it is told to."""
+
+    @property
+    def images(self) -> Path:
+        return self.root / "images"
+
+    @property
+    def depth_debug(self) -> Path:
+        return self.root / "depth_debug"
+
+    @staticmethod
+    def image_name(k: int) -> str:
+        """The k-th photograph's name relative to the flight folder, as captures.json lists it."""
+        return f"images/{k:04d}.png"
+
+    def depth_file(self, k: int) -> Path:
+        return self.depth_debug / f"{k:04d}.npy"
+
+    @property
+    def captures_json(self) -> Path:
+        return self.root / "captures.json"
+
+    @property
+    def telemetry_csv(self) -> Path:
+        return self.root / "telemetry.csv"
+
+    @property
+    def summary(self) -> Path:
+        return self.root / "summary.json"
+
+
+class ReconFiles(_Folder):
+    """A reconstruction folder (RUN/recon)."""
+
+    @property
+    def sparse(self) -> Path:
+        return self.root / "sparse"
+
+    @property
+    def dense_ply(self) -> Path:
+        return self.root / "dense.ply"
+
+    @property
+    def summary(self) -> Path:
+        return self.root / "summary.json"
+
+    @property
+    def colmap_log(self) -> Path:
+        return self.root / "colmap.log"
+
+    @property
+    def database(self) -> Path:
+        return self.root / "database.db"
+
+
+@dataclass(frozen=True)
+class RunPaths(_Folder):
 
     # -- scene ---------------------------------------------------------------------------------
     @property
@@ -28,7 +99,7 @@ class RunPaths:
 
     @property
     def scene_json(self) -> Path:
-        return self.scene / "scene.json"
+        return SceneFiles(self.scene).scene_json
 
     # -- plan ----------------------------------------------------------------------------------
     @property
@@ -71,20 +142,24 @@ class RunPaths:
         return self.root / "flight"
 
     @property
+    def flight_files(self) -> FlightFiles:
+        return FlightFiles(self.flight)
+
+    @property
     def images(self) -> Path:
-        return self.flight / "images"
+        return self.flight_files.images
 
     @property
     def captures_json(self) -> Path:
-        return self.flight / "captures.json"
+        return self.flight_files.captures_json
 
     @property
     def telemetry_csv(self) -> Path:
-        return self.flight / "telemetry.csv"
+        return self.flight_files.telemetry_csv
 
     @property
     def flight_summary(self) -> Path:
-        return self.flight / "summary.json"
+        return self.flight_files.summary
 
     # -- reconstruction ------------------------------------------------------------------------
     @property
@@ -92,24 +167,28 @@ class RunPaths:
         return self.root / "recon"
 
     @property
+    def recon_files(self) -> ReconFiles:
+        return ReconFiles(self.recon)
+
+    @property
     def sparse(self) -> Path:
-        return self.recon / "sparse"
+        return self.recon_files.sparse
 
     @property
     def dense_ply(self) -> Path:
-        return self.recon / "dense.ply"
+        return self.recon_files.dense_ply
 
     @property
     def recon_summary(self) -> Path:
-        return self.recon / "summary.json"
+        return self.recon_files.summary
 
     @property
     def colmap_log(self) -> Path:
-        return self.recon / "colmap.log"
+        return self.recon_files.colmap_log
 
     @property
     def database(self) -> Path:
-        return self.recon / "database.db"
+        return self.recon_files.database
 
     # -- evaluation ----------------------------------------------------------------------------
     @property
@@ -149,9 +228,6 @@ class RunPaths:
     def staging(self, stage: str) -> Path:
         """The temporary folder a stage writes into before its outputs are moved into place."""
         return self.root / f".staging-{stage}"
-
-    def rel(self, path: Path) -> str:
-        return os.path.relpath(path, self.root)
 
     def rebased(self, root: Path) -> "RunPaths":
         return RunPaths(root)

@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from sgpg.contract.files import dumps
-from sgpg.contract.paths import RunPaths, inside
+from sgpg.contract.paths import RunPaths, SceneFiles, inside
+from sgpg.contract.status import Outcome
 from sgpg.contract.validate import Doc, matrix, number, vector
 from sgpg.errors import InputError
 
@@ -338,7 +339,7 @@ class MetricsRecord:
 
     @property
     def ok(self) -> bool:
-        return self.status.startswith("ok")
+        return Outcome.of(self.status).ok
 
     def to_dict(self) -> dict:
         return {"format": self.format, "status": self.status, "precision": self.precision, "recall": self.recall,
@@ -402,12 +403,13 @@ class SceneRecord:
     @staticmethod
     def from_folder(folder: Path) -> "SceneRecord":
         folder = Path(folder)
-        if folder.is_file() and folder.name == "scene.json":
+        if folder.is_file() and folder.name == SceneFiles(folder.parent).scene_json.name:
             raise InputError(f"{folder} is the scene file; give its folder {folder.parent}")
         if not folder.is_dir():
             raise InputError(f"scene folder {folder} does not exist" if not folder.exists()
                              else f"{folder} is a file, not a scene folder")
-        return SceneRecord.from_dict(read_json_file(folder / "scene.json"), str(folder / "scene.json"), folder)
+        path = SceneFiles(folder).scene_json
+        return SceneRecord.from_dict(read_json_file(path), str(path), folder)
 
     def proxy_path(self, folder: Path, kind: str) -> Path:
         if kind not in self.proxies:
