@@ -11,6 +11,8 @@ from eval.cli.progress import Bars, StageBar
 from eval.config import RunConfig
 from eval.pipeline.runner import Runner, get_stage, stage_names
 from sgpg.contract.paths import RunPaths
+from sgpg.contract.status import Outcome
+from sgpg.contract.summaries import FlightSummary, ReconSummary
 from sgpg.errors import InputError
 from sgpg.options import set_path
 
@@ -152,13 +154,11 @@ def cmd_fly(args) -> int:
     done = _single(args, "fly")
     if done is None:
         return 0
-    import json
-
-    s = json.loads(done[1].flight_summary.read_text())
-    print(f"flight {s['status']}: {s['captures']}/{s['planned']} captures, {s['flight_time_s']:.0f} s, "
-          f"{s['energy_j'] / 1000:.1f} kJ, tracking error at the shutter mean {100 * s['mean_tracking_error_m']:.1f} cm "
-          f"max {100 * s['max_tracking_error_m']:.1f} cm, real-time x{s['real_time_factor']:.0f}, "
-          f"render {s['render_fps']:.1f} fps")
+    s = FlightSummary.read(done[1].flight_summary)
+    print(f"flight {s.status}: {s.captures}/{s.planned} captures, {s.flight_time_s:.0f} s, "
+          f"{s.energy_j / 1000:.1f} kJ, tracking error at the shutter mean {100 * s.mean_tracking_error_m:.1f} cm "
+          f"max {100 * s.max_tracking_error_m:.1f} cm, real-time x{s.real_time_factor:.0f}, "
+          f"render {s.render_fps:.1f} fps")
     return 0
 
 
@@ -166,14 +166,13 @@ def cmd_reconstruct(args) -> int:
     done = _single(args, "reconstruct")
     if done is None:
         return 0
-    import json
-
-    s = json.loads(done[1].recon_summary.read_text())
-    sfm = s["sfm"]
-    print(f"reconstruction {s['status']}: {sfm['n_registered']}/{sfm['n_images']} registered, {sfm['n_points']} "
-          f"points, reprojection {sfm['reprojection_error_px'] or float('nan'):.3f} px, dense "
-          f"{s.get('dense', {}).get('n_points', 0)} points, {s['seconds']:.0f} s (COLMAP log: recon/colmap.log)")
-    return 0 if s["status"] == "ok" else 1
+    s = ReconSummary.read(done[1].recon_summary)
+    sfm = s.sfm
+    print(f"reconstruction {s.status}: {sfm['n_registered']}/{sfm['n_images']} registered, {sfm.get('n_points', 0)} "
+          f"points, reprojection {sfm.get('reprojection_error_px') or float('nan'):.3f} px, dense "
+          f"{(s.dense or {}).get('n_points', 0)} points, {s.seconds or 0:.0f} s (COLMAP log: "
+          f"{done[1].rel(done[1].colmap_log)})")
+    return 0 if s.outcome is Outcome.OK else 1
 
 
 def cmd_evaluate(args) -> int:
@@ -184,7 +183,7 @@ def cmd_evaluate(args) -> int:
 
     m = metrics(done[1].root)
     print_metrics(m)
-    return 0 if str(m.get("status", "")).startswith("ok") else 1
+    return 0 if Outcome.of(m.get("status")).ok else 1
 
 
 def print_metrics(m: dict) -> None:
@@ -215,7 +214,7 @@ def _run(args, base: RunConfig) -> int:
     m = metrics(paths.root)
     print_metrics(m)
     print(f"report -> {paths.report_md}" + (f", recording -> {paths.recording}" if cfg.evaluate.recording else ""))
-    return 0 if str(m.get("status", "")).startswith("ok") else 1
+    return 0 if Outcome.of(m.get("status")).ok else 1
 
 
 def cmd_run(args) -> int:
@@ -237,23 +236,26 @@ def cmd_demo(args) -> int:
 
 # -- sweep, regress, overlap -----------------------------------------------------------------------
 def cmd_sweep(args) -> int:
-    from eval.experiments.sweep import expand, parse_list, run_sweep
+    from eval.experiments.sweep import expand, parse_list, parse_vary, run_sweep
 
     lists = {k: parse_list(getattr(args, k), k) for k in ("scene", "proxy", "planner", "gsd", "overlap")}
     base = set_path(RunConfig(), "scene.source", lists["scene"][0] if lists["scene"] else "mini")
     cfg = _config(args, base, ALL_SECTIONS)
     if cfg is None:
         return 0
-    runs = expand(cfg, lists)
+    varies = [parse_vary(v, cfg) for v in args.vary or []]
+    if len({p for p, _ in varies}) != len(varies):
+        raise InputError("--vary: a path is given twice; list all its values in one --vary")
+    runs = expand(cfg, lists, varies)
     print(f"sweep of {len(runs)} runs -> {args.out}")
     bar = StageBar("sweep", not args.quiet)
     try:
         rows = run_sweep(Path(args.out), runs, workers=args.workers, ray_address=args.ray_address, progress=bar,
-                         until=args.until)
+                         until=args.until, varied=tuple(p for p, _ in varies))
     finally:
         bar.close()
     print((Path(args.out) / "sweep.md").read_text())
-    return 0 if all(str(r["status"]).startswith("ok") for r in rows) else 1
+    return 0 if all(Outcome.of(r["status"]).ok for r in rows) else 1
 
 
 def cmd_pareto(args) -> int:

@@ -13,13 +13,11 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import types
-import typing
 
 from eval.config import SEEDS, RunConfig
+from eval.overrides import apply_set, assign, base_type, value_parser
 from sgpg.errors import InputError
 from sgpg.options import get_path, leaves, set_path
-from sgpg.parsing import parse_bool, parse_floats
 
 
 class UsageError(InputError):
@@ -29,34 +27,6 @@ class UsageError(InputError):
 class Parser(argparse.ArgumentParser):
     def error(self, message: str):          # one line, exit 2 (through main), never argparse's usage block
         raise UsageError(f"{self.prog}: {message}")
-
-
-def _base(t):
-    """The non-None type of an annotation (float | None -> float)."""
-    if typing.get_origin(t) in (typing.Union, types.UnionType):
-        args = [a for a in typing.get_args(t) if a is not type(None)]
-        return args[0] if len(args) == 1 else str
-    return t
-
-
-def value_parser(field: dataclasses.Field, t):
-    """text -> value for a leaf field; InputError with a readable message on bad text."""
-    if field.metadata.get("parse"):
-        return field.metadata["parse"]
-    t = _base(t)
-    if t is bool:
-        return parse_bool
-    if typing.get_origin(t) is tuple:
-        n = len(typing.get_args(t))
-        return lambda s: parse_floats(s, n, field.name, broadcast=False)
-    if t in (int, float):
-        def num(s, t=t):
-            try:
-                return t(s)
-            except ValueError:
-                raise InputError(f"--{field.metadata.get('flag') or field.name}: expected {t.__name__}, got {s!r}") from None
-        return num
-    return str
 
 
 def _argparse_type(parse):
@@ -90,7 +60,7 @@ def add_section_flags(p: argparse.ArgumentParser, sections: tuple[str, ...], ski
         dest = path.replace(".", "__")
         default = get_path(defaults, path)
         kw = dict(dest=dest, default=argparse.SUPPRESS, help=_help(f, default))
-        if _base(t) is bool:
+        if base_type(t) is bool:
             if flag:           # --flag and --no-flag
                 group.add_argument(f"--{flag}", action=argparse.BooleanOptionalAction, **kw)
             else:
@@ -100,38 +70,6 @@ def add_section_flags(p: argparse.ArgumentParser, sections: tuple[str, ...], ski
         choices = f.metadata.get("choices")
         group.add_argument(f"--{flag}", type=_argparse_type(value_parser(f, t)), choices=choices,
                            metavar=f.metadata.get("metavar") or (None if choices else "X"), **kw)
-
-
-def _leaf(path: str):
-    for p, f, t in leaves(RunConfig):
-        if p == path:
-            return f, t
-    raise InputError(f"--set: no option {path!r} (see `sgpg run --print-config`)")
-
-
-def apply_set(cfg: RunConfig, assignment: str) -> RunConfig:
-    path, eq, text = assignment.partition("=")
-    if not eq or not path.strip():
-        raise InputError(f"--set expects PATH=VALUE, got {assignment!r}")
-    path = path.strip()
-    f, t = _leaf(path)
-    if f.metadata.get("derived"):
-        raise InputError(f"--set: {path} is set by the pipeline itself")
-    value = value_parser(f, t)(text.strip())
-    choices = f.metadata.get("choices")
-    if choices and value not in choices:
-        raise InputError(f"--set: {path} must be one of {', '.join(map(str, choices))}, got {value!r}")
-    return _assign(cfg, path, f, value)
-
-
-def _assign(cfg: RunConfig, path: str, f, value) -> RunConfig:
-    sets = f.metadata.get("sets")
-    if sets:
-        parent = path.rsplit(".", 1)[0]
-        for name, v in zip(sets, value):
-            cfg = set_path(cfg, f"{parent}.{name}", v)
-        return cfg
-    return set_path(cfg, path, value)
 
 
 def config_from_args(args: argparse.Namespace, base: RunConfig, seed_sections: tuple[str, ...] = ()) -> RunConfig:
@@ -144,7 +82,7 @@ def config_from_args(args: argparse.Namespace, base: RunConfig, seed_sections: t
     for path, f, t in leaves(RunConfig):
         dest = path.replace(".", "__")
         if hasattr(args, dest):
-            cfg = _assign(cfg, path, f, getattr(args, dest))
+            cfg = assign(cfg, path, f, getattr(args, dest))
     for assignment in getattr(args, "set", None) or []:
         cfg = apply_set(cfg, assignment)
     return cfg

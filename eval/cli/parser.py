@@ -97,6 +97,9 @@ def _sweep(sub, common) -> None:
     sw.add_argument("--planner", help=f"planners: {','.join(PLANNERS)} (default {DEFAULTS.planner})")
     sw.add_argument("--gsd", help=f"GSDs in m/px (default {DEFAULTS.geometry.gsd_m:g})")
     sw.add_argument("--overlap", help="overlaps: F or FORWARD-SIDE, percent or fractions (default 53)")
+    sw.add_argument("--vary", action="append", metavar="PATH=V1,V2,...",
+                    help="sweep any config field (paths as for --set; V1;V2 for values with commas); repeatable: the "
+                         "product")
     sw.add_argument("--workers", type=int, default=2, help="parallel worker processes (default 2)")
     sw.add_argument("--ray-address", help="run the runs as tasks on this Ray cluster instead")
     sw.add_argument("--until", default="evaluate", choices=c.stage_choices(),

@@ -15,7 +15,9 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+from sgpg.contract.paths import RunPaths
 from sgpg.contract.records import MetricsRecord, read_json_file
+from sgpg.contract.status import Outcome
 from sgpg.contract.validate import Doc
 from sgpg.errors import InputError
 
@@ -68,7 +70,7 @@ def make_baseline(metrics: dict, name: str) -> dict:
 
 
 def compare(metrics: dict, baseline: dict) -> tuple[bool, list[Change]]:
-    changes, ok_all = [], str(metrics.get("status", "")).startswith("ok")
+    changes, ok_all = [], Outcome.of(metrics.get("status")).ok
     for k, e in baseline["metrics"].items():
         v, b = lookup(metrics, k), e["value"]
         allow = max(float(e.get("abs", 0.0)), float(e.get("rel", 0.0)) * abs(b))
@@ -104,9 +106,10 @@ def load_run_metrics(path: Path) -> dict[str, dict]:
         return {path.parent.name: _metrics(path)}
     if not path.exists():
         raise InputError(f"{path} does not exist")
-    if (path / "metrics.json").is_file():
-        return {path.name: _metrics(path / "metrics.json")}
-    runs = {p.parent.name: _metrics(p) for p in sorted(path.glob("*/metrics.json"))}
+    if RunPaths(path).metrics_json.is_file():
+        return {path.name: _metrics(RunPaths(path).metrics_json)}
+    found = [RunPaths(p).metrics_json for p in sorted(path.iterdir()) if p.is_dir()]
+    runs = {m.parent.name: _metrics(m) for m in found if m.is_file()}
     if not runs:
         raise InputError(f"{path} holds no metrics.json (run `sgpg run` or `sgpg evaluate` first)")
     return runs

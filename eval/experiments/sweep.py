@@ -2,6 +2,9 @@
 
 Grammar: each swept option takes a comma-separated list; an overlap item is F (both) or
 FORWARD-SIDE, in percent or fractions: `--overlap 45,53,56,60,66,66-33,66-8 --planner sgpg,oblique`.
+`--vary PATH=V1,V2,...` sweeps any field of the config tree (the paths of `--set` and `--print-config`),
+each value parsed and checked by that field's own parser; values that hold commas themselves (a wind
+vector) are separated by `;`. Several `--vary` and the options above give their product.
 The runs are the Cartesian product, each in SWEEP/<name>/ (resumable like `sgpg run`). They run in
 worker processes by default (`--workers`), or as tasks on a Ray cluster with `--ray-address`
 (imported only then). Writes SWEEP/sweep.csv, SWEEP/sweep.md (the paper's table style) and one PNG
@@ -19,12 +22,15 @@ from pathlib import Path
 
 from eval.config import RunConfig
 from eval.experiments import pareto
+from eval.overrides import apply_set
 from eval.pipeline.harness import metrics, run_all
 from sgpg.constants import PROXIES
 from sgpg.contract.paths import RunPaths
-from sgpg.contract.records import PlanRecord, read_json_file, read_plan_timings
+from sgpg.contract.records import PlanRecord, read_plan_timings
+from sgpg.contract.status import Outcome, stopped_after
+from sgpg.contract.summaries import FlightSummary
 from sgpg.errors import InputError
-from sgpg.options import set_path
+from sgpg.options import get_path, set_path
 from sgpg.parsing import parse_overlap
 from sgpg.planners.registry import NAMES as PLANNERS
 
@@ -61,20 +67,54 @@ def parse_list(text: str | None, kind: str) -> list:
     return items
 
 
-def expand(base: RunConfig, lists: dict[str, list]) -> list[tuple[str, RunConfig]]:
-    """Cartesian product of the swept lists applied to `base`; names say what differs."""
+def parse_vary(text: str, base: RunConfig) -> tuple[str, list[str]]:
+    """`PATH=V1,V2,...` (or `PATH=V1;V2` for values with commas) -> (path, value texts), each value checked
+    by the field's own parser on `base` (one line naming the path and the value when it is refused)."""
+    path, eq, values = text.partition("=")
+    path = path.strip()
+    if not eq or not path:
+        raise InputError(f"--vary expects PATH=V1,V2,..., got {text!r}")
+    items = [v.strip() for v in values.split(";" if ";" in values else ",") if v.strip()]
+    if not items:
+        raise InputError(f"--vary {path}: no values")
+    if len(set(items)) != len(items):
+        raise InputError(f"--vary {path}: a value is given twice ({values})")
+    for v in items:
+        apply_set(base, f"{path}={v}")
+    return path, items
+
+
+def _name_part(path: str, text: str) -> str:
+    """A folder-name part for a varied value: the field's last name and the value, safe characters only."""
+    leaf = path.rsplit(".", 1)[-1]
+    return leaf + "".join(c if c.isalnum() or c in ".-" else "-" for c in text)
+
+
+def expand(base: RunConfig, lists: dict[str, list], varies: list[tuple[str, list[str]]] = ()) -> list[tuple[str, RunConfig]]:
+    """Cartesian product of the swept lists and the --vary values applied to `base`; names say what differs."""
     keys = [k for k in SWEPT if lists.get(k)]
+    fixed = set(PATHS[k] for k in keys if k in PATHS) | ({"plan.planner.geometry.forward"} if "overlap" in keys else set())
+    clash = [p for p, _ in varies if p in fixed]
+    if clash:
+        raise InputError(f"--vary {clash[0]} is also swept by its own option; give it once")
     out = []
-    for combo in itertools.product(*[lists[k] for k in keys]):
+    for combo in itertools.product(*[lists[k] for k in keys], *[vals for _, vals in varies]):
+        fixed_combo, vary_combo = combo[:len(keys)], combo[len(keys):]
         cfg, parts = base, []
-        for k, v in zip(keys, combo):
+        for k, v in zip(keys, fixed_combo):
             if k == "overlap":
                 cfg = set_path(set_path(cfg, "plan.planner.geometry.forward", v[0]), "plan.planner.geometry.side", v[1])
                 parts.append(f"ov{round(v[0] * 100)}-{round(v[1] * 100)}")
             else:
                 cfg = set_path(cfg, PATHS[k], v)
                 parts.append(f"gsd{v:g}" if k == "gsd" else str(v if k != "scene" else Path(str(v)).name))
+        for (path, _), text in zip(varies, vary_combo):
+            cfg = apply_set(cfg, f"{path}={text}")
+            parts.append(_name_part(path, text))
         out.append(("_".join(parts) or "run", cfg))
+    names = [n for n, _ in out]
+    if len(set(names)) != len(names):
+        raise InputError("two runs of this sweep would share a folder name; give values that differ in their text")
     return out
 
 
@@ -82,10 +122,10 @@ def flown(out: Path) -> dict:
     """Time and energy of the simulated flight (flight/summary.json), empty before the flight."""
     p = RunPaths(out).flight_summary
     try:
-        doc = read_json_file(p) if p.is_file() else {}
-    except Exception:           # a damaged summary is a missing one here; the fly stage reports it
+        s = FlightSummary.read(p) if p.is_file() else None
+    except InputError:           # a damaged summary is a missing one here; the fly stage reports it
         return {}
-    return {k: doc[k] for k in ("flight_time_s", "energy_j") if k in doc}
+    return {} if s is None else {"flight_time_s": s.flight_time_s, "energy_j": s.energy_j}
 
 
 def _one(out: str, cfg: RunConfig, until: str = "evaluate") -> dict:
@@ -96,13 +136,14 @@ def _one(out: str, cfg: RunConfig, until: str = "evaluate") -> dict:
             return {**metrics(Path(out)), "flown": flown(Path(out)), "timings": timings}
         # a sweep that stops early (e.g. planning only) reports the plan's metrics
         plan = PlanRecord.from_json(RunPaths(out).plan_json).metrics
-        return {"status": f"ok (until {until})", "n_images": plan["n_viewpoints"], "plan": plan, "timings": timings}
+        return {"status": stopped_after(until), "n_images": plan["n_viewpoints"], "plan": plan, "timings": timings}
     except Exception as exc:            # a failed run is a row of the table, not the end of the sweep
         m = metrics(Path(out))
         return m if m else {"status": f"failed: {exc}"}
 
 
-def row(name: str, cfg: RunConfig, m: dict) -> dict:
+def row(name: str, cfg: RunConfig, m: dict, varied: tuple[str, ...] = ()) -> dict:
+    """One table row of a run; `varied`: the --vary paths, each a column with the run's value."""
     plan = m.get("plan", {})
     g = lambda d, k: (m.get(d) or {}).get(k)  # noqa: E731
     pc = cfg.plan.planner
@@ -114,7 +155,11 @@ def row(name: str, cfg: RunConfig, m: dict) -> dict:
             "recall_90_m": m.get("recall_90_m"), "fscore_0.1": g("fscore", "0.1"), "length_m": plan.get("path_length_m"),
             "time_s": plan.get("flight_time_s"), "energy_j": plan.get("energy_j"),
             "planning_s": g("timings", "planning_time_s"), "flown_time_s": g("flown", "flight_time_s"),
-            "energy_flown_j": g("flown", "energy_j")}
+            "energy_flown_j": g("flown", "energy_j")} | {p: _plain(get_path(cfg, p)) for p in varied}
+
+
+def _plain(v):
+    return list(v) if isinstance(v, tuple) else v
 
 
 def _ray_results(out: Path, runs, until: str, ray_address: str, progress) -> dict[str, dict]:
@@ -137,7 +182,7 @@ def _ray_results(out: Path, runs, until: str, ray_address: str, progress) -> dic
 
 
 def run_sweep(out: Path, runs: list[tuple[str, RunConfig]], workers: int = 2, ray_address: str | None = None,
-              progress=None, until: str = "evaluate") -> list[dict]:
+              progress=None, until: str = "evaluate", varied: tuple[str, ...] = ()) -> list[dict]:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     if ray_address:
@@ -150,8 +195,8 @@ def run_sweep(out: Path, runs: list[tuple[str, RunConfig]], workers: int = 2, ra
                 results[futs[f]] = f.result()
                 if progress:
                     progress(k + 1, len(runs), "runs")
-    rows = [row(n, c, results[n]) for n, c in runs]
-    write_outputs(out, rows, [k for k in SWEPT if len({_key(r, k) for r in rows}) > 1])
+    rows = [row(n, c, results[n], varied) for n, c in runs]
+    write_outputs(out, rows, [k for k in (*SWEPT, *varied) if len({str(_key(r, k)) for r in rows}) > 1], varied)
     return rows
 
 
@@ -173,7 +218,7 @@ def markdown_table(rows: list[dict]) -> str:
             "recall 90% m | F-score % | length m | time s | energy kJ | flown kJ | planning s |")
     lines = [head, "|" + "|".join([" --- "] * (head.count("|") - 1)) + "|"]
     for r in rows:
-        failed = r["status"] and not str(r["status"]).startswith("ok")
+        failed = r["status"] and not Outcome.of(r["status"]).ok
         q = [pct(r["precision_0.1"]), num(r["precision_90_m"]), pct(r["recall_0.1"]), num(r["recall_90_m"]), pct(r["fscore_0.1"])]
         if failed:
             q = [str(r["status"])] + [""] * 4
@@ -183,9 +228,9 @@ def markdown_table(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_outputs(out: Path, rows: list[dict], swept: list[str]) -> None:
+def write_outputs(out: Path, rows: list[dict], swept: list[str], varied: tuple[str, ...] = ()) -> None:
     with open(out / "sweep.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=COLUMNS)
+        w = csv.DictWriter(f, fieldnames=COLUMNS + list(varied))
         w.writeheader()
         w.writerows(rows)
     (out / "sweep.md").write_text(markdown_table(rows))
@@ -209,5 +254,5 @@ def write_outputs(out: Path, rows: list[dict], swept: list[str]) -> None:
             ax.set_title(mname, fontsize=9)
         fig.suptitle(f"metrics against {k}")
         fig.tight_layout()
-        fig.savefig(out / f"sweep_{k}.png")
+        fig.savefig(out / f"sweep_{k.rsplit('.', 1)[-1]}.png")
         plt.close(fig)

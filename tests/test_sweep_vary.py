@@ -1,0 +1,49 @@
+"""`sgpg sweep --vary PATH=V1,V2,...`: any config field swept, values parsed by the field's own parser, the
+product of several --vary with the named axes."""
+
+import csv
+
+import pytest
+
+from eval.config import RunConfig
+from eval.experiments.sweep import expand, parse_list, parse_vary
+from sgpg.errors import InputError
+from sgpg.options import get_path
+
+
+def test_values_are_parsed_and_checked_by_the_fields_own_parser():
+    base = RunConfig()
+    assert parse_vary("plan.planner.route.iterations=3,5", base) == ("plan.planner.route.iterations", ["3", "5"])
+    assert parse_vary("flight.realism.wind_ms=0,0,0;3,1,0", base)[1] == ["0,0,0", "3,1,0"]
+    for bad, says in [("plan.planner.route.iterations=3,x", "expected int"), ("plan.planner.nope=1,2", "no option"),
+                      ("plan.planner.planner=sgpg,best", "must be one of"), ("plan.planner.share.lam=", "no values"),
+                      ("iterations", "PATH=V1"), ("plan.planner.route.iterations=3,3", "twice")]:
+        with pytest.raises(InputError, match=says):
+            parse_vary(bad, base)
+
+
+def test_several_vary_and_the_named_axes_give_their_product():
+    base = RunConfig()
+    varies = [parse_vary("plan.planner.share.lam=0.3,0.9", base), parse_vary("plan.planner.route.iterations=3,5", base)]
+    runs = expand(base, {"planner": parse_list("sgpg,sgpg-share", "planner")}, varies)
+    assert len(runs) == 8 and len({n for n, _ in runs}) == 8
+    got = {(get_path(c, "plan.planner.planner"), get_path(c, "plan.planner.share.lam"),
+            get_path(c, "plan.planner.route.iterations")) for _, c in runs}
+    assert got == {(p, lam, it) for p in ("sgpg", "sgpg-share") for lam in (0.3, 0.9) for it in (3, 5)}
+    assert "sgpg_lam0.3_iterations3" in {n for n, _ in runs}
+    with pytest.raises(InputError, match="also swept"):
+        expand(base, {"planner": ["sgpg"]}, [("plan.planner.planner", ["sgpg"])])
+
+
+def test_a_planning_sweep_over_a_config_path_writes_its_column(tmp_path, mini_scene, capsys):
+    from eval.cli import main
+
+    out = tmp_path / "sweep"
+    rc = main(["-q", "sweep", "--scene", str(mini_scene), "--planner", "sgpg-v1", "--proxy", "box", "--gsd", "0.05",
+               "--until", "plan", "--workers", "1", "--out", str(out),
+               "--vary", "plan.planner.geometry.primitives.point_max_m2=1,4"])
+    assert rc == 0
+    rows = list(csv.DictReader(open(out / "sweep.csv")))
+    assert [r["plan.planner.geometry.primitives.point_max_m2"] for r in rows] == ["1.0", "4.0"]
+    assert all(r["status"] == "ok (until plan)" for r in rows)
+    assert rows[0]["n_images"] != "" and (out / rows[0]["name"] / "plan.json").is_file()
