@@ -28,11 +28,16 @@ test: setup
 test-fast: setup
 	$(PY) -m pytest -q -m "not slow and not bench" -n 2
 
-# The self-contained benchmarks (bench_real_site.py wants your site file; bench_speed.py --old wants an
-# older checkout: run those by hand). The flights of bench_energy and bench_sensitivity take most of it.
-BENCHES := geometry heuristic route planner scaling economy sim recon missions energy speed sensitivity global share share_floor
+# The self-contained benchmarks: micro-benchmarks of single steps (bench/micro), then end-to-end experiments
+# (bench/experiments; real_site wants your site file, speed --old an older checkout: run those by hand). The
+# flights of energy and sensitivity take most of it. Each is `python -m bench.micro.NAME` or
+# `python -m bench.experiments.NAME`; summary.py rewrites bench/README.md's table and docs/RESULTS.md.
+MICRO := geometry heuristic route planner scaling sim missions speed_steps
+EXPERIMENTS := economy recon energy speed sensitivity global_views share share_floor
 bench: setup
-	@set -e; for s in $(BENCHES); do echo "== bench/bench_$$s.py"; $(PY) bench/bench_$$s.py; done; $(PY) bench/summary.py
+	@set -e; for s in $(MICRO); do echo "== bench.micro.$$s"; $(PY) -m bench.micro.$$s; done; \
+	for s in $(EXPERIMENTS); do echo "== bench.experiments.$$s"; $(PY) -m bench.experiments.$$s; done; \
+	$(PY) -m bench.summary
 
 setup: sysdeps $(VENV)/.installed
 

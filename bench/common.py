@@ -11,7 +11,8 @@ import time
 from importlib import metadata
 from pathlib import Path
 
-RESULTS = Path(__file__).resolve().parent / "results"
+ROOT = Path(__file__).resolve().parents[1]              # the repository
+RESULTS = ROOT / "bench" / "results"
 
 
 def machine() -> dict:
@@ -77,8 +78,8 @@ def polygon_line_ratio(result, cell: float) -> float:
 def planner_config(planner: str, gsd: float, sets: list[str] = ()):
     """The planner's config of a default run with this planner and GSD and the `--set` values under
     plan.planner (e.g. "share.lam=0.3"), as `sgpg run --planner P --gsd G --set ...` would make it."""
-    from eval.cli.options import apply_set
     from eval.config import RunConfig
+    from eval.overrides import apply_set
     from sgpg.options import set_path
 
     cfg = set_path(set_path(RunConfig(), "plan.planner.planner", planner), "plan.planner.geometry.gsd_m", gsd)

@@ -11,25 +11,22 @@ Two ratios per scene (GSD 2 cm, 53% overlap, inter proxy, p4rtk_sim):
 Also the image counts of the oblique and nadir baselines at the same GSD (their F-scores need a
 reconstruction: see `sgpg sweep` and the README's town table).
 
-    python bench/bench_economy.py
+    python -m bench.experiments.economy
 """
 
 from __future__ import annotations
 
-import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import numpy as np
 
-import numpy as np  # noqa: E402
-from common import image_new_area, polygon_line_ratio, write  # noqa: E402
-
-from scenes.build import write_scene  # noqa: E402
-from scenes.catalog import get_spec  # noqa: E402
-from sgpg.geometry.camera import get_camera  # noqa: E402
-from sgpg.plan.planner import PlanConfig, plan  # noqa: E402
-from sgpg.primitives.candidates import GeometryConfig  # noqa: E402
+from bench.common import image_new_area, polygon_line_ratio, write
+from scenes.build import write_scene
+from scenes.catalog import get_spec
+from sgpg.geometry.camera import get_camera
+from sgpg.plan.planner import PlanConfig, plan
+from sgpg.primitives.candidates import GeometryConfig
 
 SCENES = ("mini", "zhlp", "town", "school", "campus")
 GSD, OVERLAP = 0.02, 0.53

@@ -1,6 +1,6 @@
 """The energy model's calibration and the photo delay, measured by flying plans in the simulator.
 
-    python bench/bench_energy.py [--scenes mini,town] [--gsd 0.05] [--battery-wh 548,60] [--out DIR]
+    python -m bench.experiments.energy [--scenes mini,town] [--gsd 0.05] [--battery-wh 548,60] [--out DIR]
 
 For each scene and battery: plan, fly every sortie (battery swapped at home), and compare each
 sortie's measured energy with its uncalibrated model energy (Eq. 6 powers over the flight's speeds,
@@ -15,17 +15,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from common import machine, write  # noqa: E402
-
-from eval.cli import main as sgpg  # noqa: E402
+from bench.common import machine, write
+from eval.cli import main as sgpg
 
 
 def _flight(scene: str, gsd: float, battery_wh: float, run: Path) -> dict:

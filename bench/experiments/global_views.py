@@ -1,6 +1,6 @@
 """Does sgpg-global's reverse pass buy the same model with fewer images? End to end against sgpg.
 
-    python bench/bench_global.py [--scene mini] [--gsd 0.05] [--depth-views 6,12,20] [--out DIR]
+    python -m bench.experiments.global_views [--scene mini] [--gsd 0.05] [--depth-views 6,12,20] [--out DIR]
 
 Runs `sgpg run` with the paper's planner and with `sgpg-global` at each `min_depth_views` (the pass's
 main protection: how many views that can give it a depth every sample keeps), and the random ablation
@@ -11,14 +11,11 @@ random. Writes bench/results/global_SCENE.json (images, registered, precision, r
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from common import run_row as _run  # noqa: E402
-from common import write
+from bench.common import run_row as _run
+from bench.common import write
 
 
 def main() -> None:

@@ -1,7 +1,7 @@
 """A real site, imported and planned on every proxy: the numbers that say whether a mission over it
 can be trusted. Give your own file (open LoD2 city models are widely published):
 
-    python bench/bench_real_site.py SITE.city.json [--bbox XMIN,YMIN,XMAX,YMAX] [--crs EPSG:N] [--gsd 0.02]
+    python -m bench.experiments.real_site SITE.city.json [--bbox XMIN,YMIN,XMAX,YMAX] [--crs EPSG:N] [--gsd 0.02]
         [--true-ground Z] [--name NAME]
 
 For each proxy: the ground height found (against --true-ground when given), the proxy's deficit, the
@@ -15,18 +15,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from common import write  # noqa: E402
-
-from eval.cli import main as sgpg  # noqa: E402
+from bench.common import write
+from eval.cli import main as sgpg
 
 
 def _latlon_error(scene: Path, source: Path, crs: str | None, bbox) -> float | None:

@@ -5,25 +5,21 @@ minutes. Finished run folders given with --also (e.g. a town run of `sgpg sweep`
 the same way without being re-run: a town run takes about 45 minutes on 2 cores, too long for
 `make bench`.
 
-    python bench/bench_recon.py [--also RUN_DIR ...]
+    python -m bench.experiments.recon [--also RUN_DIR ...]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from common import write  # noqa: E402
-
-from eval.config import RunConfig  # noqa: E402
-from eval.pipeline.harness import run_all  # noqa: E402
-from sgpg.options import set_path  # noqa: E402
+from bench.common import write
+from eval.config import RunConfig
+from eval.pipeline.harness import run_all
+from sgpg.options import set_path
 
 
 def summarise(run: Path, wall_s: float | None = None) -> dict:

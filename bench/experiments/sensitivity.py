@@ -1,6 +1,6 @@
 """Can the harness tell a worse plan from a good one? Views removed at random, scored end to end.
 
-    python bench/bench_sensitivity.py [--scene mini] [--gsd 0.05] [--planner sgpg] [--fractions 0,0.1,0.25,0.5]
+    python -m bench.experiments.sensitivity [--scene mini] [--gsd 0.05] [--planner sgpg] [--fractions 0,0.1,0.25,0.5]
         [--seeds 1,2,3] [--baseline baselines/mini_quality.json] [--out DIR]
 
 For every fraction and seed, `sgpg run --ablate-views F --ablate-seed S` (the scene, wind and noise
@@ -17,20 +17,16 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from common import write  # noqa: E402
-
-from eval.cli import main as sgpg  # noqa: E402
+from bench.common import ROOT, write
+from eval.cli import main as sgpg
 
 
 def _shown(path: Path) -> str:
     """The baseline as the repository names it (relative), or as given when it lies elsewhere."""
-    root = Path(__file__).resolve().parent.parent
+    root = ROOT
     try:
         return str(path.resolve().relative_to(root))
     except ValueError:
@@ -44,7 +40,7 @@ def main() -> None:
     ap.add_argument("--planner", default="sgpg", help="the planner whose plan is ablated (default sgpg)")
     ap.add_argument("--fractions", default="0,0.1,0.25,0.5")
     ap.add_argument("--seeds", default="1,2,3")
-    ap.add_argument("--baseline", type=Path, default=Path(__file__).resolve().parent.parent / "baselines" / "mini_quality.json")
+    ap.add_argument("--baseline", type=Path, default=ROOT / "baselines" / "mini_quality.json")
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args()
     root = args.out or Path(tempfile.mkdtemp(prefix="bench_sensitivity_"))

@@ -1,7 +1,7 @@
 """Does sgpg-share (targets shared over facades, one selection over the rest) buy the same model with
 fewer images? End to end against the paper's planner and against random ablation to the same count.
 
-    python bench/bench_share.py [--scenes mini,town] [--gsd 0.05] [--out DIR] [--collect] [--lam 0.5,0.3] [--variants]
+    python -m bench.experiments.share [--scenes mini,town] [--gsd 0.05] [--out DIR] [--collect] [--lam 0.5,0.3] [--variants]
         [--default] [--lean]
 
 For each scene: `sgpg run` with `sgpg`, with `sgpg-share`, and with `sgpg` less as many views at random
@@ -27,14 +27,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from common import (  # noqa: E402
+from bench.common import (
     RESULTS,
     collect_row,
     image_new_area,
@@ -43,12 +40,11 @@ from common import (  # noqa: E402
     run_row,
     write,
 )
-
-from scenes.build import write_scene  # noqa: E402
-from scenes.catalog import get_spec  # noqa: E402
-from sgpg.geometry.camera import get_camera  # noqa: E402
-from sgpg.plan.planner import PlanConfig, plan  # noqa: E402
-from sgpg.primitives.candidates import GeometryConfig  # noqa: E402
+from scenes.build import write_scene
+from scenes.catalog import get_spec
+from sgpg.geometry.camera import get_camera
+from sgpg.plan.planner import PlanConfig, plan
+from sgpg.primitives.candidates import GeometryConfig
 
 PLAN_SCENES = ("town", "school", "campus")
 

@@ -1,7 +1,7 @@
 """How few views does the reconstructability model allow at 2 cm? Issue 15's planning targets against
 the facades' sizes and against every way of cutting sgpg-share's views.
 
-    python bench/bench_share_floor.py [--scenes town,school]
+    python -m bench.experiments.share_floor [--scenes town,school]
 
 Per scene at 2 cm / 53% (p4rtk_sim, the default proxy):
 - the facades of sgpg-share (sgpg.planners.facades.facades): their areas against the coverage bound's cell (the
@@ -21,21 +21,18 @@ bound, and all views at most half of `sgpg`'s with a reconstructable fraction at
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import numpy as np
 
-import numpy as np  # noqa: E402
-from common import image_new_area, planner_config, polygon_line_ratio, write  # noqa: E402
-
-from scenes.build import write_scene  # noqa: E402
-from scenes.catalog import get_spec  # noqa: E402
-from sgpg.geometry.camera import get_camera  # noqa: E402
-from sgpg.plan.planner import plan  # noqa: E402
-from sgpg.planners.facades import facades  # noqa: E402
+from bench.common import image_new_area, planner_config, polygon_line_ratio, write
+from scenes.build import write_scene
+from scenes.catalog import get_spec
+from sgpg.geometry.camera import get_camera
+from sgpg.plan.planner import plan
+from sgpg.planners.facades import facades
 
 GSD, OVERLAP = 0.02, 0.53
 RATIO_TARGET, VIEWS_TARGET, RECON_SLACK = 1.6, 0.5, 0.005

@@ -1,6 +1,6 @@
 """End to end against an older checkout, one after the other on the same machine.
 
-    python bench/bench_speed.py [--scene mini] [--gsd 0.05] [--old DIR] [--out DIR]
+    python -m bench.experiments.speed [--scene mini] [--gsd 0.05] [--old DIR] [--out DIR]
 
 Runs `sgpg run` (scene to score) with this checkout and, when --old names a checkout of an earlier
 commit (e.g. `git worktree add /tmp/old 36aad0c`), with that one too, each in its own process with the
@@ -19,11 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from common import write  # noqa: E402
-
-ROOT = Path(__file__).resolve().parent.parent
+from bench.common import ROOT, write
 
 
 def _run(code_dir: Path, module: str, scene: str, gsd: float, out: Path) -> dict:

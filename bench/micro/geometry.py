@@ -6,20 +6,15 @@ Targets (issue 3): each under 5 s on 2 cores. The 100k-face proxy is the campus 
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
+import trimesh
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import trimesh  # noqa: E402
-from common import repeat, write  # noqa: E402
-
-from scenes.build import gt_meshes  # noqa: E402
-from scenes.catalog import get_spec  # noqa: E402
-from sgpg.geometry.raycast import Raycaster  # noqa: E402
-from sgpg.primitives.extract import extract_primitives  # noqa: E402
-from sgpg.primitives.segment import segment  # noqa: E402
-from sgpg.site.sdsm import build_sdsm  # noqa: E402
+from bench.common import repeat, write
+from scenes.build import gt_meshes
+from scenes.catalog import get_spec
+from sgpg.geometry.raycast import Raycaster
+from sgpg.primitives.extract import extract_primitives
+from sgpg.primitives.segment import segment
+from sgpg.site.sdsm import build_sdsm
 
 
 def campus_mesh(area: float) -> trimesh.Trimesh:

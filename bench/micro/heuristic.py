@@ -7,36 +7,33 @@
 - the incremental cost of adding one view to a set (h_gain_of_view + appending to the table, what the
   submodular selection does per chosen view) against recomputing H of the affected samples from scratch.
 
-    python bench/bench_heuristic.py
+    python -m bench.micro.heuristic
 """
 
 from __future__ import annotations
 
 import math
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import numpy as np
 
-import numpy as np  # noqa: E402
-from common import repeat, write  # noqa: E402
-
-from scenes.build import write_scene  # noqa: E402
-from scenes.catalog import get_spec  # noqa: E402
-from sgpg.geometry.camera import get_camera  # noqa: E402
-from sgpg.plan.planner import PlanConfig, cam_rotations, plan  # noqa: E402
-from sgpg.primitives.candidates import GeometryConfig  # noqa: E402
-from sgpg.primitives.sampling import POINT  # noqa: E402
-from sgpg.reconstructability.heuristic import (  # noqa: E402
+from bench.common import repeat, write
+from scenes.build import write_scene
+from scenes.catalog import get_spec
+from sgpg.geometry.camera import get_camera
+from sgpg.plan.planner import PlanConfig, cam_rotations, plan
+from sgpg.primitives.candidates import GeometryConfig
+from sgpg.primitives.sampling import POINT
+from sgpg.reconstructability.heuristic import (
     HeuristicConfig,
     ViewTable,
     h_gain_of_view,
     h_values,
     visibility,
 )
-from sgpg.reconstructability.submodular import GrowingTable  # noqa: E402
+from sgpg.reconstructability.submodular import GrowingTable
 
 GSD = 0.02
 

@@ -1,6 +1,6 @@
 """A plan's mission files, as the clients and the ground truth see them.
 
-    python bench/bench_missions.py [--scene town] [--gsd 0.02] [--out RUN]
+    python -m bench.micro.missions [--scene town] [--gsd 0.02] [--out RUN]
 
 Plans the scene with the paper's planner, `sgpg`, as its results were measured (default settings otherwise), then reports: every sortie's calibrated energy
 against the budget; per client, the files with their waypoints (MAVLink items for QGC) and photos;
@@ -14,18 +14,14 @@ from __future__ import annotations
 import argparse
 import json
 import socket
-import sys
 import tempfile
 import threading
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from common import write  # noqa: E402
-
-from eval.cli import main as sgpg  # noqa: E402
+from bench.common import write
+from eval.cli import main as sgpg
 
 
 def _gt_clearance(run: Path) -> dict:

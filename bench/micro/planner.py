@@ -1,5 +1,5 @@
 """Planner benchmark (issue 4): full planning of built-in scenes per proxy and the oblique baseline
-(the heuristic's throughput is in bench_heuristic.py).
+(the heuristic's throughput is in heuristic.py).
 
 Prints and writes bench/results/planner.json: per scene and proxy the viewpoints, path length,
 flight time, energy, planning time (with a per-stage breakdown) and reconstructable fraction.
@@ -8,18 +8,14 @@ Targets: town (inter proxy, p4rtk_sim, GSD 2 cm) planned in under 30 s on 2 core
 
 from __future__ import annotations
 
-import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from common import write  # noqa: E402
-
-from scenes.build import write_scene  # noqa: E402
-from scenes.catalog import get_spec  # noqa: E402
-from sgpg.plan.planner import PlanConfig, plan  # noqa: E402
-from sgpg.primitives.candidates import GeometryConfig  # noqa: E402
+from bench.common import write
+from scenes.build import write_scene
+from scenes.catalog import get_spec
+from sgpg.plan.planner import PlanConfig, plan
+from sgpg.primitives.candidates import GeometryConfig
 
 SCENES = ("zhlp", "town", "school")
 PROXIES = ("box", "coarse", "inter")

@@ -3,30 +3,26 @@
 wall and CPU, into bench/results/profile.json under <label>, so that a before/after pair of one
 optimisation sits side by side:
 
-    python bench/profile_planner.py --label before      # on the old code
-    python bench/profile_planner.py --label after       # on the new code
+    python -m bench.micro.profile_planner --label before      # on the old code
+    python -m bench.micro.profile_planner --label after       # on the new code
 
-Not run by `make bench` (its name does not start with bench_); bench_planner.py and
-bench_route.py measure the same stages without the profiler's overhead.
+Not run by `make bench` (its name does not start with bench_); planner.py and
+route.py measure the same stages without the profiler's overhead.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from common import RESULTS, machine  # noqa: E402
-
-from scenes.build import write_scene  # noqa: E402
-from scenes.catalog import get_spec  # noqa: E402
-from sgpg.plan.planner import PlanConfig, plan  # noqa: E402
-from sgpg.primitives.candidates import GeometryConfig  # noqa: E402
+from bench.common import RESULTS, machine
+from scenes.build import write_scene
+from scenes.catalog import get_spec
+from sgpg.plan.planner import PlanConfig, plan
+from sgpg.primitives.candidates import GeometryConfig
 
 
 def main() -> None:

@@ -4,27 +4,24 @@ candidate lists) against OR-Tools (guided local search, fixed time limit) and ne
 scenes (inter proxy, GSD 2 cm, obstacles and climb-over detours included) and on random instances
 of 100 to 2,000 nodes (no obstacles). Ratios are to the ACO tour of the same instance.
 
-    python bench/bench_route.py [--quick]
+    python -m bench.micro.route [--quick]
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import numpy as np
 
-import numpy as np  # noqa: E402
-from common import write  # noqa: E402
-
-from scenes.build import write_scene  # noqa: E402
-from scenes.catalog import get_spec  # noqa: E402
-from sgpg.plan.planner import PlanConfig, choose_home, plan  # noqa: E402
-from sgpg.primitives.candidates import GeometryConfig  # noqa: E402
-from sgpg.route.solver import (  # noqa: E402
+from bench.common import write
+from scenes.build import write_scene
+from scenes.catalog import get_spec
+from sgpg.plan.planner import PlanConfig, choose_home, plan
+from sgpg.primitives.candidates import GeometryConfig
+from sgpg.route.solver import (
     LegCosts,
     RouteConfig,
     candidate_lists,

@@ -7,8 +7,8 @@ the child also reports the resident memory after the imports, before planning.
 Targets on 2 cores: town scale (~10k m^2, ~50k faces) <= 10 s; 225,000 m^2 <= 60 s; growth close to
 linear. Planning time excludes the OR-Tools comparison tour (a diagnostic, off here).
 
-    python bench/bench_scaling.py [--quick]
-    python bench/bench_scaling.py --planner sgpg-share --areas 40000,225000 --no-faces   # -> scaling_sgpg-share.json
+    python -m bench.micro.scaling [--quick]
+    python -m bench.micro.scaling --planner sgpg-share --areas 40000,225000 --no-faces   # -> scaling_sgpg-share.json
 """
 
 from __future__ import annotations
@@ -21,10 +21,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import numpy as np
 
-import numpy as np  # noqa: E402
-from common import write  # noqa: E402
+from bench.common import ROOT, write
 
 AREAS = (1_000, 4_000, 16_000, 60_000, 225_000)
 SUBDIVISIONS = (0, 1, 2, 3)          # town GT mesh: 16k, 64k, 257k, 1.03M faces
@@ -75,8 +74,8 @@ def child(kind: str, value: int, workdir: Path, planner: str) -> dict:
 
 def run_case(kind: str, value: int, planner: str) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
-        out = subprocess.run([sys.executable, __file__, "--child", kind, str(value), tmp, planner],
-                             capture_output=True, text=True)
+        out = subprocess.run([sys.executable, "-m", "bench.micro.scaling", "--child", kind, str(value), tmp, planner],
+                             capture_output=True, text=True, cwd=ROOT)
         if out.returncode != 0:
             return {"kind": kind, "value": value, "error": out.stderr.strip().splitlines()[-1:]}
         return json.loads(out.stdout.strip().splitlines()[-1])

@@ -3,25 +3,22 @@ the built-in scenes (Mesa llvmpipe here). Targets: >= 20x real time, >= 10 frame
 
 from __future__ import annotations
 
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import numpy as np
 
-import numpy as np  # noqa: E402
-from common import write  # noqa: E402
-
-from scenes.build import write_scene  # noqa: E402
-from scenes.catalog import get_spec  # noqa: E402
-from sgpg.geometry.camera import get_camera  # noqa: E402
-from sgpg.geometry.orientation import cam_from_world  # noqa: E402
-from sim.camera import render  # noqa: E402
-from sim.control import Controller  # noqa: E402
-from sim.params import VehicleParams  # noqa: E402
-from sim.vehicle import Vehicle  # noqa: E402
-from sim.world import World  # noqa: E402
+from bench.common import write
+from scenes.build import write_scene
+from scenes.catalog import get_spec
+from sgpg.geometry.camera import get_camera
+from sgpg.geometry.orientation import cam_from_world
+from sim.camera import render
+from sim.control import Controller
+from sim.params import VehicleParams
+from sim.vehicle import Vehicle
+from sim.world import World
 
 
 def transit_rtf(world: World, seconds: float = 60.0) -> float:

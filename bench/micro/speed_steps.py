@@ -1,8 +1,8 @@
 """Speed settings of issue 16, each against its old value in the same process, on a finished run:
 
-    python bench/bench_speed_steps.py flight --run RUN [--steps 0.005,0.01]
-    python bench/bench_speed_steps.py dense --run RUN [--scales 1,0.75,0.5]
-    python bench/bench_speed_steps.py refs --run RUN [--covers 0,1,2,3] [--cells 20]
+    python -m bench.micro.speed_steps flight --run RUN [--steps 0.005,0.01]
+    python -m bench.micro.speed_steps dense --run RUN [--scales 1,0.75,0.5]
+    python -m bench.micro.speed_steps refs --run RUN [--covers 0,1,2,3] [--cells 20]
 
 - flight: flies RUN's plan again at each physics step (s) into a scratch folder; wall time, flown
   time and energy, tracking errors, unsettled captures. Writes bench/results/flight_step_SCENE.json.
@@ -18,14 +18,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from common import write  # noqa: E402
+from bench.common import write
 
 
 def flight(run: Path, steps: list[float]) -> list[dict]:

@@ -75,7 +75,7 @@ class DenseConfig:
     max_gsd_m: float = opt(0.0, "stereo on images downscaled by the largest power of two that keeps the model's GSD at "
                            "or below this, m (0: full size, the default; 0.05, the evaluation's voxel: zhlp's 520 "
                            "images at 2 cm run dense in 56 s instead of 269 s, F at 0.1 m 92.7% instead of 95.4%, "
-                           "bench/bench_speed_steps.py)")
+                           "bench/micro/speed_steps.py)")
     reference_cover: int = opt(0, "reference images: 0 takes every registered image with stereo neighbours; N takes "
                                "a greedy subset in which every cell of the sparse model is seen by N references "
                                "(or by all that see it; eval.reconstruction.dense_refs)")

@@ -57,7 +57,7 @@ class PruneConfig:
                                           "angle of its normal, deg (grazing surface does not match)")
     agree: int = opt(2, "sgpg-global: stereo partners that must also see a sample for a view to give it a depth")
     min_depth_views: int = opt(20, "sgpg-global: a removal may not leave a sample fewer views that give it a depth "
-                               "(fewer lose F fast: bench/bench_global.py)")
+                               "(fewer lose F fast: bench/experiments/global_views.py)")
     h_keep: float = opt(1.0, "sgpg-global: a view may go only if every reconstructable sample keeps H >= h_keep x HT")
 
     @property

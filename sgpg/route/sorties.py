@@ -10,7 +10,7 @@ starts and the last ends with the route's own legs, so a plan that fits one batt
 Energy: Eq. 6 alone is optimistic (ideal induced power, no figure of merit, no avionics, no
 acceleration or settling), so a sortie is sized with Eq. 6 times `energy_factor`, the ratio of the
 energy the simulator draws flying a plan to Eq. 6 of the same flight, measured on the built-in
-scenes (bench/bench_energy.py; the default is the largest ratio measured, rounded up).
+scenes (bench/experiments/energy.py; the default is the largest ratio measured, rounded up).
 
 The same cut, with a waypoint limit as well, splits a sortie into several files for a client that
 takes fewer waypoints per mission than the sortie has (sgpg.mission).
