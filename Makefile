@@ -37,7 +37,7 @@ EXPERIMENTS := economy recon energy speed sensitivity global_views share share_f
 bench: setup
 	@set -e; for s in $(MICRO); do echo "== bench.micro.$$s"; $(PY) -m bench.micro.$$s; done; \
 	for s in $(EXPERIMENTS); do echo "== bench.experiments.$$s"; $(PY) -m bench.experiments.$$s; done; \
-	$(PY) -m bench.summary
+	$(PY) -m bench.summary; $(PY) -m bench.results_page
 
 setup: sysdeps $(VENV)/.installed
 
