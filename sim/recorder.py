@@ -54,9 +54,11 @@ class Recorder:
         err = float(np.linalg.norm(centre - np.asarray(vp.position)))
         self.track_err.append(err)
         self.captures.append(CaptureRecord(
-            name, vp.id, vp.position, centre, centre + noise, cfw, float(np.degrees(yaw)), float(np.degrees(pitch)),
-            t_s, energy_j, {"roll_deg": float(np.degrees(roll)), "yaw_commanded_deg": vp.yaw_deg,
-                            "pitch_commanded_deg": vp.pitch_deg, "settled": settled, "position_error_m": err} | (timing or {})))
+            image=name, viewpoint_id=vp.id, position_commanded=vp.position, position_actual=centre,
+            position_reported=centre + noise, cam_from_world=cfw, yaw_deg=float(np.degrees(yaw)),
+            pitch_deg=float(np.degrees(pitch)), t_s=t_s, energy_j=energy_j,
+            extra={"roll_deg": float(np.degrees(roll)), "yaw_commanded_deg": vp.yaw_deg,
+                   "pitch_commanded_deg": vp.pitch_deg, "settled": settled, "position_error_m": err} | (timing or {})))
 
     def write(self, summary) -> None:
         """captures.json, telemetry.csv and summary.json (the summary last: it marks a complete flight)."""

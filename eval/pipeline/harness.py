@@ -14,7 +14,7 @@ from eval.config import RunConfig
 from eval.pipeline.runner import Runner, stage_names
 from sgpg.contract.files import dumps
 from sgpg.contract.paths import RunPaths
-from sgpg.contract.records import MetricsRecord, read_json_file, write_text_atomic
+from sgpg.contract.records import METRICS_FORMAT, read_json_file, write_text_atomic
 from sgpg.contract.status import failed_at
 
 log = logging.getLogger(__name__)
@@ -28,7 +28,7 @@ def record_failure(paths: RunPaths, stage: str, exc: BaseException) -> None:
         doc = {}
     doc = doc if isinstance(doc, dict) else {}
     doc["status"] = failed_at(stage, reason)
-    doc.setdefault("format", MetricsRecord("x", {}, {}, {}, None, None, 0, 0).format)
+    doc.setdefault("format", METRICS_FORMAT)
     write_text_atomic(paths.metrics_json, dumps(doc))
     log.error("stage %s failed: %s", stage, reason)
 

@@ -128,8 +128,9 @@ def evaluate(paths: RunPaths, cfg, progress=None) -> tuple[MetricsRecord, Distan
              "alignment_error_m": sfm.get("alignment_error_m"), "n_dense_points": m["n_recon_points"],
              "n_gt_points": m["n_gt_points"], "reconstructable_fraction_flown": flown, "plan": plan.metrics,
              "seconds": {"evaluate_s": time.perf_counter() - t0, "reconstruct_s": summary.seconds}}
-    record = MetricsRecord(status, m["precision"], m["recall"], m["fscore"], m["precision_90_m"], m["recall_90_m"],
-                           len(caps), n_reg, extra)
+    record = MetricsRecord(status=status, precision=m["precision"], recall=m["recall"], fscore=m["fscore"],
+                           precision_90_m=m["precision_90_m"], recall_90_m=m["recall_90_m"], n_images=len(caps),
+                           n_registered=n_reg, extra=extra)
     step(4, "done")
     return record, dist
 

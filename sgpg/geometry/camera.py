@@ -102,6 +102,16 @@ class Camera:
         d = _positive("distance (m)", distance_m)
         return self.width * d / self.fx, self.height * d / self.fy
 
+    def spacing(self, gsd_m: float, forward: float, side: float) -> tuple[float, float]:
+        """(forward, side) spacing in metres between neighbouring images at this GSD that overlap by forward
+        and side (shares of the image width and height): the one rule of targets, grids and size limits."""
+        return (1 - forward) * self.width * gsd_m, (1 - side) * self.height * gsd_m
+
+    def spacing_at(self, distance_m: float, forward: float, side: float) -> tuple[float, float]:
+        """The same spacing for images shot fronto-parallel from distance_m (a grid's altitude)."""
+        fw, fh = self.footprint(distance_m)
+        return (1 - forward) * fw, (1 - side) * fh
+
     def scaled(self, k: float, name: str | None = None) -> "Camera":
         """The same camera at `k` times the resolution; the field of view is kept exactly.
 

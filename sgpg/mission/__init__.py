@@ -59,8 +59,9 @@ def plan_sorties(plan) -> tuple:
     """The plan's sorties, or one covering the route for plans written before sorties."""
     if plan.sorties:
         return plan.sorties
-    return (SortieRecord(1, 0, len(plan.route), np.asarray(plan.legs[0]), np.asarray(plan.legs[-1]),
-                         float(plan.metrics.get("energy_j", 0.0)), float("inf")),)
+    return (SortieRecord(id=1, route_start=0, route_end=len(plan.route), transit_in=np.asarray(plan.legs[0]),
+                         transit_out=np.asarray(plan.legs[-1]), energy_j=float(plan.metrics.get("energy_j", 0.0)),
+                         budget_j=float("inf")),)
 
 
 def takeoff_height(plan, scene) -> float:

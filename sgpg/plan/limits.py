@@ -17,8 +17,7 @@ from sgpg.geometry.camera import Camera
 
 
 def estimate_targets(area_m2: float, camera: Camera, gsd_m: float, forward: float, side: float) -> int:
-    sf = (1 - forward) * camera.width * gsd_m
-    ss = (1 - side) * camera.height * gsd_m
+    sf, ss = camera.spacing(gsd_m, forward, side)
     return int(area_m2 / max(sf * ss, 1e-12))
 
 

@@ -312,8 +312,9 @@ def _sortie_records(record: PlanRecord, pieces: list[Piece], cfg: PlanConfig) ->
     b = cfg.battery
     out = []
     for i, p in enumerate(pieces):
-        out.append(SortieRecord(i + 1, p.start, p.end, p.inbound, p.outbound, p.energy_eq6_j * b.energy_factor,
-                                b.budget_j, {"viewpoints": p.end - p.start, "energy_eq6_j": p.energy_eq6_j}))
+        out.append(SortieRecord(id=i + 1, route_start=p.start, route_end=p.end, transit_in=p.inbound,
+                                transit_out=p.outbound, energy_j=p.energy_eq6_j * b.energy_factor, budget_j=b.budget_j,
+                                extra={"viewpoints": p.end - p.start, "energy_eq6_j": p.energy_eq6_j}))
     record = replace(record, sorties=tuple(out))
     flights = FlightPath.sorties_of(record)
     for i, f in enumerate(flights):
@@ -327,14 +328,17 @@ def plan_record(cfg: PlanConfig, camera: Camera, vp: Viewpoints, route: Route, h
     """The plan.json record (the file contract plus `home`, `config` and `diagnostics`)."""
     from dataclasses import asdict
 
-    views = tuple(ViewpointRecord(i, vp.position[i], float(np.degrees(vp.yaw[i])), float(np.degrees(vp.pitch[i])),
-                                  vp.target[i], vp.normal[i], KIND_NAMES[int(vp.kind[i])], bool(vp.adjusted[i]))
+    views = tuple(ViewpointRecord(id=i, position=vp.position[i], yaw_deg=float(np.degrees(vp.yaw[i])),
+                                  pitch_deg=float(np.degrees(vp.pitch[i])), target=vp.target[i], normal=vp.normal[i],
+                                  primitive=KIND_NAMES[int(vp.kind[i])], adjusted=bool(vp.adjusted[i]))
                   for i in range(len(vp)))
     config = {"heuristic": asdict(cfg.heuristic), "submodular": asdict(cfg.submodular),
               "route": asdict(effective_route_config(cfg)), "uav": asdict(cfg.uav), "sdsm": asdict(cfg.geometry.sdsm),
               "battery": asdict(cfg.battery)}
     for section in get_planner(cfg.planner).recorded:
         config[section] = asdict(getattr(cfg, section))
-    return PlanRecord("scene", cfg.proxy, cfg.planner, cfg.seed, dict(camera.to_dict()), cfg.geometry.gsd_m,
-                      (cfg.geometry.forward, cfg.geometry.side), home, views, tuple(o - 1 for o in route.order[1:]),
-                      tuple(np.asarray(l).reshape(-1, 3) for l in route.legs), metrics, config, diag)
+    return PlanRecord(scene="scene", proxy=cfg.proxy, planner=cfg.planner, seed=cfg.seed, camera=dict(camera.to_dict()),
+                      gsd_m=cfg.geometry.gsd_m, overlap=(cfg.geometry.forward, cfg.geometry.side), home=home,
+                      viewpoints=views, route=tuple(o - 1 for o in route.order[1:]),
+                      legs=tuple(np.asarray(l).reshape(-1, 3) for l in route.legs), metrics=metrics, config=config,
+                      diagnostics=diag)

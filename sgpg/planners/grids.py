@@ -44,7 +44,7 @@ def grid_viewpoints(kind: str, site: Site, camera: Camera, cfg: GeometryConfig) 
     if alt > cfg.max_altitude_m:
         raise InputError(f"baseline altitude {alt:.0f} m exceeds the altitude limit {cfg.max_altitude_m:.0f} m")
     fw, fh = camera.footprint(alt)
-    sx, sy = (1 - cfg.forward) * fw, (1 - cfg.side) * fh
+    sx, sy = camera.spacing_at(alt, cfg.forward, cfg.side)
     lo, hi = site.mesh.bounds[0, :2] - [fw / 2, fh / 2], site.mesh.bounds[1, :2] + [fw / 2, fh / 2]
     xs = np.arange(lo[0], hi[0] + 1e-9, sx)
     ys = np.arange(lo[1], hi[1] + 1e-9, sy)

@@ -45,7 +45,7 @@ class SamplingConfig:
 
     def spacing(self, camera: Camera) -> tuple[float, float]:
         """(forward, side) spacing in metres between neighbouring targets."""
-        return ((1 - self.forward) * camera.width * self.gsd_m, (1 - self.side) * camera.height * self.gsd_m)
+        return camera.spacing(self.gsd_m, self.forward, self.side)
 
 
 @dataclass(frozen=True)

@@ -62,7 +62,7 @@ def polygon_model_h(camera: Camera, forward: float, side: float, cfg: HeuristicC
                     n_grid: int = 64) -> np.ndarray:
     """H of the dense samples of the central region S for the 9-view model (GSD = 1)."""
     dm = camera.fx
-    df, ds = (1 - forward) * camera.width, (1 - side) * camera.height
+    df, ds = camera.spacing(1.0, forward, side)                 # GSD = 1: pixels
     vx, vy = np.meshgrid([-df, 0.0, df], [-ds, 0.0, ds])
     positions = np.c_[vx.ravel(), vy.ravel(), np.full(9, dm)]
     cam_R = _views_looking(positions, positions - [0, 0, dm])
@@ -102,7 +102,7 @@ def line_model_h(camera: Camera, theta_deg: float, forward: float, side: float,
                  cfg: HeuristicConfig = HeuristicConfig(), n_grid: int = 12) -> np.ndarray:
     """H of the samples on the edge strip of two faces meeting at dihedral angle theta (GSD = 1)."""
     dm = camera.fx
-    df, ds = (1 - forward) * camera.width, (1 - side) * camera.height
+    df, ds = camera.spacing(1.0, forward, side)                 # GSD = 1: pixels
     h = np.radians(theta_deg) / 2
     faces = []
     for sgn in (1.0, -1.0):
