@@ -2,6 +2,7 @@
 product of several --vary with the named axes."""
 
 import csv
+from pathlib import Path
 
 import pytest
 
@@ -47,3 +48,36 @@ def test_a_planning_sweep_over_a_config_path_writes_its_column(tmp_path, mini_sc
     assert [r["plan.planner.geometry.primitives.point_max_m2"] for r in rows] == ["1.0", "4.0"]
     assert all(r["status"] == "ok (until plan)" for r in rows)
     assert rows[0]["n_images"] != "" and (out / rows[0]["name"] / "plan.json").is_file()
+
+
+SPECS = sorted((Path(__file__).resolve().parents[1] / "bench" / "experiments" / "specs").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", SPECS, ids=lambda p: p.stem)
+def test_every_experiment_spec_reads_and_expands(path):
+    from eval.experiments.sweep import read_spec
+
+    spec = read_spec(path)
+    base = RunConfig()
+    lists = {k: parse_list(spec.axes.get(k), k) for k in ("scene", "proxy", "planner", "gsd", "overlap")}
+    runs = expand(base, lists, [parse_vary(f"{p}=" + ";".join(v), base) for p, v in spec.vary])
+    want = {"overlap_zhlp_2cm": 7, "town_fronts_grids": 3, "town_fronts_planners": 3, "share_default": 4, "share_lam": 3}
+    assert len(runs) == want[spec.name] and spec.description
+
+
+def test_a_spec_runs_through_the_command_line_and_refuses_what_it_does_not_know(tmp_path, mini_scene):
+    from eval.cli import main
+
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(f'name = "tiny"\nuntil = "plan"\n[sweep]\nscene = ["{mini_scene}"]\nplanner = ["sgpg-v1", "nadir"]\n'
+                    'proxy = ["box"]\ngsd = [0.05]\n[set]\n"plan.planner.route.iterations" = 3\n')
+    out = tmp_path / "sweep"
+    assert main(["-q", "sweep", "--spec", str(spec), "--workers", "1", "--out", str(out)]) == 0
+    rows = list(csv.DictReader(open(out / "sweep.csv")))
+    assert [r["planner"] for r in rows] == ["sgpg-v1", "nadir"] and all(r["status"] == "ok (until plan)" for r in rows)
+    assert main(["-q", "sweep", "--spec", str(spec), "--planner", "sgpg", "--out", str(out)]) == 2     # axis twice
+    bad = tmp_path / "bad.toml"
+    for text in ('nme = "x"\n', "[sweep\n", '[sweep]\nplanes = ["sgpg"]\n'):
+        bad.write_text(text)
+        assert main(["-q", "sweep", "--spec", str(bad), "--out", str(out)]) == 2
+    assert main(["-q", "sweep", "--spec", str(tmp_path / "none.toml"), "--out", str(out)]) == 2

@@ -235,9 +235,29 @@ def cmd_demo(args) -> int:
 
 
 # -- sweep, regress, overlap -----------------------------------------------------------------------
+def _with_spec(args) -> None:
+    """Fill the sweep's axes, --vary, --set and --until from --spec; an axis given both ways is refused."""
+    from eval.experiments.sweep import SWEPT, read_spec
+
+    spec = read_spec(args.spec)
+    both = [k for k in SWEPT if k in spec.axes and getattr(args, k) is not None]
+    if both:
+        raise InputError(f"--{both[0]} is given by the spec {args.spec} too; give it once")
+    for k, text in spec.axes.items():
+        setattr(args, k, text)
+    args.vary = [f"{p}=" + ";".join(v) for p, v in spec.vary] + list(args.vary or [])
+    args.set = list(spec.sets) + list(args.set or [])
+    if args.until == "evaluate":
+        args.until = spec.until
+    print(f"experiment {spec.name}: {spec.description}".rstrip(": "))
+
+
 def cmd_sweep(args) -> int:
     from eval.experiments.sweep import expand, parse_list, parse_vary, run_sweep
 
+    if args.spec is not None:
+        _with_spec(args)
+    args.scene = args.scene or "mini"
     lists = {k: parse_list(getattr(args, k), k) for k in ("scene", "proxy", "planner", "gsd", "overlap")}
     base = set_path(RunConfig(), "scene.source", lists["scene"][0] if lists["scene"] else "mini")
     cfg = _config(args, base, ALL_SECTIONS)

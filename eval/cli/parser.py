@@ -92,7 +92,9 @@ def _sweep(sub, common) -> None:
     sw = sub.add_parser("sweep", parents=[common], help="many runs over overlaps, proxies, planners, GSDs, scenes",
                         description="Comma-separated lists are swept as a Cartesian product, e.g. --overlap "
                                     "45,53,60,66-33 --planner sgpg,oblique. Writes SWEEP/sweep.csv, sweep.md, sweep_*.png.")
-    sw.add_argument("--scene", default="mini", help="scene names or folders (default mini)")
+    sw.add_argument("--spec", type=Path, help="an experiment spec (TOML: [sweep] axes, [vary], [set], until), e.g. "
+                    "bench/experiments/specs/overlap_zhlp_2cm.toml")
+    sw.add_argument("--scene", help="scene names or folders (default mini)")
     sw.add_argument("--proxy", help="proxies: box,coarse,inter (default inter)")
     sw.add_argument("--planner", help=f"planners: {','.join(PLANNERS)} (default {DEFAULTS.planner})")
     sw.add_argument("--gsd", help=f"GSDs in m/px (default {DEFAULTS.geometry.gsd_m:g})")

@@ -17,6 +17,7 @@ from __future__ import annotations
 import csv
 import itertools
 import logging
+from dataclasses import dataclass
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
@@ -82,6 +83,59 @@ def parse_vary(text: str, base: RunConfig) -> tuple[str, list[str]]:
     for v in items:
         apply_set(base, f"{path}={v}")
     return path, items
+
+
+@dataclass(frozen=True)
+class Spec:
+    """An experiment as data (a TOML file): the axes of a sweep, its --vary paths, its fixed --set values and
+    the stage it stops after. `sgpg sweep --spec FILE` runs it; bench/experiments/specs/ holds the project's."""
+
+    name: str
+    description: str
+    axes: dict[str, str]                      # scene, proxy, planner, gsd, overlap -> comma-separated text
+    vary: tuple[tuple[str, tuple[str, ...]], ...]
+    sets: tuple[str, ...]                     # PATH=VALUE
+    until: str = "evaluate"
+
+
+SPEC_KEYS = {"name", "description", "sweep", "vary", "set", "until"}
+
+
+def read_spec(path: Path) -> Spec:
+    """The experiment spec of a TOML file, every key checked (one line naming the file and the key)."""
+    import tomllib
+
+    path = Path(path)
+    try:
+        doc = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"spec {path} does not exist") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError, OSError) as exc:
+        raise InputError(f"spec {path} is not valid TOML: {exc}") from None
+    unknown = set(doc) - SPEC_KEYS
+    if unknown:
+        raise InputError(f"spec {path}: unknown key(s) {', '.join(sorted(unknown))} (known: {', '.join(sorted(SPEC_KEYS))})")
+    axes = doc.get("sweep", {})
+    if not isinstance(axes, dict) or set(axes) - set(SWEPT):
+        raise InputError(f"spec {path}: [sweep] takes lists for {', '.join(SWEPT)}")
+    text = {k: ",".join(str(v) for v in (vals if isinstance(vals, list) else [vals])) for k, vals in axes.items()}
+    vary = doc.get("vary", {})
+    sets = doc.get("set", {})
+    if not isinstance(vary, dict) or not all(isinstance(v, list) and v for v in vary.values()):
+        raise InputError(f"spec {path}: [vary] maps config paths to non-empty lists of values")
+    if not isinstance(sets, dict):
+        raise InputError(f"spec {path}: [set] maps config paths to values")
+    return Spec(str(doc.get("name", path.stem)), str(doc.get("description", "")), text,
+                tuple((k, tuple(str(x) for x in v)) for k, v in vary.items()),
+                tuple(f"{k}={_toml_text(v)}" for k, v in sets.items()), str(doc.get("until", "evaluate")))
+
+
+def _toml_text(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, list):
+        return ",".join(str(x) for x in v)
+    return str(v)
 
 
 def _name_part(path: str, text: str) -> str:
