@@ -15,6 +15,11 @@ ROOT = Path(__file__).resolve().parents[1]              # the repository
 RESULTS = ROOT / "bench" / "results"
 
 
+def yes(v) -> str:
+    """A results-table verdict: yes, **no**, or - where a row has no target."""
+    return "-" if v is None else ("yes" if v else "**no**")
+
+
 def machine() -> dict:
     versions = {}
     for pkg in ("numpy", "scipy", "trimesh", "open3d", "shapely", "pybullet", "pycolmap", "ortools"):

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.common import image_new_area, polygon_line_ratio, write
+from bench.common import image_new_area, polygon_line_ratio, write, yes
 from scenes.build import write_scene
 from scenes.catalog import get_spec
 from sgpg.geometry.camera import get_camera
@@ -66,6 +66,20 @@ def main() -> None:
     write("economy", {"gsd_m": GSD, "overlap": OVERLAP, "camera": "p4rtk_sim", "proxy": "inter",
                       "image_new_area_m2": cell, "rows": rows, "target_ratio_polygon_line": TARGET,
                       "met": {r["scene"]: r["ratio_polygon_line"] <= TARGET for r in rows}})
+
+
+def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
+    """This benchmark's rows of the results table (benchmark, measure, target, measured, met), from its stored
+    results; load(name): a result of bench/results or None."""
+    out = []
+    e = load("economy")
+    if e:
+        for r in e["rows"]:
+            out.append(("economy", f"{r['scene']}: polygon+line views / coverage bound", f"<= {e['target_ratio_polygon_line']}x",
+                        f"{r['polygon_line_views']} / {r['bound_polygons']:.0f} = {r['ratio_polygon_line']:.2f}x "
+                        f"(polygons alone {r['ratio_polygon_only']:.2f}x); all {r['sgpg_images']} vs oblique "
+                        f"{r['oblique_images']}, nadir {r['nadir_images']}", yes(e["met"][r["scene"]])))
+    return out
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ import tempfile
 from pathlib import Path
 
 from bench.common import run_row as _run
-from bench.common import write
+from bench.common import write, yes
 
 
 def main() -> None:
@@ -37,6 +37,22 @@ def main() -> None:
             rows.append(_run(root, f"random_{share:g}", [*base, "--planner", "sgpg", "--ablate-views", str(share),
                                                          "--ablate-seed", "1"]))
     write(f"global_{args.scene}", {"scene": args.scene, "gsd_m": args.gsd, "rows": rows})
+
+
+def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
+    """This benchmark's rows of the results table (benchmark, measure, target, measured, met), from its stored
+    results; load(name): a result of bench/results or None."""
+    out = []
+    gl = load("global_mini")
+    if gl:
+        rows = {r["run"]: r for r in gl["rows"]}
+        pairs = [(k, next((r for n, r in rows.items() if n.startswith("random") and r["n_images"] == v["n_images"]), None))
+                 for k, v in rows.items() if k.startswith("global")]
+        text = "; ".join(f"{rows[k]['n_images']} images {100 * rows[k]['fscore_0.1']:.1f}% vs {100 * r['fscore_0.1']:.1f}%"
+                         for k, r in pairs if r)
+        out.append(("global", "mini: sgpg-global vs random ablation to the same image count, F", "beats random", text,
+                    yes(all(rows[k]["fscore_0.1"] > r["fscore_0.1"] for k, r in pairs if r))))
+    return out
 
 
 if __name__ == "__main__":

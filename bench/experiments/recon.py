@@ -71,5 +71,18 @@ def main() -> None:
     write("recon", {"rows": rows, "note": "mini is run here; --also rows are summaries of finished runs"})
 
 
+def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
+    """This benchmark's rows of the results table (benchmark, measure, target, measured, met), from its stored
+    results; load(name): a result of bench/results or None."""
+    out = []
+    rc = load("recon")
+    if rc:
+        for r in rc["rows"]:
+            out.append(("recon", f"{r['run']}: {r['images']} images", "-",
+                        f"SfM {r['sfm_total_s_per_image']:.2f} s/image, dense {r['dense_s_per_reference']:.2f} s/image, "
+                        f"end to end {r['end_to_end_min']:.1f} min", "-"))
+    return out
+
+
 if __name__ == "__main__":
     main()

@@ -20,7 +20,7 @@ import statistics
 import tempfile
 from pathlib import Path
 
-from bench.common import ROOT, write
+from bench.common import ROOT, write, yes
 from eval.cli import main as sgpg
 
 
@@ -67,6 +67,19 @@ def main() -> None:
     write(f"sensitivity_{args.scene}", {"scene": args.scene, "gsd_m": args.gsd, "planner": args.planner,
                                         "baseline": _shown(args.baseline),
                                         "rows": rows, "by_fraction": summary})
+
+
+def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
+    """This benchmark's rows of the results table (benchmark, measure, target, measured, met), from its stored
+    results; load(name): a result of bench/results or None."""
+    out = []
+    se = load("sensitivity_mini")
+    if se:
+        by = se["by_fraction"]
+        out.append(("sensitivity", "mini: F at 0 / 10 / 25 / 50% of views removed (mean of 3)", "gate passes 0%, fails 25%",
+                    " / ".join(f"{100 * by[k]['fscore_mean']:.1f}%" for k in sorted(by, key=float)),
+                    yes(set(by["0.0"]["gate"]) == {"pass"} and set(by["0.25"]["gate"]) == {"fail"})))
+    return out
 
 
 if __name__ == "__main__":

@@ -39,6 +39,7 @@ from bench.common import (
     polygon_line_ratio,
     run_row,
     write,
+    yes,
 )
 from scenes.build import write_scene
 from scenes.catalog import get_spec
@@ -242,6 +243,90 @@ def main() -> None:
     write_pareto(out, fronts)
     write("share", {"gsd_m": args.gsd, "end_to_end": rows, "pareto_town": fronts, "planning": planning_rows(root)})
 
+
+def _share_json_rows(sh: dict) -> list[tuple[str, str, str, str, str]]:
+    """share.json (an earlier sgpg-share, commit 96b7488): end to end against sgpg, and its planning ratios."""
+    out = []
+    runs = {(r["scene"], r["run"].split("_", 1)[1]): r for r in sh["end_to_end"]}
+    for scene in sorted({s for s, _ in runs}):
+        paper, share, rnd = (runs.get((scene, k)) for k in ("sgpg", "share", "random"))
+        if not (paper and share):
+            continue
+        text = (f"{share['n_images']} images ({share['n_registered']} registered) F {100 * share['fscore_0.1']:.2f}% vs "
+                f"sgpg {paper['n_images']} F {100 * paper['fscore_0.1']:.2f}%"
+                + (f", random cut to {rnd['n_images']} F {100 * rnd['fscore_0.1']:.2f}%" if rnd else ""))
+        target, met = ("F within 0.5 pt of sgpg with fewer images", share["fscore_0.1"] >= paper["fscore_0.1"] - 0.005)
+        if scene == "town":
+            target, met = ("<= 250 images, F >= 89.5%", share["n_images"] <= 250 and share["fscore_0.1"] >= 0.895)
+        out.append(("share", f"{scene} at {100 * sh['gsd_m']:g} cm: sgpg-share end to end (an earlier version: share.json "
+                    "of commit 96b7488)", target, text, yes(met)))
+    plan = {(r["scene"], r["planner"]): r for r in sh["planning"]}
+    for scene in sorted({s for s, _ in plan}):
+        p, s = plan.get((scene, "sgpg")), plan.get((scene, "sgpg-share"))
+        if p and s:
+            bound = 1.3 if scene == "campus" else 1.6
+            out.append(("share", f"{scene} at 2 cm: polygon + line views / coverage bound, sgpg-share (an earlier "
+                        "version: commit 96b7488)", f"<= {bound}x",
+                        f"{s['ratio_polygon_line']:.2f}x (sgpg {p['ratio_polygon_line']:.2f}x); all views {s['views']} vs "
+                        f"{p['views']}; reconstructable {100 * s['reconstructable']:.1f}% vs {100 * p['reconstructable']:.1f}%; "
+                        f"planning {s['planning_s']:.0f} s", yes(s["ratio_polygon_line"] <= bound)))
+    return out
+
+
+def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
+    """This benchmark's rows of the results table (benchmark, measure, target, measured, met), from its stored
+    results; load(name): a result of bench/results or None."""
+    out = []
+    sh = load("share")
+    if sh:
+        out += _share_json_rows(sh)
+    lam = load("share_lam")
+    if lam:
+        for r in lam["end_to_end"]:
+            if "lam" in r:
+                town = r["scene"] == "town"
+                met = (r["n_images"] <= 250 and r["fscore_0.1"] >= 0.895) if town else None
+                out.append(("share", f"{r['scene']} at {100 * lam['gsd_m']:g} cm: sgpg-share, lam {r['lam']:g}",
+                            "<= 250 images, F >= 89.5%" if town else "-",
+                            f"{r['n_images']} images ({r['n_registered']} registered) F {100 * r['fscore_0.1']:.2f}%",
+                            yes(met)))
+    var = load("share_variants")
+    if var:
+        rows = {r["variant"]: r for r in var["end_to_end"]}
+        paper = rows.get("sgpg")
+        town = next((r["n_images"] for r in (load("share") or {}).get("end_to_end", []) if r["run"] == "town_sgpg"), None)
+        for name, r in rows.items():
+            if name == "sgpg" or not paper or town is None:
+                continue
+            met = (r["n_images"] < paper["n_images"] and r["fscore_0.1"] >= paper["fscore_0.1"] - 0.005
+                   and r["town_views"] < town)
+            out.append(("share", f"mini at {100 * var['gsd_m']:g} cm: sgpg-share {name}",
+                        "fewer images than sgpg on mini and town, F within 0.5 pt",
+                        f"{r['n_images']} images ({r['n_registered']} registered) F {100 * r['fscore_0.1']:.2f}% vs sgpg "
+                        f"{paper['n_images']} F {100 * paper['fscore_0.1']:.2f}%; town {r['town_views']} views vs sgpg's {town}",
+                        yes(met)))
+    lean = load("share_lean")
+    if lean:
+        for r in lean["end_to_end"]:
+            town = r["scene"] == "town"
+            out.append(("share", f"{r['scene']} at {100 * lean['gsd_m']:g} cm: sgpg-share lean {r['variant']} "
+                        f"({', '.join(lean['variants'][r['variant']])})", "<= 250 images, F >= 89.5%" if town else "-",
+                        f"{r['n_images']} images ({r['n_registered']} registered) F {100 * r['fscore_0.1']:.2f}%",
+                        yes(r["n_images"] <= 250 and r["fscore_0.1"] >= 0.895) if town else "-"))
+    dflt = load("share_default")
+    if dflt:
+        rows = dflt["end_to_end"]
+        for scene in ("mini", "town"):
+            paper = next((r for r in rows if r["scene"] == scene and r["run"] == f"{scene}_sgpg"), None)
+            share = [r for r in rows if r["scene"] == scene and r["run"] != f"{scene}_sgpg"]
+            if not paper or not share:
+                continue
+            text = "; ".join(f"{r['n_images']} images ({r['n_registered']} registered) F {100 * r['fscore_0.1']:.2f}%"
+                             for r in share)
+            out.append(("share", f"{scene} at {100 * dflt['gsd_m']:g} cm: sgpg-share (the default planner) end to end",
+                        "fewer images than sgpg, F within 0.5 pt",
+                        f"{text} vs sgpg {paper['n_images']} F {100 * paper['fscore_0.1']:.2f}%", yes(dflt["wins"][scene])))
+    return out
 
 if __name__ == "__main__":
     main()

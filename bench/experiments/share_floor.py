@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.common import image_new_area, planner_config, polygon_line_ratio, write
+from bench.common import image_new_area, planner_config, polygon_line_ratio, write, yes
 from scenes.build import write_scene
 from scenes.catalog import get_spec
 from sgpg.geometry.camera import get_camera
@@ -100,6 +100,28 @@ def main() -> None:
             write_scene(get_spec(name), folder)
             out[name] = scene_rows(folder, cell)
     print(write("share_floor", out))
+
+
+def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
+    """This benchmark's rows of the results table (benchmark, measure, target, measured, met), from its stored
+    results; load(name): a result of bench/results or None."""
+    out = []
+    fl = load("share_floor")
+    out = []
+    for scene in ("town", "school"):
+        d = (fl or {}).get(scene)
+        if not d:
+            continue
+        f, few = d["facades"], d["fewest_views_within_slack"]
+        ref = d["rows"][0]
+        text = (f"{few['views']} views ({few['cut']}) = {few['views_vs_sgpg']:.2f}x sgpg's {ref['views']}; polygon + line at "
+                f"best {d['lowest_ratio_within_slack']:.2f}x the bound; {f['facades_below_one_cell']} of {f['facades']} "
+                f"facades smaller than one image's new surface (bound {f['bound']:.0f}, {f['bound_two_per_facade']:.0f} "
+                f"at two images a facade)")
+        out.append(("share", f"{scene} at 2 cm: fewest views within 0.5 pt of sgpg's reconstructable fraction, "
+                    f"{len(d['rows']) - 1} other plans", "<= 0.5x sgpg; polygon + line <= 1.6x", text,
+                    yes(few["views_vs_sgpg"] <= 0.5 and d["lowest_ratio_within_slack"] <= 1.6)))
+    return out
 
 
 if __name__ == "__main__":

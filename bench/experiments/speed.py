@@ -19,7 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench.common import ROOT, write
+from bench.common import ROOT, write, yes
 
 
 def _run(code_dir: Path, module: str, scene: str, gsd: float, out: Path) -> dict:
@@ -63,6 +63,22 @@ def main() -> None:
         out["time_ratio_new_to_old"] = rows["new"]["wall_s"] / rows["old"]["wall_s"]
         out["fscore_change_pt"] = 100 * (rows["new"]["fscore_0.1"] - rows["old"]["fscore_0.1"])
     write(f"speed_{args.scene}", out)
+
+
+def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
+    """This benchmark's rows of the results table (benchmark, measure, target, measured, met), from its stored
+    results; load(name): a result of bench/results or None."""
+    out = []
+    for name in ("speed_mini", "speed_town"):
+        sp = load(name)
+        if sp:
+            new, old = sp["runs"]["new"], sp["runs"].get("old")
+            vs = f" vs {old['wall_s'] / 60:.1f} min for {Path(old['code']).name}" if old else ""
+            target, met = ("<= 1/3 of the old code", sp["time_ratio_new_to_old"] <= 1 / 3) if old else ("< 15 min", new["wall_s"] < 900)
+            out.append(("speed", f"{sp['scene']} at {sp['gsd_m'] * 100:g} cm end to end ({new['n_images']} images)", target,
+                        f"{new['wall_s'] / 60:.1f} min{vs}, F {100 * new['fscore_0.1']:.2f}%, "
+                        f"{new['n_registered']}/{new['n_images']} registered", yes(met)))
+    return out
 
 
 if __name__ == "__main__":

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import trimesh
 
-from bench.common import repeat, write
+from bench.common import repeat, write, yes
 from scenes.build import gt_meshes
 from scenes.catalog import get_spec
 from sgpg.geometry.raycast import Raycaster
@@ -40,6 +40,19 @@ def main() -> None:
         "sdsm": sdsm_time, "target_sdsm_s": 5.0,
         "met": {"segment_plus_primitives": total < 5.0, "sdsm": sdsm_time["median_s"] < 5.0},
     })
+
+
+def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
+    """This benchmark's rows of the results table (benchmark, measure, target, measured, met), from its stored
+    results; load(name): a result of bench/results or None."""
+    out = []
+    g = load("geometry")
+    if g:
+        out.append(("geometry", f"segmentation + primitives, {g['proxy_faces']:,}-face proxy", "< 5 s",
+                    f"{g['segment_plus_primitives_median_s']:.2f} s", yes(g["met"]["segment_plus_primitives"])))
+        out.append(("geometry", f"SDSM of {g['sdsm_area_m2']:,.0f} m^2 at 1 m", "< 5 s", f"{g['sdsm']['median_s']:.3f} s",
+                    yes(g["met"]["sdsm"])))
+    return out
 
 
 if __name__ == "__main__":

@@ -135,5 +135,21 @@ def main() -> None:
     write("heuristic", {"scene": "town", "proxy": "inter", "gsd_m": GSD, **res})
 
 
+def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
+    """This benchmark's rows of the results table (benchmark, measure, target, measured, met), from its stored
+    results; load(name): a result of bench/results or None."""
+    out = []
+    h = load("heuristic")
+    if h:
+        out.append(("heuristic", "visibility, sample-view candidates/s (without / with occlusion)", "-",
+                    f"{h['no_occlusion']['candidates_per_s'] / 1e6:.2f} M / {h['occlusion']['candidates_per_s'] / 1e6:.2f} M", "-"))
+        out.append(("heuristic", "H, view pairs/s vs a plain per-pair Python loop", "-",
+                    f"{h['h']['pairs_per_s'] / 1e6:.1f} M vs {h['h']['python_pairs_per_s'] / 1e6:.2f} M ({h['h']['speedup']:.0f}x)", "-"))
+        inc = h["incremental"]
+        out.append(("heuristic", "adding one view: incremental vs recomputing H of its samples", "-",
+                    f"{inc['incremental_ms_per_view']:.2f} ms vs {inc['recompute_ms_per_view']:.2f} ms ({inc['speedup']:.1f}x)", "-"))
+    return out
+
+
 if __name__ == "__main__":
     main()

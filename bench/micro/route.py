@@ -103,5 +103,20 @@ def main() -> None:
                     "aco_beats_nn_everywhere": all(r["nn"]["energy_vs_aco"] >= 1.0 for r in rows)})
 
 
+def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
+    """This benchmark's rows of the results table (benchmark, measure, target, measured, met), from its stored
+    results; load(name): a result of bench/results or None."""
+    out = []
+    rt = load("route")
+    if rt:
+        for r in rt["rows"]:
+            out.append(("route", f"{r['instance']} ({r['nodes']} nodes): energy / length vs ACO", "-",
+                        f"OR-Tools {r['ortools']['energy_vs_aco']:.3f} / {r['ortools']['length_vs_aco']:.3f}, "
+                        f"NN+2-opt {r['nn_2opt']['energy_vs_aco']:.3f} / {r['nn_2opt']['length_vs_aco']:.3f}, "
+                        f"NN {r['nn']['energy_vs_aco']:.3f} / {r['nn']['length_vs_aco']:.3f}; ACO {r['aco']['seconds']:.1f} s, "
+                        f"OR-Tools {r['ortools']['seconds']:.0f} s", "-"))
+    return out
+
+
 if __name__ == "__main__":
     main()

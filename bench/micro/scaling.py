@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.common import ROOT, write
+from bench.common import ROOT, write, yes
 
 AREAS = (1_000, 4_000, 16_000, 60_000, 225_000)
 SUBDIVISIONS = (0, 1, 2, 3)          # town GT mesh: 16k, 64k, 257k, 1.03M faces
@@ -135,6 +135,34 @@ def main() -> None:
     write("scaling" if a.planner == "sgpg" else f"scaling_{a.planner}", {"planner": a.planner, "gsd_m": GSD, "camera": "p4rtk_sim", "overlap": 0.53, "rows": rows, "exponents": fit,
                       "targets": {"town_scale_s": 10.0, "campus_225k_s": 60.0, "exponent": "close to 1"},
                       "met": met})
+
+
+def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
+    """This benchmark's rows of the results table (benchmark, measure, target, measured, met), from its stored
+    results; load(name): a result of bench/results or None."""
+    out = []
+    s = load("scaling")
+    if s:
+        ok = [r for r in s["rows"] if "error" not in r]
+        for r in ok:
+            what = (f"planning, campus {r['site_area_m2']:,.0f} m^2 ({r['proxy_faces']:,} faces, {r['viewpoints']:,} views)"
+                    if r["kind"] == "area" else
+                    f"planning, town with {r['proxy_faces']:,} proxy faces ({r['viewpoints']:,} views)")
+            target, met = "-", None
+            if r["kind"] == "area" and r["value"] == 225_000:
+                target, met = "<= 60 s", r["planning_s"] <= 60
+            if r["kind"] == "faces" and r["value"] == 1:
+                target, met = "<= 10 s (town scale)", r["planning_s"] <= 10
+            out.append(("scaling", what, target, f"{r['planning_s']:.1f} s, peak {r['peak_rss_mb']:,.0f} MB", yes(met)))
+        for r in s["rows"]:
+            if "error" in r:
+                out.append(("scaling", f"{r['kind']} {r['value']}", "-", f"failed: {r['error']}", "**no**"))
+        e = s.get("exponents", {})
+        if "time_vs_area" in e:
+            out.append(("scaling", "growth exponent of planning time (log-log slope)", "close to 1",
+                        f"{e['time_vs_area']:.2f} vs area, {e.get('time_vs_viewpoints', float('nan')):.2f} vs views, "
+                        f"{e.get('time_vs_faces', float('nan')):.2f} vs faces", yes(e["time_vs_area"] <= 1.2)))
+    return out
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.common import write
+from bench.common import write, yes
 from scenes.build import write_scene
 from scenes.catalog import get_spec
 from sgpg.geometry.camera import get_camera
@@ -60,6 +60,19 @@ def main() -> None:
     write("sim", {"scenes": rows, "targets": {"render_fps": 10.0, "physics_rtf": 20.0},
                   "met": {"render_fps": all(r["render_fps"] >= 10 for r in rows.values()),
                           "physics_rtf": all(r["physics_rtf"] >= 20 for r in rows.values())}})
+
+
+def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
+    """This benchmark's rows of the results table (benchmark, measure, target, measured, met), from its stored
+    results; load(name): a result of bench/results or None."""
+    out = []
+    sim = load("sim")
+    if sim:
+        rtf = [v["physics_rtf"] for v in sim["scenes"].values()]
+        fps = [v["render_fps"] for v in sim["scenes"].values()]
+        out.append(("sim", "physics real-time factor in transit", ">= 20x", f"{min(rtf):.0f}-{max(rtf):.0f}x", yes(sim["met"]["physics_rtf"])))
+        out.append(("sim", "render fps at 1024x768 (llvmpipe)", ">= 10", f"{min(fps):.1f}-{max(fps):.1f}", yes(sim["met"]["render_fps"])))
+    return out
 
 
 if __name__ == "__main__":

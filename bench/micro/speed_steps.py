@@ -114,5 +114,20 @@ def main() -> None:
         write(a.name or f"dense_refs_{scene}", {"run": str(a.run), "rows": rows})
 
 
+def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
+    """This benchmark's rows of the results table (benchmark, measure, target, measured, met), from its stored
+    results; load(name): a result of bench/results or None."""
+    out = []
+    for name, key, unit in (("flight_step_mini", "timestep_s", "step {:g} s"), ("dense_scale_zhlp", "scale", "scale {:g}")):
+        d = load(name)
+        if d:
+            text = "; ".join(f"{unit.format(r[key])}: {r.get('wall_s', r.get('dense_s')):.0f} s, "
+                             + (f"energy {r['energy_j'] / 1e3:.0f} kJ" if "energy_j" in r else f"F {100 * r['fscore_0.1']:.2f}%")
+                             for r in d["rows"])
+            out.append(("speed", "mini: flying 87 views" if key == "timestep_s" else "zhlp 2 cm 45-45: dense stereo",
+                        "-", text, "-"))
+    return out
+
+
 if __name__ == "__main__":
     main()
