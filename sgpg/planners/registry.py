@@ -74,8 +74,10 @@ def get_planner(name: str) -> Planner:
 
 
 def planner_help() -> str:
-    """The --planner help: every planner and its one line."""
-    return "planner: " + "; ".join(f"{p.name} ({p.description})" for p in PLANNERS.values())
+    """The --planner help, one line: every planner and where it stands (planner_table, the README's, has their
+    descriptions)."""
+    return "planner: " + ", ".join(f"{p.name} ({'default' if p.name == DEFAULT_PLANNER else p.origin})"
+                                   for p in PLANNERS.values())
 
 
 def planner_table() -> str:
