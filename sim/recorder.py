@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import csv
+import errno
 from pathlib import Path
 
 import cv2
@@ -15,6 +16,16 @@ from sgpg.geometry.orientation import decompose
 
 TELEMETRY_COLUMNS = ["t_s", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "w0", "w1", "w2", "w3",
                      "power_w", "energy_j", "phase"]
+
+
+def write_image(path: Path, bgr: np.ndarray) -> None:
+    """Write a photograph and read it back: a write the disk did not take (full, read-only, failing) is an
+    OSError naming the file, never a flight recorded complete without its images."""
+    if not cv2.imwrite(str(path), bgr):
+        raise OSError(errno.EIO, "the photograph could not be written (disk full or read-only?)", str(path))
+    back = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if back is None or back.shape != bgr.shape:
+        raise OSError(errno.EIO, "the photograph written does not read back", str(path))
 
 
 class Recorder:
@@ -46,7 +57,7 @@ class Recorder:
         """Save one photograph (rgb (h, w, 3) uint8) and its capture record."""
         k = len(self.captures)
         name = FlightFiles.image_name(k)
-        cv2.imwrite(str(self.dir / name), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+        write_image(self.dir / name, cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
         if depth is not None:
             np.save(self.files.depth_file(k), depth.astype(np.float32))
         cfw = np.concatenate([R_wc.T, (-R_wc.T @ centre)[:, None]], axis=1)

@@ -1,25 +1,41 @@
 """The `sgpg` command line (the top layer: it may import every package; nothing imports it).
 
-Exit codes: 0 done; 1 a quality gate failed (regress, a run whose result is not "ok", a crashed
-flight); 2 the input is wrong (one line on stderr); 3 an internal error (one line naming the log
-file that holds the traceback); 130 interrupted.
+Exit codes: 0 done; 1 a quality gate failed (regress, check, a run whose result is not "ok", a crashed
+flight); 2 the input or the environment is wrong (one line on stderr: a bad file or option, a folder in
+use by another sgpg, a read-only or full disk, a path that is a file); 3 an internal error, a bug (one
+line naming the log file that holds the traceback); 130 interrupted.
 """
 
 from __future__ import annotations
 
+import errno
 import logging
+import os
 import sys
 import tempfile
 import time
 import traceback
 from pathlib import Path
 
-from sgpg.contract.paths import RunPaths
+from eval.cli.logs import RUN_LOG
 from sgpg.errors import SgpgError
 
 log = logging.getLogger("sgpg")
 
 EXIT_OK, EXIT_GATE, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+# the machine's or the user's environment, not a bug: a read-only or full disk, a path that is a file, no permission
+ENVIRONMENT_ERRNOS = {errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOSPC, errno.EDQUOT, errno.ENOTDIR, errno.EISDIR,
+                      errno.EEXIST, errno.ENAMETOOLONG, errno.EMFILE, errno.ENFILE, errno.EFBIG}
+
+
+def environment_problem(exc: BaseException) -> str | None:
+    """One line for an OSError of the environment (its cause, the file), None for anything else."""
+    while exc is not None and not isinstance(exc, OSError):
+        exc = exc.__cause__ or exc.__context__
+    if exc is None or exc.errno not in ENVIRONMENT_ERRNOS:
+        return None
+    where = f": {exc.filename}" if exc.filename else ""
+    return f"{exc.strerror or os.strerror(exc.errno)}{where}"
 
 
 def _run_folder(args) -> Path | None:
@@ -30,28 +46,9 @@ def _run_folder(args) -> Path | None:
     return None
 
 
-def _setup_logging(verbosity: int, run: Path | None) -> None:
-    from eval.cli.progress import TqdmHandler
-
-    root = logging.getLogger()
-    for h in list(root.handlers):
-        root.removeHandler(h)
-    console = TqdmHandler()
-    console.setLevel(logging.WARNING - 10 * min(verbosity, 2))
-    console.setFormatter(logging.Formatter("sgpg: %(levelname)s: %(message)s"))
-    root.addHandler(console)
-    root.setLevel(logging.DEBUG if verbosity >= 2 else logging.INFO)
-    if run is not None:
-        fh = logging.FileHandler(RunPaths(run).log_file)
-        fh.setLevel(logging.INFO)
-        fh.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
-        root.addHandler(fh)
-    for noisy in ("matplotlib", "PIL", "trimesh", "numba"):
-        logging.getLogger(noisy).setLevel(logging.WARNING)
-
-
 def _crash_log(args, exc: BaseException) -> Path:
-    run = _run_folder(args) if args is not None else None
+    """The traceback's file: in the run folder when this command was writing there, else in the temporary folder."""
+    run = _run_folder(args) if args is not None and RUN_LOG.file is not None else None
     stamp = time.strftime("%Y%m%d-%H%M%S")
     path = (run / f"sgpg-error-{stamp}.log") if run else Path(tempfile.gettempdir()) / f"sgpg-error-{stamp}.log"
     path.write_text(f"sgpg {' '.join(sys.argv[1:])}\n\n" + "".join(traceback.format_exception(exc)))
@@ -64,6 +61,7 @@ def _one_line(exc: BaseException) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from eval.cli.logs import setup_logging
     from eval.cli.options import UsageError
     from eval.cli.parser import build_parser
     from eval.pipeline.stage import StageFailed
@@ -71,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     args = None
     try:
         args = build_parser().parse_args(argv)
-        _setup_logging(args.verbose, _run_folder(args))
+        setup_logging(args.verbose)
         return int(args.func(args) or 0)
     except StageFailed as exc:
         print(f"sgpg: failed: {_one_line(exc)}", file=sys.stderr)
@@ -87,8 +85,15 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_INTERRUPTED
     except SystemExit as exc:          # --help and --version
         return int(exc.code or 0)
-    except Exception as exc:           # a bug: the traceback goes to a file, the user gets one line
-        path = _crash_log(args, exc)
+    except Exception as exc:           # the environment (exit 2), or a bug: its traceback in a file, one line
+        problem = environment_problem(exc)
+        if problem:
+            print(f"sgpg: error: {problem}", file=sys.stderr)
+            return EXIT_INPUT
+        try:
+            path = _crash_log(args, exc)
+        except OSError:
+            path = _crash_log(None, exc)
         print(f"sgpg: internal error: {_one_line(exc)[:200]} (traceback in {path})", file=sys.stderr)
         return EXIT_INTERNAL
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from eval.cli.logs import RUN_LOG
 from eval.cli.options import config_from_args, describe
 from eval.cli.progress import Bars, StageBar
 from eval.config import RunConfig
@@ -31,18 +32,22 @@ def _config(args, base: RunConfig, sections) -> RunConfig | None:
 
 def run_stages(root: Path, cfg: RunConfig, names: list[str], overwrite: bool, quiet: bool) -> Runner:
     """Run single stages protectively: skip what is up to date, refuse to replace other outputs
-    unless `overwrite`."""
-    runner = Runner(root, cfg, Bars(not quiet))
-    for name in names:
-        stage = get_stage(name)
-        if not overwrite and runner.up_to_date(stage):
-            print(f"{name}: up to date (pass --overwrite to redo it)")
-            continue
-        stale = runner.stale_outputs(stage)
-        if stale and not overwrite and not stage.in_place(runner.paths, cfg):
-            raise InputError(f"{stale[0]} exists but is not the recorded result of these settings and inputs "
-                             f"(pass --overwrite to replace it)")
-        runner.execute(stage, force=True)
+    unless `overwrite`; the folder is locked only when a stage runs."""
+    with Runner(root, cfg, Bars(not quiet), on_lock=RUN_LOG.attach) as runner:
+        for name in names:
+            stage = get_stage(name)
+            if not overwrite and runner.up_to_date(stage):
+                print(f"{name}: up to date (pass --overwrite to redo it)")
+                continue
+            runner.lock()
+            if not overwrite and runner.up_to_date(stage):
+                print(f"{name}: up to date (another sgpg has just made it)")
+                continue
+            stale = runner.stale_outputs(stage)
+            if stale and not overwrite and not stage.in_place(runner.paths, cfg):
+                raise InputError(f"{stale[0]} exists but is not the recorded result of these settings and inputs "
+                                 f"(pass --overwrite to replace it)")
+            runner.execute(stage, force=True)
     return runner
 
 
@@ -203,7 +208,8 @@ def _run(args, base: RunConfig) -> int:
     cfg = _config(args, base, ALL_SECTIONS)
     if cfg is None:
         return 0
-    runner = run_all(Path(args.out), cfg, until=args.until, force=args.overwrite, progress=Bars(not args.quiet))
+    runner = run_all(Path(args.out), cfg, until=args.until, force=args.overwrite, progress=Bars(not args.quiet),
+                     on_lock=RUN_LOG.attach)
     if runner.skipped:
         print(f"skipped (up to date): {', '.join(runner.skipped)}")
     print("stage seconds: " + ", ".join(f"{k} {v:.0f}" for k, v in runner.timings.items()))

@@ -30,7 +30,7 @@ def _scene(sub, common) -> None:
     s = sub.add_parser("scene", parents=[common], help="generate a built-in ground-truth scene or import a mesh",
                        description="Write a scene folder: textured GT mesh, proxies box/coarse/inter, scene.json.")
     s.add_argument("name", nargs="?", help="built-in scene name (see --list)")
-    s.add_argument("--out", type=Path, help="folder that becomes the scene (created; must be empty)")
+    s.add_argument("--out", type=folder, help="folder that becomes the scene (created; must be empty)")
     s.add_argument("--list", action="store_true", help="list the built-in scenes and exit")
     s.add_argument("--from-mesh", metavar="FILE", help="import FILE (OBJ/PLY/GLB/STL) as the GT instead")
     s.add_argument("--overwrite", action="store_true", help="replace an existing non-empty --out folder")
@@ -44,7 +44,7 @@ def _plan(sub, common) -> None:
     pl = sub.add_parser("plan", parents=[common], help="plan a photographic mission on a scene's proxy",
                         description="SGP-G planning: SDSM, primitives, viewpoints, optimisation, route, mission "
                                     "files. Writes RUN/plan.json, RUN/mission/, RUN/plan.png, RUN/planning/.")
-    pl.add_argument("--out", type=Path, help="run folder (pictures only with --stage primitives)")
+    pl.add_argument("--out", type=folder, help="run folder (pictures only with --stage primitives)")
     pl.add_argument("--overwrite", action="store_true", help="replace an existing plan (and RUN/scene) in --out")
     pl.add_argument("--stage", default="all", choices=["all", "primitives"],
                     help="'primitives' stops after viewpoint placement and only writes pictures")
@@ -56,7 +56,7 @@ def _plan(sub, common) -> None:
 
 def _single(sub, common, name: str, section: str, help: str, description: str, func, seed: str | None = None) -> None:
     p = sub.add_parser(name, parents=[common], help=help, description=description)
-    p.add_argument("--run", required=True, help="run folder")
+    p.add_argument("--run", required=True, type=folder, help="run folder")
     p.add_argument("--overwrite", action="store_true", help=f"redo the {name} stage even if it is up to date, "
                                                             f"replacing its outputs")
     if seed:
@@ -70,7 +70,7 @@ def _run(sub, common) -> None:
     r = sub.add_parser("run", parents=[common], help="scene -> plan -> fly -> reconstruct -> evaluate",
                        description="All stages in one run folder. Stages whose settings, inputs and outputs are "
                                    "unchanged are skipped; a failing stage keeps the earlier outputs.")
-    r.add_argument("--out", required=True, type=Path, help="run folder")
+    r.add_argument("--out", required=True, type=folder, help="run folder")
     r.add_argument("--overwrite", action="store_true", help="redo every stage")
     r.add_argument("--until", default="evaluate", choices=c.stage_choices(), help="last stage to run")
     _seed(r, "the scene, the route, the wind and the noise")
@@ -80,7 +80,7 @@ def _run(sub, common) -> None:
     d = sub.add_parser("demo", parents=[common], help="run the main job on the built-in mini scene",
                        description="scene -> plan -> fly -> reconstruct -> evaluate on `mini` at 5 cm/px, with a "
                                    "rerun recording.")
-    d.add_argument("--out", type=Path, default=Path("runs/demo"), help="run folder (default runs/demo)")
+    d.add_argument("--out", type=folder, default=Path("runs/demo"), help="run folder (default runs/demo)")
     d.add_argument("--overwrite", action="store_true", help="redo every stage")
     _seed(d, "the scene, the route, the wind and the noise")
     add_section_flags(d, c.ALL_SECTIONS, skip=("scene",))
@@ -106,7 +106,7 @@ def _sweep(sub, common) -> None:
     sw.add_argument("--ray-address", help="run the runs as tasks on this Ray cluster instead")
     sw.add_argument("--until", default="evaluate", choices=c.stage_choices(),
                     help="last stage of each run (default evaluate; plan: a planning-only table in seconds)")
-    sw.add_argument("--out", required=True, type=Path, help="sweep folder")
+    sw.add_argument("--out", required=True, type=folder, help="sweep folder")
     _seed(sw, "the scene, the route, the wind and the noise")
     add_section_flags(sw, c.ALL_SECTIONS, skip=("scene", "proxy", "planner", "gsd", "overlap"))
     add_common_run_flags(sw)
@@ -118,19 +118,19 @@ def _tools(sub, common) -> None:
                         description="Compares RUN/metrics.json (or every run of a sweep) with a baseline JSON; exit 1 "
                                     "when a quality metric drops or a cost metric rises beyond its tolerance.")
     rg.add_argument("--baseline", required=True, help="baseline JSON (e.g. baselines/mini.json)")
-    rg.add_argument("--run", required=True, help="run folder, metrics.json or sweep folder")
+    rg.add_argument("--run", required=True, type=folder, help="run folder, metrics.json or sweep folder")
     rg.add_argument("--update", action="store_true", help="rewrite the baseline from the run")
     rg.set_defaults(func=c.cmd_regress)
     pa = sub.add_parser("pareto", parents=[common], help="the Pareto fronts of several sweeps together",
                         description="Reads SWEEP/sweep.csv of every --sweep and writes OUT/pareto.md, pareto.csv and "
                                     "sweep_pareto.png: each planner's F-score against images and energy.")
     pa.add_argument("--sweep", required=True, action="append", type=Path, help="sweep folder (repeatable)")
-    pa.add_argument("--out", required=True, type=Path, help="folder for the fronts")
+    pa.add_argument("--out", required=True, type=folder, help="folder for the fronts")
     pa.set_defaults(func=c.cmd_pareto)
     ck = sub.add_parser("check", parents=[common], help="check the plan's 3D clearance (exit 1 on a violation)",
                         description="Every viewpoint and every leg of RUN/plan.json, sampled every 0.5 m, must keep "
                                     "the margin to the proxy the plan was made on (or to the GT with --against gt).")
-    ck.add_argument("--run", required=True, help="run folder with plan.json and scene/")
+    ck.add_argument("--run", required=True, type=folder, help="run folder with plan.json and scene/")
     ck.add_argument("--against", default="proxy", choices=["proxy", "gt"], help="the mesh to measure against")
     ck.add_argument("--margin", type=float, help="the margin, m (default: the plan's own)")
     ck.set_defaults(func=c.cmd_check)
@@ -145,11 +145,28 @@ def _tools(sub, common) -> None:
     ov.set_defaults(func=c.cmd_overlap)
 
 
+def _version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("sgpg")
+    except metadata.PackageNotFoundError:      # run from a checkout that is not installed
+        return "unknown (not installed)"
+
+
+def folder(text: str) -> Path:
+    """A folder argument: never empty (Path("") would be the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty path is not a folder (give one, e.g. runs/mini)")
+    return Path(text)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = Parser(prog="sgpg", description="Geometric primitive-guided UAV photography planning (SGP-G) with flight "
                                         "simulation and reconstruction evaluation.")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-v info, -vv debug)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--version", action="version", version=f"sgpg {_version()}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=Parser)
     common = _common()
     _scene(sub, common)

@@ -17,13 +17,14 @@ from __future__ import annotations
 import csv
 import itertools
 import logging
-from dataclasses import dataclass
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
 from pathlib import Path
 
 from eval.config import RunConfig
 from eval.experiments import pareto
 from eval.overrides import apply_set
+from eval.pipeline import lock
 from eval.pipeline.harness import metrics, run_all
 from sgpg.constants import PROXIES
 from sgpg.contract.paths import RunPaths
@@ -239,6 +240,14 @@ def run_sweep(out: Path, runs: list[tuple[str, RunConfig]], workers: int = 2, ra
               progress=None, until: str = "evaluate", varied: tuple[str, ...] = ()) -> list[dict]:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    lock.acquire(RunPaths(out).lock_file)           # one sweep per folder; each run locks its own folder too
+    try:
+        return _sweep(out, runs, workers, ray_address, progress, until, varied)
+    finally:
+        lock.release(RunPaths(out).lock_file)
+
+
+def _sweep(out: Path, runs, workers: int, ray_address: str | None, progress, until: str, varied) -> list[dict]:
     if ray_address:
         results = _ray_results(out, runs, until, ray_address, progress)
     else:

@@ -20,27 +20,45 @@ from sgpg.contract.status import failed_at
 log = logging.getLogger(__name__)
 
 
+SCORE_KEYS = ("precision", "recall", "fscore", "precision_90_m", "recall_90_m", "n_images", "n_registered")
+
+
 def record_failure(paths: RunPaths, stage: str, exc: BaseException) -> None:
+    """Write the failure into metrics.json, and take away what it can no longer vouch for: the scores move
+    under `previous` (with the status they had) and the report and the recording go, so that nothing reads
+    an earlier run's figures as this request's. Logged to sgpg.log only: the command says it in one line."""
     reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
     try:
         doc = read_json_file(paths.metrics_json) if paths.metrics_json.is_file() else {}
     except Exception:            # a damaged metrics file is replaced by the failure record
         doc = {}
     doc = doc if isinstance(doc, dict) else {}
+    previous = {k: doc.pop(k) for k in (*SCORE_KEYS, "status") if k in doc}
+    if any(k in previous for k in SCORE_KEYS):
+        doc["previous"] = previous
     doc["status"] = failed_at(stage, reason)
     doc.setdefault("format", METRICS_FORMAT)
     write_text_atomic(paths.metrics_json, dumps(doc))
-    log.error("stage %s failed: %s", stage, reason)
+    for stale in (paths.report_md, paths.report_png, paths.recording):
+        stale.unlink(missing_ok=True)
+    log.info("stage %s failed: %s", stage, reason)
 
 
 def run_all(out: Path, cfg: RunConfig, until: str = "evaluate", force: bool = False, progress=None,
-            only: list[str] | None = None) -> Runner:
-    """Run the stages up to `until` (or just `only`) in folder `out`; returns the runner (timings, skipped)."""
+            only: list[str] | None = None, on_lock=None) -> Runner:
+    """Run the stages up to `until` (or just `only`) in folder `out`, holding its lock while anything is
+    written; returns the runner (timings, skipped)."""
     names = list(stage_names())
     todo = only or names[: names.index(until) + 1]
-    runner = Runner(Path(out), cfg, progress)
-    runner.run(todo, force, on_failure=lambda stage, exc: record_failure(runner.paths, stage.name, exc))
+    with Runner(Path(out), cfg, progress, on_lock=on_lock) as runner:
+        runner.run(todo, force, on_failure=lambda stage, exc: _failed(runner, stage.name, exc))
     return runner
+
+
+def _failed(runner: Runner, stage: str, exc: BaseException) -> None:
+    """A failure is written down only by the folder's writer: a refused second writer leaves it alone."""
+    if runner.locked:
+        record_failure(runner.paths, stage, exc)
 
 
 def metrics(out: Path) -> dict:

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Callable
 
 from eval.config import RunConfig
+from eval.pipeline import lock
 from eval.pipeline.ledger import Ledger, config_hash, inputs_hash, settings
 from eval.pipeline.stage import Stage, StageFailed
 from eval.stages import STAGES
@@ -57,11 +58,37 @@ class Runner:
     progress: Callable[[str], Callable] | None = None     # stage name -> (done, total, label) callback
     timings: dict = field(default_factory=dict)
     skipped: list = field(default_factory=list)
+    on_lock: Callable[[RunPaths], None] | None = None      # called once the folder is this process's to write
 
     def __post_init__(self):
         self.paths = RunPaths(self.root)
-        self.paths.root.mkdir(parents=True, exist_ok=True)
         self.ledger = Ledger(self.paths.stages_json)
+        self.locked = False
+
+    def lock(self) -> None:
+        """Make the folder this process's to write (eval.pipeline.lock): before any stage runs, never for
+        a stage that is up to date, so that a command with nothing to do writes nothing."""
+        if self.locked:
+            return
+        if self.paths.root.exists() and not self.paths.root.is_dir():
+            raise InputError(f"{self.paths.root} is a file, not a run folder")
+        self.paths.root.mkdir(parents=True, exist_ok=True)
+        lock.acquire(self.paths.lock_file)
+        self.locked = True
+        self.ledger = Ledger(self.paths.stages_json)           # what the last writer left, read under the lock
+        if self.on_lock:
+            self.on_lock(self.paths)
+
+    def close(self) -> None:
+        if self.locked:
+            lock.release(self.paths.lock_file)
+            self.locked = False
+
+    def __enter__(self) -> "Runner":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     def _outputs(self, stage: Stage, paths: RunPaths) -> dict[str, Path]:
         return {a: getattr(paths, a) for a in stage.outputs(self.cfg)}
@@ -80,6 +107,10 @@ class Runner:
         """Run one stage unless it is up to date; True if it ran."""
         if not force and self.up_to_date(stage):
             log.info("stage %s is up to date: skipped", stage.name)
+            self.skipped.append(stage.name)
+            return False
+        self.lock()
+        if not force and self.up_to_date(stage):             # another writer finished it meanwhile
             self.skipped.append(stage.name)
             return False
         t0 = time.perf_counter()

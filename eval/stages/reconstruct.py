@@ -25,9 +25,20 @@ def load_flight(src: RunPaths):
     plan = PlanRecord.from_json(src.plan_json)
     caps = read_captures(src.captures_json)
     for c in caps:
-        if not c.path(src.flight).is_file():
-            raise InputError(f"{src.captures_json} lists {c.image}, which does not exist")
+        image = c.path(src.flight)
+        if not image.is_file():
+            raise InputError(f"{src.captures_json} lists {c.image}, which does not exist (fly again: sgpg fly --run "
+                             f"{src.root} --overwrite)")
+        if not _decodes(image):
+            raise InputError(f"{image} is damaged: it does not decode as an image (fly again: sgpg fly --run "
+                             f"{src.root} --overwrite)")
     return Camera.from_dict(plan.camera), caps, {v.id: v.target for v in plan.viewpoints}
+
+
+def _decodes(path: Path) -> bool:
+    import cv2
+
+    return cv2.imread(str(path), cv2.IMREAD_UNCHANGED) is not None
 
 
 def run(src: RunPaths, out: RunPaths, cfg, progress) -> None:

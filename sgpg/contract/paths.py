@@ -225,6 +225,11 @@ class RunPaths(_Folder):
     def log_file(self) -> Path:
         return self.root / "sgpg.log"
 
+    @property
+    def lock_file(self) -> Path:
+        """Held (flock) by the one process writing into the folder; its text names the holder."""
+        return self.root / ".sgpg.lock"
+
     def staging(self, stage: str) -> Path:
         """The temporary folder a stage writes into before its outputs are moved into place."""
         return self.root / f".staging-{stage}"

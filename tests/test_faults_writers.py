@@ -1,0 +1,177 @@
+"""Trust under faults: one writer per run folder, read-only commands that only read, environment errors
+that are one line and exit 2, checked writes, and a failed run that vouches for nothing old."""
+
+import errno
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from eval.cli import main
+from sgpg.contract.files import dumps
+
+ROOT = Path(__file__).resolve().parents[1]
+PLAN = ["plan", "--gsd", "0.05", "--proxy", "box", "--planner", "sgpg-v1", "--set", "plan.planner.route.iterations=3"]
+
+
+def _one_line(capsys) -> str:
+    cap = capsys.readouterr()
+    lines = [line for line in cap.err.strip().splitlines() if not line.startswith("sgpg: WARNING")]
+    assert "Traceback" not in cap.err and len(lines) == 1, cap.err
+    return lines[0]
+
+
+HOLDER = """
+import sys, time
+from eval.pipeline import lock
+lock.acquire(sys.argv[1], command="sgpg run --out held")
+print("held", flush=True)
+time.sleep(120)
+"""
+
+
+def _hold(run: Path) -> subprocess.Popen:
+    """Another process that holds the folder's lock (as a running sgpg does) until it is killed."""
+    run.mkdir(parents=True, exist_ok=True)
+    p = subprocess.Popen([sys.executable, "-c", HOLDER, str(run / ".sgpg.lock")], cwd=ROOT, stdout=subprocess.PIPE,
+                         text=True)
+    assert p.stdout.readline().strip() == "held"
+    return p
+
+
+def _snapshot(folder: Path) -> dict:
+    return {str(p.relative_to(folder)): (p.stat().st_size, p.stat().st_mtime_ns)
+            for p in sorted(folder.rglob("*")) if not p.is_symlink() and p.is_file()}
+
+
+def test_a_second_writer_is_refused_in_one_line_and_a_dead_holders_lock_is_taken_over(tmp_path, mini_scene, capsys):
+    run = tmp_path / "run"
+    holder = _hold(run)
+    try:
+        assert main(["-q", *PLAN, "--scene", str(mini_scene), "--out", str(run)]) == 2
+        line = _one_line(capsys)
+        assert "in use by another sgpg" in line and f"PID {holder.pid}" in line and "sgpg run --out held" in line
+        assert not (run / "plan.json").exists() and not (run / "stages.json").exists()
+    finally:
+        holder.send_signal(signal.SIGKILL)
+        holder.wait()
+    assert main(["-q", *PLAN, "--scene", str(mini_scene), "--out", str(run)]) == 0     # the dead holder's lock
+    assert (run / "plan.json").is_file()
+    assert f"took over the lock of PID {holder.pid}" in (run / "sgpg.log").read_text()
+
+
+def test_two_plans_started_together_leave_one_result(tmp_path, mini_scene):
+    run = tmp_path / "run"
+    cmd = [sys.executable, "-m", "eval.cli", "-q", *PLAN, "--scene", str(mini_scene), "--out", str(run)]
+    procs = [subprocess.Popen(cmd, cwd=ROOT, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True) for _ in range(2)]
+    outs = [(p.wait(timeout=300), p.stderr.read()) for p in procs]
+    rcs = sorted(rc for rc, _ in outs)
+    assert rcs in ([0, 0], [0, 2]), outs
+    for rc, err in outs:
+        if rc == 2:
+            assert "in use by another sgpg" in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    json.loads((run / "plan.json").read_text())
+    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0 and "plan: up to date" in again.stdout             # the ledger matches the files
+
+
+def test_read_only_commands_and_up_to_date_stages_write_nothing(tmp_path, mini_scene, capsys):
+    run = tmp_path / "run"
+    assert main(["-q", *PLAN, "--scene", str(mini_scene), "--out", str(run)]) == 0
+    (run / "metrics.json").write_text(json.dumps({"format": 1, "status": "ok", "fscore": {"0.1": 0.9},
+                                                  "precision": {"0.1": 0.9}, "recall": {"0.1": 0.9}}))
+    base = tmp_path / "base.json"
+    assert main(["-q", "regress", "--run", str(run), "--baseline", str(base), "--update"]) == 0
+    before = _snapshot(run)
+    time.sleep(0.02)
+    assert main(["-q", "regress", "--run", str(run), "--baseline", str(base)]) == 0
+    assert main(["-q", "check", "--run", str(run)]) == 0
+    assert main(["-q", *PLAN, "--scene", str(mini_scene), "--out", str(run)]) == 0    # up to date: nothing to do
+    capsys.readouterr()
+    assert _snapshot(run) == before
+
+
+def test_environment_problems_are_one_line_and_exit_2(tmp_path, mini_scene, capsys, monkeypatch):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    assert main(["-q", *PLAN, "--scene", str(mini_scene), "--out", str(a_file)]) == 2
+    assert "is a file" in _one_line(capsys)
+    assert main(["-q", *PLAN, "--scene", str(mini_scene), "--out", str(a_file / "run")]) == 2
+    assert "Not a directory" in _one_line(capsys)
+    assert main(["-q", *PLAN, "--scene", str(mini_scene), "--out", ""]) == 2
+    assert "empty path" in _one_line(capsys)
+
+    run = tmp_path / "run"
+    assert main(["-q", *PLAN, "--scene", str(mini_scene), "--out", str(run)]) == 0
+    good = (run / "plan.json").read_bytes()
+    import sgpg.contract.records as records
+
+    def full_disk(path, text):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+
+    monkeypatch.setattr(records, "write_text_atomic", full_disk)
+    assert main(["-q", *PLAN, "--scene", str(mini_scene), "--out", str(run), "--overwrite", "--route-seed", "4"]) == 2
+    assert "No space left on device" in _one_line(capsys)
+    assert (run / "plan.json").read_bytes() == good                                   # nothing lost or half-written
+
+
+def test_version(capsys):
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.startswith("sgpg ")
+
+
+def test_a_damaged_photograph_is_refused_by_name(tmp_path, mini_plan):
+    from eval.stages.reconstruct import load_flight
+    from sgpg.contract.paths import RunPaths
+    from sgpg.errors import InputError
+
+    paths = RunPaths(tmp_path / "run")
+    paths.images.mkdir(parents=True)
+    mini_plan[0].record.write(paths.plan_json)
+    caps = []
+    for k in range(3):
+        cv2.imwrite(str(paths.images / f"{k:04d}.png"), np.full((48, 64, 3), 100 + k, np.uint8))
+        p = [k * 2.0, 0.0, 20.0]
+        caps.append({"image": f"images/{k:04d}.png", "viewpoint_id": 0, "position_commanded": p, "position_actual": p,
+                     "position_reported": p, "cam_from_world": np.eye(3, 4).tolist(), "yaw_deg": 0.0,
+                     "pitch_deg": -90.0, "t_s": float(k), "energy_j": 0.0})
+    paths.captures_json.write_text(json.dumps(caps))
+    assert len(load_flight(paths)[1]) == 3
+    damaged = paths.images / "0001.png"
+    damaged.write_bytes(damaged.read_bytes()[:40])                                    # truncated
+    with pytest.raises(InputError, match="0001.png is damaged"):
+        load_flight(paths)
+
+
+def test_a_photograph_the_disk_does_not_take_is_an_error_not_a_gap(tmp_path, monkeypatch):
+    import sim.recorder as recorder
+
+    bgr = np.full((8, 8, 3), 7, np.uint8)
+    recorder.write_image(tmp_path / "ok.png", bgr)
+    monkeypatch.setattr(recorder.cv2, "imwrite", lambda path, img: False)
+    with pytest.raises(OSError, match="could not be written"):
+        recorder.write_image(tmp_path / "full.png", bgr)
+
+
+def test_a_failed_run_vouches_for_no_earlier_score(tmp_path):
+    from eval.pipeline.harness import record_failure
+    from sgpg.contract.paths import RunPaths
+    from sgpg.contract.records import MetricsRecord
+
+    paths = RunPaths(tmp_path)
+    paths.metrics_json.write_text(dumps({"format": 1, "status": "ok", "fscore": {"0.1": 0.97}, "precision": {"0.1": 0.97},
+                                         "recall": {"0.1": 0.97}, "n_images": 60, "n_registered": 60}))
+    for p in (paths.report_md, paths.report_png):
+        p.write_text("old")
+    record_failure(paths, "fly", RuntimeError("the battery is too small"))
+    m = MetricsRecord.from_json(paths.metrics_json)
+    assert m.status == "failed at fly: the battery is too small" and not m.ok and m.fscore == {} and m.n_images == 0
+    assert m.extra["previous"]["fscore"] == {"0.1": 0.97} and m.extra["previous"]["status"] == "ok"
+    assert not paths.report_md.exists() and not paths.report_png.exists()
