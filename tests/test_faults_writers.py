@@ -88,10 +88,12 @@ def test_read_only_commands_and_up_to_date_stages_write_nothing(tmp_path, mini_s
     (run / "metrics.json").write_text(json.dumps({"format": 1, "status": "ok", "fscore": {"0.1": 0.9},
                                                   "precision": {"0.1": 0.9}, "recall": {"0.1": 0.9}}))
     base = tmp_path / "base.json"
-    assert main(["-q", "regress", "--run", str(run), "--baseline", str(base), "--update"]) == 0
+    base.write_text(json.dumps({"name": "run", "run": {"scene": "mini", "planner": "sgpg-v1", "proxy": "box",
+                                                      "camera": "p4rtk_sim", "gsd_m": 0.05},
+                                "metrics": {"fscore.0.1": {"value": 0.8, "direction": "quality", "abs": 0.01}}}))
     before = _snapshot(run)
     time.sleep(0.02)
-    assert main(["-q", "regress", "--run", str(run), "--baseline", str(base)]) == 0
+    assert main(["-q", "regress", "--run", str(run), "--baseline", str(base)]) == 1     # not a finished run
     assert main(["-q", "check", "--run", str(run)]) == 0
     assert main(["-q", *PLAN, "--scene", str(mini_scene), "--out", str(run)]) == 0    # up to date: nothing to do
     capsys.readouterr()

@@ -41,53 +41,126 @@ def test_sweep_grammar():
     assert (pc.planner, pc.geometry.forward, pc.geometry.side) == ("oblique", 0.66, 0.33)
 
 
-def _metrics(f=0.8, imgs=90, energy=1e5, status="ok"):
-    return {"status": status, "fscore": {"0.1": f}, "precision": {"0.1": 0.95}, "recall": {"0.1": f - 0.05},
+def _metrics(f=0.8, imgs=9, energy=1e5, status="ok"):
+    """Metrics whose F is the harmonic mean of its precision (0.95) and recall, as evaluation writes them."""
+    p = 0.95
+    r = f * p / (2 * p - f)
+    return {"status": status, "fscore": {"0.1": f}, "precision": {"0.1": p}, "recall": {"0.1": r},
             "n_registered": imgs, "n_images": imgs,
-            "plan": {"reconstructable_fraction": 0.99, "path_length_m": 900.0, "flight_time_s": 400.0,
-                     "energy_j": energy, "planning_time_s": 3.0}}
+            "plan": {"reconstructable_fraction": 0.99, "path_length_m": 900.0, "flight_time_s": 400.0, "energy_j": energy}}
+
+
+@pytest.fixture()
+def forge(tmp_path, mini_scene, mini_plan):
+    """forge(name, metrics) -> a run folder that sgpg could have made (tests/runs.py)."""
+    from tests.runs import forged_run
+
+    return lambda name, m: forged_run(tmp_path / name, m, mini_plan[0].record, mini_scene).root
+
+
+def _baseline(tmp_path, forge, m=None) -> Path:
+    base = tmp_path / "baseline.json"
+    assert regress(base, forge("base", m or _metrics()), update=True)[0]
+    return base
 
 
 @pytest.mark.parametrize("case, expect", [("better", True), ("equal", True), ("worse_quality", False),
                                           ("worse_cost", False), ("failed", False)])
-def test_regress_verdicts(tmp_path, case, expect):
-    base = tmp_path / "baseline.json"
-    base.write_text(json.dumps(make_baseline(_metrics(), "mini")))
+def test_regress_verdicts(tmp_path, forge, case, expect):
+    base = _baseline(tmp_path, forge)
     m = {"better": _metrics(f=0.85, energy=0.9e5), "equal": _metrics(), "worse_quality": _metrics(f=0.70),
          "worse_cost": _metrics(energy=1.2e5), "failed": _metrics(status="aerial triangulation failed")}[case]
-    run = tmp_path / "run"
-    run.mkdir()
-    (run / "metrics.json").write_text(json.dumps(m))
+    run = forge("run", m)
     ok, text = regress(base, run)
-    assert ok is expect
-    assert "fscore.0.1" in text
+    assert ok is expect and "fscore.0.1" in text and "NOT VERIFIED" not in text
     from eval.cli import main
 
     assert main(["regress", "--baseline", str(base), "--run", str(run)]) == (0 if expect else 1)
 
 
-def test_regress_update_and_missing(tmp_path):
-    run = tmp_path / "run"
-    run.mkdir()
-    (run / "metrics.json").write_text(json.dumps(_metrics()))
+def test_regress_update_and_missing(tmp_path, forge):
+    run = forge("run", _metrics())
     base = tmp_path / "b" / "mini.json"
     with pytest.raises(InputError, match="--update"):
         regress(base, run)
     ok, _ = regress(base, run, update=True)
-    assert ok and json.loads(base.read_text())["metrics"]["fscore.0.1"]["value"] == 0.8
+    doc = json.loads(base.read_text())
+    assert ok and doc["metrics"]["fscore.0.1"]["value"] == 0.8
+    assert doc["run"] == {"scene": "mini", "planner": "sgpg", "proxy": "inter", "camera": "p4rtk_sim", "gsd_m": 0.03}
     assert regress(base, run)[0]
 
 
-def test_the_gate_judges_no_wall_clock_time(tmp_path):
+def _tamper(run: Path, how: str) -> None:
+    if how == "hand-set F":
+        m = json.loads((run / "metrics.json").read_text())
+        m["fscore"]["0.1"] = 0.999
+        (run / "metrics.json").write_text(json.dumps(m))
+    elif how == "truncated plan":
+        (run / "plan.json").write_text((run / "plan.json").read_text()[:-200] + "\n")
+    elif how == "image missing":
+        (run / "flight" / "images" / "0003.png").unlink()
+    elif how == "broken ledger":
+        (run / "stages.json").write_text("{broken")
+    elif how == "another scene":
+        (run / "scene").unlink()
+        (run / "scene").mkdir()
+        (run / "scene" / "scene.json").write_text(json.dumps({"name": "zhlp", "proxies": {}}))
+
+
+@pytest.mark.parametrize("how", ["hand-set F", "image missing", "broken ledger"])
+def test_the_gate_verifies_the_run_before_it_judges(tmp_path, forge, capsys, how):
+    from eval.cli import main
+
+    base = _baseline(tmp_path, forge)
+    run = forge("run", _metrics())
+    assert regress(base, run)[0]
+    _tamper(run, how)
+    ok, text = regress(base, run)
+    assert not ok and "NOT VERIFIED" in text, text
+    assert main(["-q", "regress", "--baseline", str(base), "--run", str(run)]) == 1
+    capsys.readouterr()
+    with pytest.raises(InputError, match="cannot be verified"):
+        regress(tmp_path / "fresh.json", run, update=True)
+
+
+@pytest.mark.parametrize("how", ["truncated plan", "another scene"])
+def test_a_run_that_no_longer_reads_is_refused_in_one_line(tmp_path, forge, how):
+    base = _baseline(tmp_path, forge)
+    run = forge("run", _metrics())
+    _tamper(run, how)
+    with pytest.raises(InputError, match="plan.json|another run"):
+        regress(base, run)
+
+
+def test_a_baseline_of_another_run_is_refused(tmp_path, forge, capsys):
+    from eval.cli import main
+
+    base = _baseline(tmp_path, forge)
+    doc = json.loads(base.read_text())
+    doc["run"]["planner"] = "sgpg-share"
+    base.write_text(json.dumps(doc))
+    assert main(["-q", "regress", "--baseline", str(base), "--run", str(forge("run", _metrics()))]) == 2
+    assert "a baseline of another run: planner 'sgpg-share' (the run's: 'sgpg')" in capsys.readouterr().err
+    del doc["run"]
+    base.write_text(json.dumps(doc))
+    with pytest.raises(InputError, match="records no run identity"):
+        regress(base, forge("run2", _metrics()))
+
+
+def test_update_refuses_a_failed_run(tmp_path, forge):
+    with pytest.raises(InputError, match="did not succeed"):
+        regress(tmp_path / "b.json", forge("run", _metrics(status="aerial triangulation failed (0 of 9)")), update=True)
+    assert not (tmp_path / "b.json").exists()
+
+
+def test_the_gate_judges_no_wall_clock_time(tmp_path, forge):
     """A baseline is made of deterministic quantities only, and one that lists a time is refused in one line."""
     made = make_baseline(_metrics(), "mini")["metrics"]
     assert "plan.planning_time_s" not in made and not [k for k in made if "seconds" in k]
     base = tmp_path / "timed.json"
     base.write_text(json.dumps({"name": "mini", "metrics": {"plan.planning_time_s": {
         "value": 1.4, "direction": "cost", "abs": 5.0, "rel": 1.0}}}))
-    run = tmp_path / "run"
-    run.mkdir()
-    (run / "metrics.json").write_text(json.dumps(_metrics()))
+    run = forge("run", _metrics())
     with pytest.raises(InputError, match="wall-clock time"):
         regress(base, run)
     from eval.cli import main
@@ -95,17 +168,16 @@ def test_the_gate_judges_no_wall_clock_time(tmp_path):
     assert main(["regress", "--baseline", str(base), "--run", str(run)]) == 2
 
 
-def test_regress_update_keeps_a_baselines_own_metrics_and_tolerances(tmp_path):
-    run = tmp_path / "run"
-    run.mkdir()
-    (run / "metrics.json").write_text(json.dumps(_metrics(f=0.9)))
+def test_regress_update_keeps_a_baselines_own_metrics_and_tolerances(tmp_path, forge):
+    run = forge("run", _metrics(f=0.9))
     base = tmp_path / "quality.json"
     quality = {"name": "mini_quality", "note": "quality alone",
                "metrics": {"fscore.0.1": {"value": 0.8, "direction": "quality", "abs": 0.005, "rel": 0.0}}}
     base.write_text(json.dumps(quality))
     assert regress(base, run, update=True)[0]
-    assert json.loads(base.read_text()) == {**quality, "metrics": {"fscore.0.1": {**quality["metrics"]["fscore.0.1"],
-                                                                                  "value": 0.9}}}
+    doc = json.loads(base.read_text())
+    assert doc["metrics"] == {"fscore.0.1": {**quality["metrics"]["fscore.0.1"], "value": 0.9}}
+    assert doc["note"] == "quality alone" and doc["run"]["scene"] == "mini"
 
 
 def test_markdown_table_from_rows():
@@ -115,7 +187,7 @@ def test_markdown_table_from_rows():
     md = markdown_table(rows)
     lines = md.strip().splitlines()
     assert lines[0].startswith("| run | overlap | #imgs") and len(lines) == 4
-    assert "| ov53 | 53-53% | 90 | 99.00 | 95.00 |" in md
+    assert "| ov53 | 53-53% | 9 | 99.00 | 95.00 |" in md
     assert "aerial triangulation failed" in lines[3]
     assert all(l.count("|") == lines[0].count("|") for l in lines)
 

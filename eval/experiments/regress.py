@@ -15,8 +15,9 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+from eval.experiments.verify import identity, identity_problems, ledger_problems, score_problems
 from sgpg.contract.paths import RunPaths
-from sgpg.contract.records import MetricsRecord, read_json_file
+from sgpg.contract.records import MetricsRecord, read_json_file, write_text_atomic
 from sgpg.contract.status import Outcome
 from sgpg.contract.validate import Doc
 from sgpg.errors import InputError
@@ -60,13 +61,14 @@ def lookup(m: dict, path: str):
     return lookup(m.get(head) or {}, rest) if isinstance(m.get(head), dict) else None
 
 
-def make_baseline(metrics: dict, name: str) -> dict:
+def make_baseline(metrics: dict, name: str, run: dict | None = None) -> dict:
+    """A baseline of these metrics with the default tolerances, and the run's identity (scene, planner, ...)."""
     entries = {}
     for k, (direction, a, r) in DEFAULTS.items():
         v = lookup(metrics, k)
         if v is not None:
             entries[k] = {"value": v, "direction": direction, "abs": a, "rel": r}
-    return {"name": name, "metrics": entries}
+    return {"name": name, **({"run": run} if run is not None else {}), "metrics": entries}
 
 
 def compare(metrics: dict, baseline: dict) -> tuple[bool, list[Change]]:
@@ -99,20 +101,25 @@ def _metrics(path: Path) -> dict:
     return MetricsRecord.from_json(path).to_dict()
 
 
-def load_run_metrics(path: Path) -> dict[str, dict]:
-    """{name: metrics} of a run folder, a metrics.json, or every run of a sweep folder (each validated)."""
+def load_run_metrics(path: Path) -> dict[str, tuple[Path, dict]]:
+    """{name: (run folder, metrics)} of a run folder, its metrics.json, or every run of a sweep folder."""
     path = Path(path)
     if path.is_file():
-        return {path.parent.name: _metrics(path)}
+        return {path.parent.name: (path.parent, _metrics(path))}
     if not path.exists():
         raise InputError(f"{path} does not exist")
     if RunPaths(path).metrics_json.is_file():
-        return {path.name: _metrics(RunPaths(path).metrics_json)}
-    found = [RunPaths(p).metrics_json for p in sorted(path.iterdir()) if p.is_dir()]
-    runs = {m.parent.name: _metrics(m) for m in found if m.is_file()}
+        return {path.name: (path, _metrics(RunPaths(path).metrics_json))}
+    found = [RunPaths(p) for p in sorted(path.iterdir()) if p.is_dir()]
+    runs = {r.root.name: (r.root, _metrics(r.metrics_json)) for r in found if r.metrics_json.is_file()}
     if not runs:
         raise InputError(f"{path} holds no metrics.json (run `sgpg run` or `sgpg evaluate` first)")
     return runs
+
+
+def problems(folder: Path, metrics: dict) -> list[str]:
+    """Why the run's metrics cannot be trusted as they stand (eval.experiments.verify); empty when they can."""
+    return ledger_problems(folder) + score_problems(metrics, folder)
 
 
 def _wall_clock(metric: str) -> bool:
@@ -149,36 +156,49 @@ def _refreshed(old: dict[str, dict], new: dict, single: bool) -> dict:
             continue
         metrics = {k: {**e, "value": src["metrics"][k]["value"]} if k in src["metrics"] else e
                    for k, e in b["metrics"].items()}
-        out[name] = {**b, "metrics": metrics}
+        out[name] = {**b, **({"run": src["run"]} if "run" in src else {}), "metrics": metrics}
     return next(iter(out.values())) if single else out
 
 
+def _update(baseline_path: Path, runs: dict[str, tuple[Path, dict]]) -> tuple[bool, str]:
+    """Rewrite the baseline from runs that are ok and verified; a failed or inconsistent run is refused."""
+    for name, (folder, m) in runs.items():
+        if not Outcome.of(m.get("status")).ok:
+            raise InputError(f"--update refused: run {name} did not succeed ({m.get('status')})")
+        found = problems(folder, m)
+        if found:
+            raise InputError(f"--update refused: run {name} cannot be verified: {found[0]}")
+    made = {n: make_baseline(m, n, identity(f)) for n, (f, m) in runs.items()}
+    doc = next(iter(made.values())) if len(made) == 1 else made
+    if baseline_path.is_file():
+        raw = read_json_file(baseline_path)
+        doc = _refreshed(_check_baseline(raw, str(baseline_path)), doc, single="metrics" in raw)
+    baseline_path.parent.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(baseline_path, json.dumps(doc, indent=1) + "\n")
+    return True, f"baseline {baseline_path} updated from {len(runs)} run(s)"
+
+
 def regress(baseline_path: Path, run: Path, update: bool = False) -> tuple[bool, str]:
+    """Judge every run against its baseline entry, each run verified first (a run whose files or scores do
+    not hold together fails, with the reason); a baseline of another run is refused in one line."""
     runs = load_run_metrics(run)
     baseline_path = Path(baseline_path)
     if update:
-        if len(runs) == 1:
-            name, m = next(iter(runs.items()))
-            doc = make_baseline(m, name)
-        else:
-            doc = {n: make_baseline(m, n) for n, m in runs.items()}
-        if baseline_path.is_file():
-            raw = read_json_file(baseline_path)
-            doc = _refreshed(_check_baseline(raw, str(baseline_path)), doc, single="metrics" in raw)
-        baseline_path.parent.mkdir(parents=True, exist_ok=True)
-        baseline_path.write_text(json.dumps(doc, indent=1) + "\n")
-        return True, f"baseline {baseline_path} updated from {len(runs)} run(s)"
+        return _update(baseline_path, runs)
     if not baseline_path.exists():
         raise InputError(f"baseline {baseline_path} does not exist (create it with --update)")
     baselines = _check_baseline(read_json_file(baseline_path), str(baseline_path))
     ok_all, parts = True, []
-    for name, m in runs.items():
+    for name, (folder, m) in runs.items():
         b = baselines.get(name) or (next(iter(baselines.values())) if len(baselines) == 1 else None)
         if b is None:
             parts.append(f"{name}: no baseline entry")
             ok_all = False
             continue
+        identity_problems(b, identity(folder), f"{baseline_path} ({b.get('name', name)})")
+        found = problems(folder, m)
         ok, changes = compare(m, b)
-        ok_all &= ok
-        parts.append(f"== {name}\n" + table(changes, str(m.get("status"))))
+        ok_all &= ok and not found
+        parts.append(f"== {name}\n" + table(changes, str(m.get("status")))
+                     + "".join(f"\nNOT VERIFIED: {p}" for p in found))
     return ok_all, "\n".join(parts)
