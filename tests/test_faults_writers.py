@@ -177,3 +177,55 @@ def test_a_failed_run_vouches_for_no_earlier_score(tmp_path):
     assert m.status == "failed at fly: the battery is too small" and not m.ok and m.fscore == {} and m.n_images == 0
     assert m.extra["previous"]["fscore"] == {"0.1": 0.97} and m.extra["previous"]["status"] == "ok"
     assert not paths.report_md.exists() and not paths.report_png.exists()
+
+
+def test_what_differs_is_named_and_explain_runs_nothing(tmp_path, mini_scene, capsys):
+    run = tmp_path / "run"
+    assert main(["-q", *PLAN, "--scene", str(mini_scene), "--out", str(run)]) == 0
+    capsys.readouterr()
+    changed = [a if a != "0.05" else "0.04" for a in PLAN]
+    assert main(["-q", *changed, "--scene", str(mini_scene), "--out", str(run)]) == 2
+    assert "setting planner.geometry.gsd_m 0.05 -> 0.04" in _one_line(capsys)
+    (run / "plan.png").write_bytes(b"edited")
+    before = _snapshot(run)
+    run_cmd = ["run", *changed[1:], "--scene", str(mini_scene), "--until", "fly", "--out", str(run), "--explain"]
+    assert main(["-q", *run_cmd]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == "scene: up to date"
+    assert out[1].startswith("plan: would run: setting planner.geometry.gsd_m 0.05 -> 0.04") and "plan.png" in out[1]
+    assert out[2].startswith("fly: would run:")
+    assert _snapshot(run) == before
+
+
+def test_a_scene_is_not_replaced_under_its_results_without_overwrite(tmp_path, mini_scene, capsys):
+    run = tmp_path / "run"
+    assert main(["-q", *PLAN, "--scene", str(mini_scene), "--out", str(run)]) == 0
+    plan = (run / "plan.json").read_bytes()
+    capsys.readouterr()
+    assert main(["-q", "run", "--scene", "zhlp", "--until", "scene", "--out", str(run)]) == 2
+    line = _one_line(capsys)
+    assert "would replace" in line and "--overwrite" in line and "plan" in line
+    assert (run / "plan.json").read_bytes() == plan and (run / "scene").resolve() == mini_scene.resolve()
+
+
+def test_progress_is_plain_lines_when_not_on_a_terminal(capsys):
+    from eval.cli.progress import StageBar
+
+    bar = StageBar("fly")
+    for k in range(101):
+        bar(k, 100, "photographs" if k < 50 else "landing")
+    bar.close()
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert "\r" not in err and 10 <= len(lines) <= 13 and lines[-1].startswith("sgpg: fly: landing 100/100")
+
+
+def test_a_flight_flown_again_to_the_same_images_keeps_the_model():
+    from eval.config import RunConfig
+    from eval.pipeline.runner import get_stage
+    from sgpg.contract.paths import RunPaths
+
+    paths = RunPaths("/run")
+    ins = get_stage("reconstruct").inputs(paths, RunConfig())
+    assert paths.flight_summary not in ins and paths.telemetry_csv not in ins and paths.flight not in ins
+    assert {paths.plan_json, paths.captures_json, paths.images} == set(ins)

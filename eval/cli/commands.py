@@ -45,8 +45,9 @@ def run_stages(root: Path, cfg: RunConfig, names: list[str], overwrite: bool, qu
                 continue
             stale = runner.stale_outputs(stage)
             if stale and not overwrite and not stage.in_place(runner.paths, cfg):
+                why = "; ".join(runner.why_stale(stage)[:3])
                 raise InputError(f"{stale[0]} exists but is not the recorded result of these settings and inputs "
-                                 f"(pass --overwrite to replace it)")
+                                 f"({why}); pass --overwrite to replace it")
             runner.execute(stage, force=True)
     return runner
 
@@ -208,6 +209,8 @@ def _run(args, base: RunConfig) -> int:
     cfg = _config(args, base, ALL_SECTIONS)
     if cfg is None:
         return 0
+    if getattr(args, "explain", False):
+        return _explain(Path(args.out), cfg, args.until, args.overwrite)
     runner = run_all(Path(args.out), cfg, until=args.until, force=args.overwrite, progress=Bars(not args.quiet),
                      on_lock=RUN_LOG.attach)
     if runner.skipped:
@@ -221,6 +224,20 @@ def _run(args, base: RunConfig) -> int:
     print_metrics(m)
     print(f"report -> {paths.report_md}" + (f", recording -> {paths.recording}" if cfg.evaluate.recording else ""))
     return 0 if Outcome.of(m.get("status")).ok else 1
+
+
+def _explain(root: Path, cfg: RunConfig, until: str, overwrite: bool) -> int:
+    """`sgpg run --explain`: each stage up to `until`, up to date or why it would run; nothing is run or written."""
+    names = list(stage_names())
+    runner = Runner(root, cfg)
+    earlier = None
+    for name in names[: names.index(until) + 1]:
+        why = ["--overwrite redoes every stage"] if overwrite else runner.why_stale(get_stage(name))
+        if not why and earlier:
+            why = [f"it follows {earlier}, which runs (its inputs may change)"]
+        print(f"{name}: " + ("up to date" if not why else "would run: " + "; ".join(why)))
+        earlier = earlier or (name if why else None)
+    return 0
 
 
 def cmd_run(args) -> int:

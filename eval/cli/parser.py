@@ -73,6 +73,7 @@ def _run(sub, common) -> None:
     r.add_argument("--out", required=True, type=folder, help="run folder")
     r.add_argument("--overwrite", action="store_true", help="redo every stage")
     r.add_argument("--until", default="evaluate", choices=c.stage_choices(), help="last stage to run")
+    r.add_argument("--explain", action="store_true", help="say which stages would run and why, and run nothing")
     _seed(r, "the scene, the route, the wind and the noise")
     add_section_flags(r, c.ALL_SECTIONS)
     add_common_run_flags(r)

@@ -1,18 +1,52 @@
 """Progress a person can read: one bar per stage, labelled with the stage and the sub-step running,
-integer counts. Library code reports `(done, total, label)`; this turns it into a tqdm bar on stderr."""
+integer counts. Library code reports `(done, total, label)`; this turns it into a tqdm bar on stderr, or,
+when stderr is not a terminal (a log file, CI), into plain lines: one when the sub-step changes and one per
+tenth of the work, never a line of carriage returns."""
 
 from __future__ import annotations
 
 import logging
 import sys
+import time
+
+
+def _terminal() -> bool:
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+class PlainProgress:
+    """Progress as whole lines for a stream that is not a terminal."""
+
+    def __init__(self, stage: str):
+        self.stage, self.label, self.tenth, self.t0 = stage, None, -1, time.monotonic()
+
+    def __call__(self, done, total, label: str = "") -> None:
+        total, done = max(int(total), 1), int(done)
+        tenth = min(10, 10 * done // total)
+        if label == self.label and tenth == self.tenth:
+            return
+        self.label, self.tenth = label, tenth
+        name = f"{self.stage}: {label}" if label else self.stage
+        print(f"sgpg: {name} {min(done, total)}/{total} [{time.monotonic() - self.t0:.0f} s]", file=sys.stderr,
+              flush=True)
+
+    def close(self) -> None:
+        pass
 
 
 class StageBar:
     def __init__(self, stage: str, enabled: bool = True):
         self.stage, self.enabled, self.bar, self.label = stage, enabled, None, ""
+        self.plain = PlainProgress(stage) if enabled and not _terminal() else None
 
     def __call__(self, done, total, label: str = "") -> None:
         if not self.enabled:
+            return
+        if self.plain is not None:
+            self.plain(done, total, label)
             return
         from tqdm import tqdm
 
@@ -40,7 +74,7 @@ class Bars:
     def __init__(self, enabled: bool = True):
         self.enabled = enabled
 
-    def __call__(self, stage: str) -> StageBar:
+    def __call__(self, stage: str):
         return StageBar(stage, self.enabled)
 
 

@@ -11,11 +11,12 @@ import logging
 from pathlib import Path
 
 from eval.config import RunConfig
-from eval.pipeline.runner import Runner, stage_names
+from eval.pipeline.runner import Runner, get_stage, stage_names
 from sgpg.contract.files import dumps
 from sgpg.contract.paths import RunPaths
 from sgpg.contract.records import METRICS_FORMAT, read_json_file, write_text_atomic
 from sgpg.contract.status import failed_at
+from sgpg.errors import InputError
 
 log = logging.getLogger(__name__)
 
@@ -51,8 +52,26 @@ def run_all(out: Path, cfg: RunConfig, until: str = "evaluate", force: bool = Fa
     names = list(stage_names())
     todo = only or names[: names.index(until) + 1]
     with Runner(Path(out), cfg, progress, on_lock=on_lock) as runner:
+        if not force and "scene" in todo:
+            _keep_the_scene(runner)
         runner.run(todo, force, on_failure=lambda stage, exc: _failed(runner, stage.name, exc))
     return runner
+
+
+def _keep_the_scene(runner: Runner) -> None:
+    """Another scene (other settings or source) does not replace the one the plan, flight and scores were
+    made on without --overwrite; the same scene damaged on disk is made again as it was (a repair)."""
+    stage = get_stage("scene")
+    later = [n for n in stage_names() if n != "scene" and n in runner.ledger.entries]
+    exists = runner.paths.scene.exists() or runner.paths.scene.is_symlink()
+    if not later or not exists or stage.in_place(runner.paths, runner.cfg) or runner.up_to_date(stage):
+        return
+    entry = runner.ledger.entries.get("scene") or {}
+    if entry and (entry.get("config"), entry.get("inputs")) == runner.hashes(stage):
+        return
+    why = "; ".join(runner.why_stale(stage)[:3])
+    raise InputError(f"this would replace {runner.paths.scene} ({why}) under the {', '.join(later)} results made on "
+                     f"it; pass --overwrite to replace it, or give another --out")
 
 
 def _failed(runner: Runner, stage: str, exc: BaseException) -> None:

@@ -104,9 +104,49 @@ class Ledger:
             self._save()
 
     def complete(self, stage: str, cfg_hash: str, in_hash: str, outputs: dict[str, Path], seconds: float,
-                 settings: dict | None = None) -> None:
+                 settings: dict | None = None, inputs: list[Path] = ()) -> None:
         self.entries[stage] = {"config": cfg_hash, "inputs": in_hash,
+                               "input_files": {str(p): path_hash(p) for p in inputs},
                                "outputs": {k: path_hash(p) for k, p in outputs.items()},
                                "seconds": seconds, "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
                                "settings": settings}
         self._save()
+
+    def why_stale(self, stage: str, cfg_hash: str, settings_now: dict, inputs: list[Path],
+                  outputs: dict[str, Path], root: Path) -> list[str]:
+        """What differs between the stage's record and now, each in words: a setting (old -> new), an input
+        file (old and new hash) or an output; empty when the stage is up to date."""
+        e = self.entries.get(stage)
+        if not e:
+            return ["it has not finished in this folder"]
+        out = []
+        if e.get("config") != cfg_hash:
+            diff = differences(e.get("settings") or {}, settings_now)
+            out += [f"setting {d}" for d in diff] or ["its settings changed"]
+        rel = lambda p: os.path.relpath(p, root)  # noqa: E731
+        recorded = e.get("input_files") or {}
+        for p in inputs:
+            old, new = recorded.get(str(p)), path_hash(p)
+            if str(p) in recorded and old != new:
+                out.append(f"input {rel(p)} changed ({_short(old)} -> {_short(new)})")
+        if not recorded and e.get("inputs") != inputs_hash(inputs):
+            out.append("its inputs changed")
+        for name, p in outputs.items():
+            if (e.get("outputs") or {}).get(name) != path_hash(p):
+                out.append(f"output {rel(p)} " + ("is missing" if not (p.exists() or p.is_symlink()) else
+                                                  "changed since it was made"))
+        return out
+
+
+def _short(h: str | None) -> str:
+    return "missing" if h is None else h[:10]
+
+
+def differences(old, new, prefix: str = "") -> list[str]:
+    """The leaves that differ between two settings documents, as 'path old -> new'."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        out = []
+        for k in sorted(set(old) | set(new)):
+            out += differences(old.get(k), new.get(k), f"{prefix}{k}.")
+        return out
+    return [] if old == new else [f"{prefix.rstrip('.')} {old!r} -> {new!r}"]

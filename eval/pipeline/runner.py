@@ -93,11 +93,23 @@ class Runner:
     def _outputs(self, stage: Stage, paths: RunPaths) -> dict[str, Path]:
         return {a: getattr(paths, a) for a in stage.outputs(self.cfg)}
 
+    def hashes(self, stage: Stage) -> tuple[str, str]:
+        """(config hash, inputs hash) of the stage as it would run now."""
+        return self._hashes(stage)
+
     def _hashes(self, stage: Stage) -> tuple[str, str]:
         return config_hash(getattr(self.cfg, stage.section)), inputs_hash(stage.inputs(self.paths, self.cfg))
 
     def up_to_date(self, stage: Stage) -> bool:
         return self.ledger.up_to_date(stage.name, *self._hashes(stage), self._outputs(stage, self.paths))
+
+    def why_stale(self, stage: Stage) -> list[str]:
+        """Why the stage would run (a setting, an input file or an output that differs); empty if up to date."""
+        if self.up_to_date(stage):
+            return []
+        section = getattr(self.cfg, stage.section)
+        return self.ledger.why_stale(stage.name, config_hash(section), settings(section), stage.inputs(self.paths, self.cfg),
+                                     self._outputs(stage, self.paths), self.paths.root)
 
     def stale_outputs(self, stage: Stage) -> list[Path]:
         """Outputs that exist although the stage is not up to date (what a run would replace)."""
@@ -150,7 +162,7 @@ class Runner:
         self.timings[stage.name] = time.perf_counter() - t0
         section = getattr(self.cfg, stage.section)
         self.ledger.complete(stage.name, *self._hashes(stage), self._outputs(stage, self.paths), self.timings[stage.name],
-                             settings(section))
+                             settings(section), stage.inputs(self.paths, self.cfg))
 
     def run(self, names: list[str], force: bool = False, on_failure=None) -> None:
         """Run the named stages in registry order; `on_failure(stage, exc)` before re-raising."""

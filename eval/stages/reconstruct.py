@@ -16,7 +16,9 @@ from sgpg.geometry.camera import Camera
 
 
 def inputs(paths: RunPaths, cfg) -> list[Path]:
-    return [paths.plan_json, paths.flight]
+    """The plan, the photographs and their poses: not the flight's summary or telemetry, so that a flight
+    flown again to the same images (its wall-clock figures differ) does not make the model stale."""
+    return [paths.plan_json, paths.captures_json, paths.images]
 
 
 def load_flight(src: RunPaths):
