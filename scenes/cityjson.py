@@ -22,6 +22,7 @@ import numpy as np
 
 from scenes.source import Part, Source
 from sgpg.errors import InputError
+from sgpg.site.sniff import sniff
 
 log = logging.getLogger(__name__)
 
@@ -52,6 +53,7 @@ def _cjio():
 
 def _load(path: Path):
     cityjson = _cjio()
+    sniff(path)
     try:
         with open(path) as f:
             cm = cityjson.reader(f)

@@ -229,3 +229,40 @@ def test_a_flight_flown_again_to_the_same_images_keeps_the_model():
     ins = get_stage("reconstruct").inputs(paths, RunConfig())
     assert paths.flight_summary not in ins and paths.telemetry_csv not in ins and paths.flight not in ins
     assert {paths.plan_json, paths.captures_json, paths.images} == set(ins)
+
+
+@pytest.mark.parametrize("name, content, says", [
+    ("empty.obj", b"", "is empty"), ("zeros.obj", b"\0" * 200_000, "NUL bytes"),
+    ("words.obj", b"hello world\n" * 1000, "no vertex line"), ("noise.ply", bytes(range(256)) * 400, "start with 'ply'"),
+    ("big.ply", b"ply\nformat binary_little_endian 1.0\nelement vertex 50000000\nproperty float x\nproperty float y\n"
+                b"property float z\nend_header\n" + b"\1" * 5000, "declares at least 600,000,000 bytes"),
+    ("short.stl", b"\7" * 1000, "triangles"), ("bad.glb", b"GLTF" + b"\0" * 100, "glTF magic"),
+    ("site.json", b"not json", "JSON object")])
+def test_a_garbage_file_is_refused_before_it_is_parsed(tmp_path, capsys, name, content, says):
+    f = tmp_path / name
+    f.write_bytes(content)
+    assert main(["-q", "plan", "--scene", str(f), "--out", str(tmp_path / "run")]) == 2
+    assert says in _one_line(capsys)
+
+
+def test_sniffing_reads_a_bounded_head_of_a_large_file(tmp_path, monkeypatch):
+    """A 200 MB file of zeros is refused after reading 64 KB of it."""
+    from sgpg.errors import InputError
+    from sgpg.site import sniff
+
+    f = tmp_path / "huge.obj"
+    with open(f, "wb") as out:
+        out.truncate(200 * 2**20)                       # sparse: 200 MB of zeros, no disk used
+    read = []
+    real_open = open
+
+    def counting_open(path, mode="r", *a, **kw):
+        h = real_open(path, mode, *a, **kw)
+        real_read = h.read
+        h.read = lambda n=-1: read.append(n) or real_read(n)
+        return h
+
+    monkeypatch.setattr(sniff, "open", counting_open, raising=False)
+    with pytest.raises(InputError, match="NUL bytes"):
+        sniff.sniff(f)
+    assert read == [sniff.HEAD]

@@ -34,7 +34,7 @@ def test_inside_out_box_is_flipped():
 
 @pytest.mark.parametrize("content, message", [
     (b"", "cannot read|no triangle|empty"),
-    (b"this is not a mesh\n", "cannot read|no triangle|empty"),
+    (b"this is not a mesh\n", "cannot read|no triangle|empty|not a valid PLY"),
 ])
 def test_unreadable(tmp_path, content, message):
     path = tmp_path / "bad.ply"

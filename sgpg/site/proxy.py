@@ -19,6 +19,7 @@ import trimesh
 
 from sgpg.constants import MAX_SCENE_EXTENT_M, MIN_SCENE_EXTENT_M, TOL
 from sgpg.errors import InputError
+from sgpg.site.sniff import sniff
 
 log = logging.getLogger(__name__)
 
@@ -35,6 +36,7 @@ def check_mesh_path(path: Path) -> Path:
         raise InputError(f"mesh file {path} does not exist")
     if path.suffix.lower() not in SUPPORTED:
         raise InputError(f"mesh file {path} has an unsupported type {path.suffix!r}; use one of {', '.join(SUPPORTED)}")
+    sniff(path)
     return path
 
 
