@@ -20,9 +20,17 @@ TELEMETRY_COLUMNS = ["t_s", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "y
 
 def write_image(path: Path, bgr: np.ndarray) -> None:
     """Write a photograph and read it back: a write the disk did not take (full, read-only, failing) is an
-    OSError naming the file, never a flight recorded complete without its images."""
-    if not cv2.imwrite(str(path), bgr):
-        raise OSError(errno.EIO, "the photograph could not be written (disk full or read-only?)", str(path))
+    OSError naming the file (its errno from the operating system: ENOSPC for a full disk), never a flight
+    recorded complete without its images. Encoded in memory and written by Python, so that no C library
+    prints its own error lines."""
+    ok, png = cv2.imencode(".png", bgr)
+    if not ok:
+        raise ValueError(f"the photograph {path} could not be encoded as PNG")
+    try:
+        with open(path, "wb") as f:
+            f.write(png.tobytes())
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror, str(path)) from exc
     back = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
     if back is None or back.shape != bgr.shape:
         raise OSError(errno.EIO, "the photograph written does not read back", str(path))

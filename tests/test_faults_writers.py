@@ -157,9 +157,10 @@ def test_a_photograph_the_disk_does_not_take_is_an_error_not_a_gap(tmp_path, mon
 
     bgr = np.full((8, 8, 3), 7, np.uint8)
     recorder.write_image(tmp_path / "ok.png", bgr)
-    monkeypatch.setattr(recorder.cv2, "imwrite", lambda path, img: False)
-    with pytest.raises(OSError, match="could not be written"):
-        recorder.write_image(tmp_path / "full.png", bgr)
+    assert (cv2.imread(str(tmp_path / "ok.png")) == bgr).all()
+    monkeypatch.setattr(recorder.cv2, "imread", lambda path, flags=None: None)       # a write that did not land
+    with pytest.raises(OSError, match="does not read back"):
+        recorder.write_image(tmp_path / "lost.png", bgr)
 
 
 def test_a_failed_run_vouches_for_no_earlier_score(tmp_path):
@@ -266,3 +267,49 @@ def test_sniffing_reads_a_bounded_head_of_a_large_file(tmp_path, monkeypatch):
     with pytest.raises(InputError, match="NUL bytes"):
         sniff.sniff(f)
     assert read == [sniff.HEAD]
+
+
+def _mount(*args) -> None:
+    subprocess.run(["mount", *args], check=True, capture_output=True)
+
+
+@pytest.mark.slow
+def test_a_disk_that_fills_during_the_flight_leaves_no_flight_and_one_line(tmp_path, mini_scene, capsys):
+    """A real full disk (a 6 MB tmpfs under the run folder): fly stops with one line, exit 2, nothing is
+    recorded complete; freed, the same command flies the whole plan."""
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    _mount("-t", "tmpfs", "-o", "size=6m", "tmpfs", str(disk))
+    try:
+        run = disk / "run"
+        assert main(["-q", *PLAN, "--scene", str(mini_scene), "--out", str(run)]) == 0
+        capsys.readouterr()
+        assert main(["-q", "fly", "--run", str(run)]) == 2
+        line = _one_line(capsys)
+        assert "No space left on device" in line and ".staging-fly/flight/images/" in line, line
+        assert not (run / "flight").exists() and "fly" not in json.loads((run / "stages.json").read_text())["stages"]
+        _mount("-o", "remount,size=200m", str(disk))
+        assert main(["-q", "fly", "--run", str(run)]) == 0
+        caps = json.loads((run / "flight" / "captures.json").read_text())
+        plan = json.loads((run / "plan.json").read_text())
+        assert len(caps) == len(plan["viewpoints"]) and all((run / "flight" / c["image"]).is_file() for c in caps)
+    finally:
+        subprocess.run(["umount", "-l", str(disk)], capture_output=True)
+
+
+@pytest.mark.slow
+def test_a_read_only_run_folder_can_be_checked_but_not_written(tmp_path, mini_scene, capsys):
+    src, ro = tmp_path / "src", tmp_path / "ro"
+    assert main(["-q", *PLAN, "--scene", str(mini_scene), "--out", str(src / "run")]) == 0
+    ro.mkdir()
+    _mount("--bind", str(src), str(ro))
+    try:
+        _mount("-o", "remount,bind,ro", str(ro))
+        capsys.readouterr()
+        assert main(["-q", "check", "--run", str(ro / "run")]) == 0
+        assert main(["-q", *PLAN, "--scene", str(mini_scene), "--out", str(ro / "run")]) == 0     # up to date
+        capsys.readouterr()
+        assert main(["-q", *PLAN, "--scene", str(mini_scene), "--out", str(ro / "run"), "--overwrite"]) == 2
+        assert "Read-only file system" in _one_line(capsys)
+    finally:
+        subprocess.run(["umount", "-l", str(ro)], capture_output=True)
