@@ -50,6 +50,35 @@ def write(name: str, payload: dict) -> Path:
     return path
 
 
+SPECS = ROOT / "bench" / "experiments" / "specs"
+
+
+def spec_runs(spec_name: str, extra_vary: list[tuple[str, list[str]]] = ()):
+    """The (name, RunConfig) runs of an experiment spec (bench/experiments/specs/NAME.toml), as `sgpg sweep
+    --spec` expands them, with more --vary axes if given."""
+    from eval.config import RunConfig
+    from eval.experiments.sweep import SWEPT, expand, parse_list, parse_vary, read_spec
+    from eval.overrides import apply_set
+
+    spec = read_spec(SPECS / f"{spec_name}.toml")
+    base = RunConfig()
+    for assignment in spec.sets:
+        base = apply_set(base, assignment)
+    lists = {k: parse_list(spec.axes.get(k), k) for k in SWEPT}
+    varies = [parse_vary(f"{p}=" + ";".join(v), base) for p, v in [*spec.vary, *extra_vary]]
+    return spec, expand(base, lists, varies)
+
+
+def run_spec(spec_name: str, root: Path, workers: int = 2, extra_vary=()) -> list[tuple[str, Path, dict]]:
+    """Run an experiment spec with the sweep machinery into root (resumable like `sgpg sweep --spec`);
+    (run name, run folder, sweep row) per run."""
+    from eval.experiments.sweep import run_sweep
+
+    spec, runs = spec_runs(spec_name, extra_vary)
+    rows = run_sweep(Path(root), runs, workers=workers, until=spec.until, varied=tuple(p for p, _ in spec.vary))
+    return [(name, Path(root) / name, r) for (name, _), r in zip(runs, rows)]
+
+
 def run_row(root: Path, name: str, args: list[str]) -> dict:
     """`sgpg run` into root/name with args; a row of images, registered and P/R/F at 0.1 m (printed)."""
     from eval.cli import main as sgpg

@@ -61,7 +61,8 @@ def test_every_experiment_spec_reads_and_expands(path):
     base = RunConfig()
     lists = {k: parse_list(spec.axes.get(k), k) for k in ("scene", "proxy", "planner", "gsd", "overlap")}
     runs = expand(base, lists, [parse_vary(f"{p}=" + ";".join(v), base) for p, v in spec.vary])
-    want = {"overlap_zhlp_2cm": 7, "town_fronts_grids": 3, "town_fronts_planners": 3, "share_default": 4, "share_lam": 3}
+    want = {"overlap_zhlp_2cm": 7, "town_fronts_grids": 3, "town_fronts_planners": 3, "share_default": 4, "share_lam": 3,
+            "energy": 4, "sensitivity_ablated": 9, "sensitivity_again": 3, "global_views": 3}
     assert len(runs) == want[spec.name] and spec.description
 
 
@@ -81,3 +82,16 @@ def test_a_spec_runs_through_the_command_line_and_refuses_what_it_does_not_know(
         bad.write_text(text)
         assert main(["-q", "sweep", "--spec", str(bad), "--out", str(out)]) == 2
     assert main(["-q", "sweep", "--spec", str(tmp_path / "none.toml"), "--out", str(out)]) == 2
+
+
+def test_a_bench_runs_its_spec_through_the_sweep_machinery(tmp_path, mini_scene, monkeypatch):
+    import bench.common as common
+
+    (tmp_path / "specs").mkdir()
+    (tmp_path / "specs" / "tiny.toml").write_text(
+        f'name = "tiny"\nuntil = "plan"\n[sweep]\nscene = ["{mini_scene}"]\nplanner = ["sgpg-v1"]\nproxy = ["box"]\n'
+        'gsd = [0.05]\n[vary]\n"plan.planner.route.iterations" = [2, 3]\n')
+    monkeypatch.setattr(common, "SPECS", tmp_path / "specs")
+    got = common.run_spec("tiny", tmp_path / "out", workers=1)
+    assert [r["plan.planner.route.iterations"] for _, _, r in got] == [2, 3]
+    assert all((folder / "plan.json").is_file() and r["status"] == "ok (until plan)" for _, folder, r in got)

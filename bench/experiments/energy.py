@@ -1,7 +1,8 @@
 """The energy model's calibration and the photo delay, measured by flying plans in the simulator.
 
-    python -m bench.experiments.energy [--scenes mini,town] [--gsd 0.05] [--battery-wh 548,60] [--out DIR]
+    python -m bench.experiments.energy [--out DIR] [--workers 2]
 
+The experiment is bench/experiments/specs/energy.toml (scenes, GSD, batteries), run by the sweep machinery.
 For each scene and battery: plan, fly every sortie (battery swapped at home), and compare each
 sortie's measured energy with its uncalibrated model energy (Eq. 6 powers over the flight's speeds,
 take-off and landing included): the ratio is what `--energy-factor` must cover (sgpg.route.sorties uses
@@ -20,15 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.common import machine, write
-from eval.cli import main as sgpg
+from bench.common import machine, run_spec, write
+from sgpg.contract.status import Outcome
 
 
-def _flight(scene: str, gsd: float, battery_wh: float, run: Path) -> dict:
-    rc = sgpg(["-q", "run", "--scene", scene, "--gsd", str(gsd), "--battery-wh", str(battery_wh), "--until", "fly",
-               "--out", str(run)])
-    if rc != 0:
-        raise SystemExit(f"sgpg run failed on {scene} ({rc})")
+def _flight(scene: str, run: Path) -> dict:
+    """One flown plan: each sortie's measured energy against its model energy, and the gimbal-to-shot times."""
     plan = json.loads((run / "plan.json").read_text())
     summary = json.loads((run / "flight" / "summary.json").read_text())
     captures = json.loads((run / "flight" / "captures.json").read_text())
@@ -37,30 +35,29 @@ def _flight(scene: str, gsd: float, battery_wh: float, run: Path) -> dict:
                 "ratio_measured_to_model": u["energy_j"] / model[u["sortie"]], "planned_j": u["planned_energy_j"],
                 "left_share": u["left_share"]} for u in summary["sorties"]]
     settle = np.array([c["gimbal_to_shot_s"] for c in captures])
-    return {"scene": scene, "gsd_m": gsd, "battery_wh": battery_wh, "viewpoints": len(plan["route"]),
-            "status": summary["status"], "sorties": sorties,
+    return {"scene": scene, "gsd_m": plan["gsd_m"], "battery_wh": plan["config"]["battery"]["capacity_wh"],
+            "viewpoints": len(plan["route"]), "status": summary["status"], "sorties": sorties,
             "gimbal_to_shot_s": {"p50": float(np.percentile(settle, 50)), "p95": float(np.percentile(settle, 95)),
                                  "max": float(settle.max())}}
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scenes", default="mini,town")
-    ap.add_argument("--gsd", type=float, default=0.05)
-    ap.add_argument("--battery-wh", default="548,60")
     ap.add_argument("--out", type=Path, default=None, help="keep the runs here (default: a temporary folder)")
+    ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
     root = args.out or Path(tempfile.mkdtemp(prefix="bench_energy_"))
     flights = []
-    for scene in args.scenes.split(","):
-        for wh in (float(w) for w in args.battery_wh.split(",")):
-            flights.append(_flight(scene, args.gsd, wh, root / f"{scene}_{wh:g}wh"))
-            print(json.dumps(flights[-1]), flush=True)
+    for name, folder, row in run_spec("energy", root, args.workers):
+        if not Outcome.of(row["status"]).ok:
+            raise SystemExit(f"run {name} failed: {row['status']}")
+        flights.append(_flight(Path(str(row["scene"])).name, folder))
+        print(json.dumps(flights[-1]), flush=True)
     ratios = [s["ratio_measured_to_model"] for f in flights for s in f["sorties"]]
     left = [s["left_share"] for f in flights for s in f["sorties"]]
     settle = [f["gimbal_to_shot_s"]["max"] for f in flights]
-    write("energy", {"benchmark": "energy", "machine": machine(), "flights": flights,
-                     "ratio_measured_to_model": {"min": min(ratios), "max": max(ratios)},
+    write("energy", {"benchmark": "energy", "machine": machine(), "spec": "bench/experiments/specs/energy.toml",
+                     "flights": flights, "ratio_measured_to_model": {"min": min(ratios), "max": max(ratios)},
                      "least_battery_left_share": min(left), "gimbal_to_shot_max_s": max(settle)})
 
 

@@ -1,11 +1,12 @@
 """Does sgpg-global's reverse pass buy the same model with fewer images? End to end against sgpg.
 
-    python -m bench.experiments.global_views [--scene mini] [--gsd 0.05] [--depth-views 6,12,20] [--out DIR]
+    python -m bench.experiments.global_views [--out DIR] [--workers 2]
 
-Runs `sgpg run` with the paper's planner and with `sgpg-global` at each `min_depth_views` (the pass's
-main protection: how many views that can give it a depth every sample keeps), and the random ablation
-to the same image count for comparison: a pass that is worth having beats removing as many views at
-random. Writes bench/results/global_SCENE.json (images, registered, precision, recall, F at 0.1 m).
+Runs bench/experiments/specs/global_views.toml by the sweep machinery: `sgpg-global` at each
+`min_depth_views` (the pass's main protection: how many views that can give it a depth every sample
+keeps); beside it the paper's planner and the random ablation to each of its image counts (runs that
+depend on the spec's results, so they are made here), for comparison: a pass that is worth having beats
+removing as many views at random. Writes bench/results/global_SCENE.json (images, registered, precision, recall, F at 0.1 m).
 """
 
 from __future__ import annotations
@@ -14,29 +15,30 @@ import argparse
 import tempfile
 from pathlib import Path
 
+from bench.common import collect_row, run_spec, spec_runs, write, yes
 from bench.common import run_row as _run
-from bench.common import write, yes
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scene", default="mini")
-    ap.add_argument("--gsd", type=float, default=0.05)
-    ap.add_argument("--depth-views", default="6,12,20")
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
     root = args.out or Path(tempfile.mkdtemp(prefix="bench_global_"))
-    base = ["--scene", args.scene, "--gsd", str(args.gsd)]
+    spec, _ = spec_runs("global_views")
+    scene, gsd = spec.axes["scene"], float(spec.axes["gsd"])
+    base = ["--scene", scene, "--gsd", str(gsd)]
     rows = [_run(root, "sgpg", [*base, "--planner", "sgpg"])]
     full = rows[0]["n_images"] or 0
-    for d in (int(x) for x in args.depth_views.split(",")):
-        g = _run(root, f"global_d{d}", [*base, "--planner", "sgpg-global", "--set", f"plan.planner.prune.min_depth_views={d}"])
+    for name, folder, _row in run_spec("global_views", root / "global", args.workers):
+        g = collect_row(folder.parent, folder.name, [name]) | {"run": f"global_d{_row['plan.planner.prune.min_depth_views']}"}
         rows.append(g)
         if full and g["n_images"] and g["n_images"] < full:
             share = round(1 - g["n_images"] / full, 4)
             rows.append(_run(root, f"random_{share:g}", [*base, "--planner", "sgpg", "--ablate-views", str(share),
                                                          "--ablate-seed", "1"]))
-    write(f"global_{args.scene}", {"scene": args.scene, "gsd_m": args.gsd, "rows": rows})
+    write(f"global_{scene}", {"scene": scene, "gsd_m": gsd, "spec": "bench/experiments/specs/global_views.toml",
+                              "rows": rows})
 
 
 def summary_rows(load) -> list[tuple[str, str, str, str, str]]:

@@ -1,8 +1,8 @@
 """Does sgpg-share (targets shared over facades, one selection over the rest) buy the same model with
 fewer images? End to end against the paper's planner and against random ablation to the same count.
 
-    python -m bench.experiments.share [--scenes mini,town] [--gsd 0.05] [--out DIR] [--collect] [--lam 0.5,0.3] [--variants]
-        [--default] [--lean]
+    python -m bench.experiments.share [--scenes mini,town] [--gsd 0.05] [--out DIR] [--collect] [--lam] [--variants]
+        [--default] [--lean] [--workers 2]
 
 For each scene: `sgpg run` with `sgpg`, with `sgpg-share`, and with `sgpg` less as many views at random
 as sgpg-share saves (seed 1): a planner worth having beats the random cut. Also the planning-only
@@ -11,14 +11,14 @@ views against the coverage bound of bench_economy, reconstructable fraction, pla
 Writes bench/results/share.json and, with the oblique and nadir runs of bench/results/pareto_town.csv,
 the town fronts in bench/results/pareto_town_share/ (pareto.md, pareto.csv, sweep_pareto.png).
 --collect reads the end-to-end rows from the finished runs in --out (their metrics.json) instead of
-running them again. --lam runs only `sgpg` and sgpg-share with its submodular selection stopped at each
-given share of the unreconstructed samples (`plan.planner.submodular.lam`, 0.9 by default; sgpg-share has its
+running them again. --lam runs only the spec bench/experiments/specs/share_lam.toml: sgpg-share with its submodular selection
+stopped at each share of the unreconstructed samples, beside `sgpg` (`plan.planner.submodular.lam`, 0.9 by default; sgpg-share has its
 own since, `plan.planner.share.lam`) and writes bench/results/share_lam.json: how many images the selection's
 stop buys, and what it costs. --variants runs `sgpg` and the sgpg-share variants of VARIANTS (its options for
 registration and dense stereo) end to end on the first scene and plans each on town, and writes
-bench/results/share_variants.json. --default runs the rule that made sgpg-share the default planner (fewer
-images than `sgpg` on mini and town at 5 cm, F-score at 0.1 m at most 0.5 pt lower; mini flown twice) and
-writes bench/results/share_default.json. --lean runs the LEAN settings of sgpg-share (fewer partners and an earlier
+bench/results/share_variants.json. --default runs the rule that made sgpg-share the default planner, the spec
+bench/experiments/specs/share_default.toml (fewer images than `sgpg` on mini and town at 5 cm, F-score at 0.1 m
+at most 0.5 pt lower; mini flown twice), and writes bench/results/share_default.json. --lean runs the LEAN settings of sgpg-share (fewer partners and an earlier
 stop of its selection) end to end on mini and town and plans them at 2 cm on town and school, and writes
 bench/results/share_lean.json and the town fronts with those runs in bench/results/pareto_town_lean/.
 """
@@ -38,6 +38,7 @@ from bench.common import (
     planner_config,
     polygon_line_ratio,
     run_row,
+    run_spec,
     write,
     yes,
 )
@@ -94,16 +95,20 @@ def pareto_rows(root: Path, scene: str = "town", more: tuple[str, ...] = ()) -> 
     return list(rows.values())
 
 
-def lam_rows(root: Path, scenes: list[str], gsd: float, lams: list[float], run) -> list[dict]:
-    rows = []
-    for scene in scenes:
-        base = ["--scene", scene, "--gsd", str(gsd)]
-        rows.append(run(root, f"{scene}_sgpg", [*base, "--planner", "sgpg"]) | {"scene": scene})
-        for lam in lams:
-            rows.append(run(root, f"{scene}_share_lam{lam:g}", [*base, "--planner", "sgpg-share", "--set",
-                                                               f"plan.planner.share.lam={lam:g}"])
-                        | {"scene": scene, "lam": lam})
-    return rows
+def _spec_rows(spec: str, root: Path, workers: int) -> list[dict]:
+    """The rows of an experiment spec run by the sweep machinery (resumable), each with its scene's name."""
+    return [collect_row(folder.parent, folder.name, [name]) | {"scene": Path(str(row["scene"])).name, "row": row}
+            for name, folder, row in run_spec(spec, root, workers)]
+
+
+def lam_rows(root: Path, workers: int) -> list[dict]:
+    """bench/experiments/specs/share_lam.toml (sgpg-share's selection stop), with sgpg of share_default beside it."""
+    rows = [r | {"run": f"{r['scene']}_sgpg"} for r in _spec_rows("share_default", root / "default", workers)
+            if r["row"]["planner"] == "sgpg" and r["scene"] == "mini"]
+    for r in _spec_rows("share_lam", root / "lam", workers):
+        lam = float(r["row"]["plan.planner.share.lam"])
+        rows.append(r | {"run": f"{r['scene']}_share_lam{lam:g}", "lam": lam})
+    return [{k: v for k, v in r.items() if k != "row"} for r in rows]
 
 
 # sgpg-share's options that bear on registration and dense stereo (plan.planner.share.* / prune.*), end to end;
@@ -152,23 +157,26 @@ def lean_rows(root: Path, gsd: float, run) -> dict:
     return {"variants": LEAN, "end_to_end": rows, "planning": planning}
 
 
-def default_rows(root: Path, gsd: float, run) -> dict:
-    """The rule for the default planner: sgpg and sgpg-share (its defaults) end to end on mini (twice for
-    sgpg-share: flight seeds 0 and 1) and town; sgpg-share wins if it flies fewer images on both scenes
-    with F at 0.1 m at most 0.5 pt below sgpg's."""
+def default_rows(root: Path, workers: int, run) -> dict:
+    """The rule for the default planner: bench/experiments/specs/share_default.toml (sgpg and sgpg-share end to
+    end on mini and town), and sgpg-share's mini plan flown again with flight seed 1; sgpg-share wins if it
+    flies fewer images on both scenes with F at 0.1 m at most 0.5 pt below sgpg's."""
+    spec_rows = _spec_rows("share_default", root, workers)
+    by = {(r["scene"], r["row"]["planner"]): r for r in spec_rows}
+    gsd = float(spec_rows[0]["row"]["gsd_m"])
     rows, verdict = [], {}
-    for scene in ("mini", "town"):
-        base = ["--scene", scene, "--gsd", str(gsd)]
-        paper = run(root, f"{scene}_sgpg", [*base, "--planner", "sgpg"]) | {"scene": scene}
-        share = [run(root, f"{scene}_share", [*base, "--planner", "sgpg-share"]) | {"scene": scene}]
+    for scene in sorted({s for s, _ in by}, key=["mini", "town"].index):
+        paper = by[(scene, "sgpg")] | {"run": f"{scene}_sgpg"}
+        share = [by[(scene, "sgpg-share")] | {"run": f"{scene}_share"}]
         if scene == "mini":
-            share.append(run(root, f"{scene}_share_fs1", [*base, "--planner", "sgpg-share", "--flight-seed", "1"])
-                         | {"scene": scene})
+            share.append(run(root, f"{scene}_share_fs1", ["--scene", scene, "--gsd", str(gsd), "--planner",
+                                                          "sgpg-share", "--flight-seed", "1"]) | {"scene": scene})
         rows += [paper, *share]
         verdict[scene] = all(r["n_images"] is not None and paper["n_images"] is not None
                              and r["n_images"] < paper["n_images"] and r["fscore_0.1"] >= paper["fscore_0.1"] - 0.005
                              for r in share)
-    return {"end_to_end": rows, "wins": verdict, "new_default": all(verdict.values())}
+    rows = [{k: v for k, v in r.items() if k != "row"} for r in rows]
+    return {"gsd_m": gsd, "end_to_end": rows, "wins": verdict, "new_default": all(verdict.values())}
 
 
 def variant_rows(root: Path, scene: str, gsd: float, run) -> list[dict]:
@@ -191,7 +199,8 @@ def main() -> None:
     ap.add_argument("--gsd", type=float, default=0.05)
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--collect", action="store_true", help="rows from the finished runs in --out, nothing re-run")
-    ap.add_argument("--lam", default=None, help="only the selection-stop study at these lambdas (comma-separated)")
+    ap.add_argument("--lam", action="store_true", help="only the selection-stop study (specs/share_lam.toml)")
+    ap.add_argument("--workers", type=int, default=2, help="parallel runs of the spec-made studies")
     ap.add_argument("--variants", action="store_true", help="only sgpg and the sgpg-share variants (VARIANTS) on the "
                     "first scene, with each plan's view count on town")
     ap.add_argument("--lean", action="store_true", help="only the LEAN settings of sgpg-share on mini and town "
@@ -205,7 +214,8 @@ def main() -> None:
     rows = []
     run = collect_row if args.collect else run_row
     if args.default:
-        write("share_default", {"gsd_m": args.gsd, **default_rows(root, args.gsd, run)})
+        write("share_default", {"spec": "bench/experiments/specs/share_default.toml",
+                                **default_rows(root, args.workers, run)})
         return
     if args.lean:
         lean = lean_rows(root, args.gsd, run)
@@ -222,8 +232,8 @@ def main() -> None:
         write("share_variants", {"gsd_m": args.gsd, "variants": VARIANTS, "end_to_end": variant_rows(root, scene, args.gsd, run)})
         return
     if args.lam:
-        lams = [float(x) for x in args.lam.split(",")]
-        write("share_lam", {"gsd_m": args.gsd, "end_to_end": lam_rows(root, args.scenes.split(","), args.gsd, lams, run)})
+        write("share_lam", {"gsd_m": 0.05, "spec": "bench/experiments/specs/share_lam.toml",
+                            "end_to_end": lam_rows(root, args.workers)})
         return
     for scene in args.scenes.split(","):
         base = ["--scene", scene, "--gsd", str(args.gsd)]
