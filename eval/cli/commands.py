@@ -110,7 +110,27 @@ def cmd_plan(args) -> int:
     print(f"plan -> {paths.plan_json}: {m['n_viewpoints']} viewpoints, {m['path_length_m']:.0f} m, "
           f"{m['flight_time_s']:.0f} s, {m['energy_j'] / 1000:.1f} kJ, reconstructable "
           f"{100 * m['reconstructable_fraction']:.1f}%" + (f", planned in {seconds:.1f} s" if seconds is not None else ""))
+    _print_returns(paths)
     return 0
+
+
+def _print_returns(paths: RunPaths) -> None:
+    """Each sortie's return altitude, and where each client takes it."""
+    import json
+
+    index_file = paths.mission / "index.json"
+    if not index_file.is_file():
+        return
+    by: dict[int, dict[str, float]] = {}
+    for f in json.loads(index_file.read_text()).get("files", []):
+        if "return_altitude_m" in f:
+            client = f["client"].split("-")[1] if f["client"].startswith("qgc") else f["client"].split("-")[0]
+            got = by.setdefault(f["sortie"], {})
+            got[client] = max(got.get(client, 0.0), f["return_altitude_m"])
+    for sortie, alt in sorted(by.items()):
+        print(f"sortie {sortie}: return altitude above take-off PX4 {alt.get('px4', 0):g} m, ArduPilot "
+              f"{alt.get('ardupilot', 0):g} m (load mission/qgc_*_s{sortie:02d}*.params), DJI {alt.get('dji', 0):g} m "
+              f"(in the KMZ), Litchi: set {alt.get('litchi', 0):g} m in the app")
 
 
 def _primitives(args, cfg: RunConfig) -> int:
@@ -378,7 +398,29 @@ def cmd_check(args) -> int:
             bad = d < margin - 0.05
             ok &= not bad
             print(f"{args.against}: {name}: closest {d:.2f} m" + (f" at {at}, inside the {margin:g} m margin" if bad else ""))
+        ok &= _check_returns(paths, plan, scene, rc, margin, args.against)
     return 0 if ok else 1
+
+
+def _check_returns(paths: RunPaths, plan, scene, rc, margin: float, against: str) -> bool:
+    """The way home from every point of every file at the return altitude it sets, and its lost-link action."""
+    from sgpg.mission import mission_returns
+
+    ok = True
+    for r in mission_returns(paths.mission, plan, scene, rc, scene.ground_z):
+        problems = []
+        if r["return_altitude_m"] is None:
+            problems.append("it sets no return altitude")
+        elif r["clearance_m"] < margin - 0.05:
+            problems.append(f"the way home passes {r['clearance_m']:.2f} m from the {against} at {r['at']}")
+        if r["lost_link_problem"]:
+            problems.append(f"lost link does not return: {r['lost_link_problem']}")
+        ok &= not problems
+        where = f" (set it in {r['set_in_app']})" if r["set_in_app"] else ""
+        alt = "-" if r["return_altitude_m"] is None else f"{r['return_altitude_m']:g} m"
+        print(f"{against}: {r['file']}: return at {alt}{where}, closest on the way home "
+              f"{r['clearance_m']:.2f} m" + ("; " + "; ".join(problems) if problems else ""))
+    return ok
 
 
 def stage_choices() -> list[str]:

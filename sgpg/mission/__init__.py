@@ -26,6 +26,7 @@ from sgpg.mission.litchi import write_litchi
 from sgpg.mission.parts import FilePart, client_parts
 from sgpg.mission.qgc import write_qgc
 from sgpg.mission.readback import read_polylines
+from sgpg.mission.returns import for_client, params_text, return_altitude, return_clearance
 from sgpg.mission.waypoints import waypoints
 from sgpg.mission.wpml import write_wpml
 from sgpg.route.clearance import polyline_clearance
@@ -70,12 +71,6 @@ def takeoff_height(plan, scene) -> float:
     return float(enu_to_geodetic(np.array([[home[0], home[1], scene.ground_z]]), scene.origin)[0, 2])
 
 
-def rth_height(site, margin_m: float) -> float:
-    """A return-home height above the take-off point that clears the whole safety surface."""
-    top = float(np.nanmax(site.sdsm.safe)) if site.sdsm.safe.size else site.ground_z + margin_m
-    return max(20.0, np.ceil(top - site.ground_z + 0.5))
-
-
 def _file_name(client: str, tag: str, fp: FilePart, ext: str) -> str:
     part = f"_p{fp.part}" if fp.parts > 1 else ""
     return f"{client}{tag}_s{fp.sortie:02d}{part}{ext}"
@@ -95,25 +90,34 @@ def _write_client(ctx: ExportContext, client: str, limit: int, out: Path) -> lis
     parts = client_parts(ctx.plan, plan_sorties(ctx.plan), ctx.site, ctx.planner.uav, ctx.planner.battery,
                          ctx.planner.geometry.max_altitude_m, "qgc" if client == "qgc" else client, limit, ctx.margin_m)
     m, rows = ctx.mission, []
+    home = np.asarray(ctx.plan.home, float)
     for fp in parts:
         wps = waypoints(fp.flight, ctx.scene.origin, heights)
         note = {"sortie": fp.sortie, "part": fp.part, "parts": fp.parts, "heights": HEIGHT_WORDS[heights.ref],
                 "photos": wps.photos}
+        rtl = return_altitude(fp.flight.points, home, ctx.site.sdsm, ctx.site.ground_z)
         if client == "qgc":
             for fw in ("px4", "ardupilot"):
                 name = _file_name(client, f"_{fw}", fp, ext)
+                alt = for_client(rtl, fw, name)
                 n = write_qgc(wps, out / name, fw, ctx.speed, m.photo_delay_s, note | {"firmware": fw})
-                rows.append({"file": name, "client": f"qgc-{fw}", "items": n} | note | {"waypoints": len(wps)})
+                params = name.removesuffix(ext) + ".params"
+                write_text_atomic(out / params, params_text(fw, alt, f"sgpg: return altitude and lost-link actions "
+                                                                     f"for {name} (load before flying it)"))
+                rows.append({"file": name, "client": f"qgc-{fw}", "items": n} | note
+                            | {"waypoints": len(wps), "return_altitude_m": alt, "params": params})
         elif client == "dji":
             name = _file_name(client, "", fp, ext)
+            alt = for_client(rtl, "dji", name)
             text = f"sgpg: sortie {fp.sortie}, part {fp.part} of {fp.parts}; heights {HEIGHT_WORDS[heights.ref]}"
-            n = write_wpml(wps, out / name, ctx.speed, m.photo_delay_s, rth_height(ctx.site, ctx.margin_m),
-                           m.dji_aircraft, text)
-            rows.append({"file": name, "client": f"dji-wpml-{m.dji_aircraft}", "waypoints": n} | note)
+            n = write_wpml(wps, out / name, ctx.speed, m.photo_delay_s, alt, m.dji_aircraft, text)
+            rows.append({"file": name, "client": f"dji-wpml-{m.dji_aircraft}", "waypoints": n} | note
+                        | {"return_altitude_m": alt})
         else:
             name = _file_name(client, "", fp, ext)
             n = write_litchi(wps, out / name, ctx.speed, m.photo_delay_s)
-            rows.append({"file": name, "client": "litchi", "waypoints": n} | note)
+            rows.append({"file": name, "client": "litchi", "waypoints": n} | note
+                        | {"return_altitude_m": rtl, "return_altitude_in": "the Litchi app's RTH altitude setting"})
     return rows
 
 
@@ -130,12 +134,32 @@ def file_clearance(path: Path, heights: Heights, origin, home: np.ndarray, rayca
     return float(worst), where
 
 
-def _check_file(ctx: ExportContext, path: Path) -> dict:
-    d, at = file_clearance(path, ctx.heights, ctx.scene.origin, np.asarray(ctx.plan.home, float), ctx.site.raycaster)
+def _check_file(ctx: ExportContext, path: Path, row: dict) -> dict:
+    home = np.asarray(ctx.plan.home, float)
+    d, at = file_clearance(path, ctx.heights, ctx.scene.origin, home, ctx.site.raycaster)
     if d < ctx.margin_m - 0.05:
         raise PlanningError(f"{path.name}, read back, flies {d:.2f} m from the proxy at {at}, inside the "
                             f"{ctx.margin_m:g} m margin")
-    return {"min_clearance_to_proxy_m": round(d, 3)}
+    out = {"min_clearance_to_proxy_m": round(d, 3)}
+    if "return_altitude_m" in row:
+        r, where = file_return_clearance(path, ctx.heights, ctx.scene.origin, home, ctx.site.ground_z,
+                                         row["return_altitude_m"], ctx.site.raycaster)
+        if r < ctx.margin_m - 0.05:
+            raise PlanningError(f"{path.name}: the way home at its {row['return_altitude_m']:g} m return altitude "
+                                f"passes {r:.2f} m from the proxy at {where}, inside the {ctx.margin_m:g} m margin")
+        out["min_return_clearance_to_proxy_m"] = round(r, 3)
+    return out
+
+
+def file_return_clearance(path: Path, heights: Heights, origin, home: np.ndarray, ground_z: float, altitude: float,
+                          raycaster) -> tuple[float, list]:
+    """The smallest distance to the mesh of the ways home from a written file's flight at its return altitude."""
+    worst, where = np.inf, []
+    for line in read_polylines(path, heights, origin):
+        d, at = return_clearance(line, home, ground_z + altitude, raycaster)
+        if d < worst:
+            worst, where = d, at
+    return float(worst), where
 
 
 def mission_clearance(folder: Path, plan, scene, raycaster, geoid_grid: str = MissionConfig().geoid_grid) -> list:
@@ -147,6 +171,31 @@ def mission_clearance(folder: Path, plan, scene, raycaster, geoid_grid: str = Mi
     home = np.asarray(plan.home, float)
     return [(f["file"], *file_clearance(Path(folder) / f["file"], heights, scene.origin, home, raycaster))
             for f in index.get("files", [])]
+
+
+def mission_returns(folder: Path, plan, scene, raycaster, ground_z: float,
+                    geoid_grid: str = MissionConfig().geoid_grid) -> list[dict]:
+    """Per file that mission/index.json lists with a return altitude: the altitude the file makes the vehicle
+    return at (its .params or KMZ, or the index for Litchi, whose app must be set to it), the smallest
+    distance to the mesh of the way home from every point of its flight at that altitude, and whether its
+    lost-link action returns."""
+    from sgpg.contract.records import read_json_file
+    from sgpg.mission.returns import written_return
+
+    index = read_json_file(Path(folder) / "index.json")
+    heights = resolve_heights("takeoff", scene, takeoff_height(plan, scene), geoid_grid)
+    home = np.asarray(plan.home, float)
+    out = []
+    for row in index.get("files", []):
+        if "return_altitude_m" not in row:
+            continue
+        path = Path(folder) / row["file"]
+        alt, lost_link = written_return(path, row)
+        d, at = (file_return_clearance(path, heights, scene.origin, home, ground_z, alt, raycaster) if alt is not None
+                 else (float("-inf"), []))
+        out.append({"file": row["file"], "return_altitude_m": alt, "clearance_m": d, "at": at,
+                    "lost_link_problem": lost_link, "set_in_app": row.get("return_altitude_in")})
+    return out
 
 
 def check_mission_request(mission_cfg: MissionConfig, scene) -> None:
@@ -168,7 +217,7 @@ def export_plan(plan, scene, site, planner_cfg, mission_cfg: MissionConfig, out:
     write_geojson(sortie_wps, out / "mission.geojson", {v.id: v.primitive for v in plan.viewpoints}, heights.datum)
     rows.append({"file": "mission.geojson", "client": "geojson", "sorties": len(sortie_wps)})
     for r in rows:
-        r.update(_check_file(ctx, out / r["file"]))
+        r.update(_check_file(ctx, out / r["file"], r))
     index = {"format": 1, "altitude_reference": heights.ref, "origin_height_reference": origin_datum(scene),
              "photo_delay_s": mission_cfg.photo_delay_s, "sorties": len(plan_sorties(plan)), "files": rows}
     write_text_atomic(out / "index.json", dumps(index))
