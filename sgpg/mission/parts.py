@@ -21,7 +21,7 @@ from sgpg.route.sorties import Cutter, Tour
 
 # Mission items a photo stop adds beyond its waypoint: QGC writes heading (ArduPilot), gimbal, delay, photo.
 QGC_ITEMS_PER_PHOTO = 4
-QGC_FIXED_ITEMS = 2           # take-off and land
+QGC_FIXED_ITEMS = 3           # take-off, the speed, land
 
 
 @dataclass(frozen=True)

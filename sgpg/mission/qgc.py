@@ -1,6 +1,8 @@
 """QGroundControl .plan (JSON; mission version 2), one file per firmware, MAVLink commands:
 
-- take-off: MAV_CMD_NAV_TAKEOFF (22) above the take-off spot, to the hover point's height;
+- take-off: MAV_CMD_NAV_TAKEOFF (22) above the take-off spot, to the hover point's height; then
+  MAV_CMD_DO_CHANGE_SPEED (178: ground speed, the plan's cruise speed, throttle unchanged), so that no
+  firmware flies its own default (ArduPilot's WPNAV_SPEED is 10 m/s, twice the plan's 5);
 - every waypoint: MAV_CMD_NAV_WAYPOINT (16), param1 hold 0 s, param4 yaw (PX4 turns to it; ArduPilot
   ignores it);
 - at a photo stop, after its waypoint: ArduPilot only, MAV_CMD_CONDITION_YAW (115: absolute angle,
@@ -12,6 +14,9 @@
   fields) so that the gimbal settles; MAV_CMD_IMAGE_START_CAPTURE (2000: camera 0, interval 0,
   one image);
 - end: MAV_CMD_NAV_LAND (21) at the take-off spot (the last waypoint is straight above it).
+
+ArduPilot keeps a mission item's angles as whole degrees (it truncates 12.99 to 12): its files carry them
+rounded to whole degrees, so that what it flies is the nearest degree, not up to one degree less.
 
 Frames: MAV_FRAME_GLOBAL_RELATIVE_ALT (3, heights above take-off; QGC AltitudeMode 1) or
 MAV_FRAME_GLOBAL (0, above mean sea level; AltitudeMode 2). MAVLink has no ellipsoidal frame.
@@ -26,7 +31,8 @@ from pathlib import Path
 from sgpg.contract.records import write_text_atomic
 from sgpg.mission.waypoints import Waypoints
 
-NAV_WAYPOINT, NAV_LAND, NAV_TAKEOFF, NAV_DELAY = 16, 21, 22, 93
+NAV_WAYPOINT, NAV_LAND, NAV_TAKEOFF, NAV_DELAY, DO_CHANGE_SPEED = 16, 21, 22, 93, 178
+SPEED_GROUND = 1                    # DO_CHANGE_SPEED param1: ground speed
 CONDITION_YAW, DO_GIMBAL_MANAGER_PITCHYAW, IMAGE_START_CAPTURE = 115, 1000, 2000
 FRAME_GLOBAL, FRAME_MISSION, FRAME_GLOBAL_RELATIVE_ALT = 0, 2, 3
 GIMBAL_EARTH_PITCH = 4 | 8          # GIMBAL_MANAGER_FLAGS_ROLL_LOCK | GIMBAL_MANAGER_FLAGS_PITCH_LOCK
@@ -47,11 +53,17 @@ def _height(w, amsl: bool) -> float:
     return round(w.amsl if amsl else w.rel, 3)
 
 
+def _angle(deg: float, firmware: str) -> float:
+    """An angle as the firmware keeps it: whole degrees (rounded) for ArduPilot, millidegrees for PX4."""
+    return float(round(deg)) if firmware == "ardupilot" else round(deg, 3)
+
+
 def _photo_items(w, firmware: str, delay_s: float) -> list[tuple[int, int, list]]:
     out = []
     if firmware == "ardupilot":
-        out.append((CONDITION_YAW, FRAME_MISSION, [round(w.yaw_deg % 360.0, 3), 0, 0, 0, 0, 0, 0]))
-    out += [(DO_GIMBAL_MANAGER_PITCHYAW, FRAME_MISSION, [round(w.pitch_deg, 3), 0.0, NAN, NAN, GIMBAL_EARTH_PITCH, 0, 0]),
+        out.append((CONDITION_YAW, FRAME_MISSION, [_angle(w.yaw_deg, firmware) % 360.0, 0, 0, 0, 0, 0, 0]))
+    out += [(DO_GIMBAL_MANAGER_PITCHYAW, FRAME_MISSION,
+             [_angle(w.pitch_deg, firmware), 0.0, NAN, NAN, GIMBAL_EARTH_PITCH, 0, 0]),
             (NAV_DELAY, FRAME_MISSION, [round(delay_s, 3), -1, -1, -1, 0, 0, 0]),
             (IMAGE_START_CAPTURE, FRAME_MISSION, [0, 0, 1, 0, 0, 0, 0])]
     return out
@@ -64,9 +76,10 @@ def qgc_document(wps: Waypoints, firmware: str, speed: float, delay_s: float, no
     pts = wps.points
     items, seq = [], 0
     items.append(_item(seq := seq + 1, NAV_TAKEOFF, frame, [0, 0, 0, NAN, lat0, lon0, _height(pts[0], amsl)], alt_mode))
+    items.append(_item(seq := seq + 1, DO_CHANGE_SPEED, FRAME_MISSION, [SPEED_GROUND, round(speed, 3), -1, 0, 0, 0, 0]))
     for w in pts:
         items.append(_item(seq := seq + 1, NAV_WAYPOINT, frame,
-                           [0, 0, 0, round(w.yaw_deg % 360.0, 3), w.lat, w.lon, _height(w, amsl)], alt_mode))
+                           [0, 0, 0, _angle(w.yaw_deg, firmware) % 360.0, w.lat, w.lon, _height(w, amsl)], alt_mode))
         if w.photo:
             for cmd, fr, params in _photo_items(w, firmware, delay_s):
                 items.append(_item(seq := seq + 1, cmd, fr, params))

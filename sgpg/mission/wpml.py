@@ -197,7 +197,8 @@ def write_wpml(wps: Waypoints, path: Path, speed: float, delay_s: float, rth_hei
     template, waylines = wpml_documents(wps, speed, delay_s, rth_height, aircraft, note)
     tmp = Path(path).with_suffix(".kmz.tmp")
     with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as z:
-        z.writestr(zipfile.ZipInfo("wpmz/template.kml", date_time=ZIP_DATE), template)
-        z.writestr(zipfile.ZipInfo("wpmz/waylines.wpml", date_time=ZIP_DATE), waylines)
+        for name, text in (("wpmz/template.kml", template), ("wpmz/waylines.wpml", waylines)):
+            # a ZipInfo is stored uncompressed unless told: deflate each entry (a town sortie 1.2 MB -> a tenth)
+            z.writestr(zipfile.ZipInfo(name, date_time=ZIP_DATE), text, compress_type=zipfile.ZIP_DEFLATED)
     tmp.replace(path)
     return len(wps)
