@@ -45,3 +45,24 @@ def test_the_kmz_is_deflated(mission):
         infos = z.infolist()
     assert {i.filename for i in infos} == {"wpmz/template.kml", "wpmz/waylines.wpml"}
     assert all(i.compress_type == zipfile.ZIP_DEFLATED and i.compress_size < i.file_size / 3 for i in infos)
+
+
+def test_litchi_photos_face_the_planned_heading_in_any_heading_mode(mission):
+    import csv
+
+    folder, _ = mission
+    rows = list(csv.DictReader(open(folder / "litchi_s01.csv", newline="")))
+    shots = 0
+    for r in rows:
+        acts = [(int(r[f"actiontype{k}"]), float(r[f"actionparam{k}"])) for k in range(1, 16)]
+        acts = [a for a in acts if a[0] != -1]
+        assert 0 <= float(r["heading(deg)"]) < 360
+        for k, (kind, value) in enumerate(acts):
+            if kind == 1:                                              # a photo: rotate, tilt, stay before it
+                shots += 1
+                assert [a[0] for a in acts[k - 3:k]] == [4, 5, 0]
+                assert 0 <= acts[k - 3][1] < 360
+    assert shots > 0
+    index = json.loads((folder / "index.json").read_text())
+    row = next(f for f in index["files"] if f["client"] == "litchi")
+    assert set(row["app_settings"]) == {"heading_mode", "path_mode", "finish_action", "rth_altitude"}

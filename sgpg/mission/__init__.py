@@ -22,6 +22,7 @@ from sgpg.mission.config import MissionConfig
 from sgpg.mission.geodesy import enu_to_geodetic
 from sgpg.mission.geojson import write_geojson
 from sgpg.mission.heights import Heights, origin_datum, resolve_heights
+from sgpg.mission.litchi import APP_SETTINGS as LITCHI_APP_SETTINGS
 from sgpg.mission.litchi import write_litchi
 from sgpg.mission.parts import FilePart, client_parts
 from sgpg.mission.qgc import write_qgc
@@ -117,7 +118,8 @@ def _write_client(ctx: ExportContext, client: str, limit: int, out: Path) -> lis
             name = _file_name(client, "", fp, ext)
             n = write_litchi(wps, out / name, ctx.speed, m.photo_delay_s)
             rows.append({"file": name, "client": "litchi", "waypoints": n} | note
-                        | {"return_altitude_m": rtl, "return_altitude_in": "the Litchi app's RTH altitude setting"})
+                        | {"return_altitude_m": rtl, "return_altitude_in": "the Litchi app's RTH altitude setting",
+                           "app_settings": LITCHI_APP_SETTINGS})
     return rows
 
 

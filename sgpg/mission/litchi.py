@@ -8,11 +8,13 @@ photo_distinterval.
 Heights are above the take-off point (altitudemode 0; Litchi has no absolute heights). curvesize 0:
 straight lines, a stop at every waypoint. rotationdir (0 clockwise, 1 counter-clockwise) is the
 shorter way from each waypoint's heading to the next one's. gimbalmode 2 interpolates the pitch
-between waypoints. A photo stop carries the actions tilt camera (5, pitch), stay (0, the photo
-delay in ms) and take photo (1); a further shot merged onto the same waypoint first rotates the
-aircraft (4, heading). Litchi wants waypoints at least 0.6 m apart: a pass-through point
+between waypoints. A photo stop carries the actions rotate aircraft (4, the heading, 0-360), tilt
+camera (5, pitch), stay (0, the photo delay in ms) and take photo (1): the photo faces the planned
+heading whatever Heading Mode the app flies the waypoints in (the heading column counts only in
+Custom); a further shot merged onto the same waypoint does the same. The app settings a CSV cannot
+carry are in APP_SETTINGS (index.json lists them beside every Litchi file). Litchi wants waypoints at least 0.6 m apart: a pass-through point
 closer than that to its neighbour is left out, and photo stops closer than that share one waypoint
-(up to five photos, 15 actions). At most 99 waypoints per file (sgpg.mission.parts splits).
+(up to three photos, 15 actions). At most 99 waypoints per file (sgpg.mission.parts splits).
 """
 
 from __future__ import annotations
@@ -37,6 +39,11 @@ MIN_SPACING_M = 0.6
 ACTION_STAY, ACTION_PHOTO, ACTION_TILT = 0, 1, 5
 MAX_STAY_MS = 32767
 ACTION_ROTATE = 4
+APP_SETTINGS = {"heading_mode": "Custom (the CSV's headings between stops; each photo turns the aircraft first "
+                                "in any mode)",
+                "path_mode": "Straight Lines (the clearance was checked on straight legs)",
+                "finish_action": "Land (the last waypoint is the hover point over the take-off spot)",
+                "rth_altitude": "at least return_altitude_m of this file (Litchi's CSV cannot carry it)"}
 
 
 @dataclass
@@ -46,9 +53,14 @@ class Row:
     end_yaw: float = 0.0          # the heading after the row's actions (a merged shot may turn the aircraft)
 
 
+def heading_360(deg: float) -> float:
+    """A heading as Litchi takes it, in [0, 360) with two decimals."""
+    return round(deg % 360.0, 2) % 360.0
+
+
 def _photo_actions(w: Waypoint, delay_s: float) -> list[tuple[int, float]]:
-    return [(ACTION_TILT, round(w.pitch_deg, 2)), (ACTION_STAY, min(int(round(delay_s * 1000)), MAX_STAY_MS)),
-            (ACTION_PHOTO, 0)]
+    return [(ACTION_ROTATE, heading_360(w.yaw_deg)), (ACTION_TILT, round(w.pitch_deg, 2)),
+            (ACTION_STAY, min(int(round(delay_s * 1000)), MAX_STAY_MS)), (ACTION_PHOTO, 0)]
 
 
 def litchi_rows(wps: Waypoints, delay_s: float) -> list[Row]:
@@ -63,7 +75,7 @@ def litchi_rows(wps: Waypoints, delay_s: float) -> list[Row]:
             if not prev.actions:                      # a pass-through point right before a stop: the stop replaces it
                 rows[-1] = Row(w, acts, w.yaw_deg)
                 continue
-            more = [(ACTION_ROTATE, round(w.yaw_deg, 2))] + acts      # another shot from the same spot
+            more = acts                                               # another shot from the same spot
             if len(prev.actions) + len(more) <= N_ACTIONS:
                 prev.actions += more
                 prev.end_yaw = w.yaw_deg
@@ -75,7 +87,7 @@ def litchi_rows(wps: Waypoints, delay_s: float) -> list[Row]:
 def _line(row: Row, nxt: Row, speed: float) -> list:
     w = row.w
     acts = row.actions + [(-1, 0)] * (N_ACTIONS - len(row.actions))
-    return ([f"{w.lat:.9f}", f"{w.lon:.9f}", f"{w.rel:.3f}", f"{w.yaw_deg % 360.0:.2f}", 0,
+    return ([f"{w.lat:.9f}", f"{w.lon:.9f}", f"{w.rel:.3f}", f"{heading_360(w.yaw_deg):.2f}", 0,
              0 if shorter_cw(row.end_yaw, nxt.w.yaw_deg) else 1, 2, f"{w.pitch_deg:.2f}"]
             + [v for a in acts for v in a]
             + [0, speed, 0, 0, 0, 0, -1, -1])
