@@ -99,9 +99,11 @@ def _pick_geometry(obj: dict, lod: str | None) -> list[dict]:
     geoms = [g for g in obj.get("geometry", []) if g.get("type") != "MultiPoint" and g.get("type") != "MultiLineString"]
     if not geoms:
         return []
-    if lod is not None:
-        return [g for g in geoms if str(g.get("lod", "")).split(".")[0] == str(lod).split(".")[0]
-                or str(g.get("lod", "")) == str(lod)]
+    if lod is not None:                   # "1.2" is LoD 1.2 alone; "2" is LoD 2 and every LoD 2.x
+        want = str(lod)
+        if "." in want:
+            return [g for g in geoms if str(g.get("lod", "")) == want]
+        return [g for g in geoms if str(g.get("lod", "")).split(".")[0] == want]
     best = max(_lod_of(g) for g in geoms)
     return [g for g in geoms if _lod_of(g) == best]
 

@@ -64,6 +64,9 @@ def check_crs(text: str) -> tuple[str, str]:
         crs = CRS.from_user_input(text)
     except CRSError:
         raise InputError(f"unknown coordinate reference system {text!r} (give e.g. EPSG:2056 or EPSG:32632)") from None
+    if crs.is_geocentric:
+        raise InputError(f"{text} ({crs.name}) is geocentric (earth-centred X, Y, Z): its third coordinate is not a "
+                         f"height; convert the file to a projected CRS first (e.g. its UTM zone)")
     horiz = crs.to_2d()
     if horiz.is_geographic:
         raise InputError(f"{text} ({crs.name}) is geographic (degrees): a mesh needs a projected CRS in metres, "
@@ -84,16 +87,47 @@ def vertical_datum(text: str) -> str:
     return "unknown: the file's heights (the CRS declares no vertical datum)"
 
 
+ORIGIN_HEIGHT_M = (-500.0, 9000.0)       # below the Dead Sea shore to above Everest: anything else is a wrong frame
+
+
+def _check_origin(lat: float, lon: float, h: float, where: str) -> None:
+    if not (np.isfinite(lat) and np.isfinite(lon)) or abs(lat) > 90:
+        raise InputError(f"{where} gives no position on the earth (latitude {lat}, longitude {lon})")
+    if not ORIGIN_HEIGHT_M[0] <= h <= ORIGIN_HEIGHT_M[1]:
+        raise InputError(f"{where} puts the site's ground at {h:,.0f} m, outside {ORIGIN_HEIGHT_M[0]:,.0f} to "
+                         f"{ORIGIN_HEIGHT_M[1]:,.0f} m: the heights are not in metres above a datum (a wrong CRS or units?)")
+
+
+def _check_area_of_use(text: str, lat: float, lon: float, margin_deg: float = 0.5) -> None:
+    """The site must lie inside the CRS's area of use (a little beyond is allowed: areas are rounded)."""
+    from pyproj import CRS
+
+    area = CRS.from_user_input(text).area_of_use
+    if area is None:
+        return
+    inside = (area.south - margin_deg <= lat <= area.north + margin_deg
+              and (area.west - margin_deg <= lon <= area.east + margin_deg or area.west > area.east))
+    if not inside:
+        raise InputError(f"the site's centre ({lat:.4f}, {lon:.4f}) lies outside the area of use of {text} "
+                         f"({area.name}: latitude {area.south:g} to {area.north:g}, longitude {area.west:g} to "
+                         f"{area.east:g}): wrong --crs, or coordinates of another grid")
+
+
 def make_georef(crs: str | None, origin: tuple[float, float, float] | None, centre_xy: np.ndarray,
                 ground_z: float, origin_height: str = "ellipsoidal") -> Georef:
-    """The scene frame of a site whose source-coordinate XY centre is `centre_xy` and ground `ground_z`."""
+    """The scene frame of a site whose source-coordinate XY centre is `centre_xy` and ground `ground_z`; a site
+    outside its CRS's area of use, or at an impossible height, is refused in one line."""
     if crs is not None:
         if origin is not None:
             raise InputError("give --origin or a CRS (--crs, or the file's own), not both: with a CRS the "
                              "origin is the site's centre")
         text, name = check_crs(crs)
         lon, lat = _transformer(text).transform(float(centre_xy[0]), float(centre_xy[1]))
+        _check_origin(float(lat), float(lon), float(ground_z), f"{text} at ({centre_xy[0]:.1f}, {centre_xy[1]:.1f})")
+        _check_area_of_use(text, float(lat), float(lon))
         return Georef(text, name, (float(lat), float(lon), float(ground_z)), vertical_datum(text), np.zeros(3))
+    if origin is not None:
+        _check_origin(*map(float, origin), "--origin")
     offset = np.array([-centre_xy[0], -centre_xy[1], -ground_z], float)
     ref = f"{origin_height}: as given with --origin" if origin is not None else "unknown: no geodetic origin"
     return Georef(None, None, origin, ref, offset)

@@ -313,3 +313,29 @@ def test_a_read_only_run_folder_can_be_checked_but_not_written(tmp_path, mini_sc
         assert "Read-only file system" in _one_line(capsys)
     finally:
         subprocess.run(["umount", "-l", str(ro)], capture_output=True)
+
+
+@pytest.mark.parametrize("crs, xy, z, says", [
+    ("EPSG:4978", (3.9e6, 3.0e5), 5.0e6, "geocentric"),
+    ("EPSG:28992", (0.0, 0.0), 0.0, "outside the area of use of EPSG:28992"),
+    ("EPSG:2056", (0.0, 0.0), 400.0, "outside the area of use of EPSG:2056"),
+    ("EPSG:32632", (500000.0, 5300000.0), 20000.0, "outside -500 to 9,000 m")])
+def test_frames_that_cannot_be_the_sites_are_refused(crs, xy, z, says):
+    from scenes.georef import make_georef
+    from sgpg.errors import InputError
+
+    with pytest.raises(InputError, match=says):
+        make_georef(crs, None, np.array(xy), z)
+    assert make_georef("EPSG:28992", None, np.array([90900.0, 435650.0]), 0.0).origin[0] == pytest.approx(51.9, abs=0.1)
+    with pytest.raises(InputError, match="--origin puts the site's ground at 12,000 m"):
+        make_georef(None, (47.0, 8.0, 12000.0), np.zeros(2), 0.0)
+
+
+def test_a_decimal_lod_is_that_lod_alone():
+    from scenes.cityjson import _pick_geometry
+
+    obj = {"geometry": [{"lod": "1.2", "type": "Solid"}, {"lod": "1.3", "type": "Solid"}, {"lod": "2.2", "type": "Solid"}]}
+    assert [g["lod"] for g in _pick_geometry(obj, "1.2")] == ["1.2"]
+    assert [g["lod"] for g in _pick_geometry(obj, "1.3")] == ["1.3"]
+    assert [g["lod"] for g in _pick_geometry(obj, "1")] == ["1.2", "1.3"]
+    assert [g["lod"] for g in _pick_geometry(obj, None)] == ["2.2"]
