@@ -7,6 +7,7 @@ import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+import numpy as np
 import trimesh
 
 from scenes.atlas import write_textured
@@ -61,7 +62,8 @@ def write_scene(spec: SceneSpec, out: Path, overwrite: bool = False, progress=No
         for kind in PROXY_KINDS:
             proxies[kind].export(tmp / f"proxy_{kind}.obj", include_normals=False)
         times["proxies_s"] = time.perf_counter() - t0
-        doc = scene_json(spec, textured, proxies, deficits)
+        zs = np.concatenate([np.asarray(m.vertices)[:, 2] for m, _ in meshes]) if meshes else np.zeros(1)
+        doc = scene_json(spec, textured, proxies, deficits, (float(zs.min()), float(zs.max())))
         SceneRecord.from_dict(doc, str(SceneFiles(out).scene_json), tmp).write(SceneFiles(tmp).scene_json)   # as it will be read
     log.info("scene %s written to %s (%d GT faces)", spec.name, out, textured.n_faces)
     return SceneResult(out, textured.n_faces, {k: len(m.faces) for k, m in proxies.items()},
@@ -75,9 +77,16 @@ def origin_entry(lat: float, lon: float, h: float, import_info: dict) -> dict:
     return {"lat_deg": lat, "lon_deg": lon, "h_m": h, "height_reference": datum.split(":")[0], "height_datum": datum}
 
 
-def scene_json(spec: SceneSpec, textured, proxies: dict, deficits: dict | None = None) -> dict:
+def scene_json(spec: SceneSpec, textured, proxies: dict, deficits: dict | None = None,
+               gt_z: tuple[float, float] | None = None) -> dict:
+    """scene.json; its bounds are the site's area and the GT's true heights (gt_z: lowest and highest GT
+    vertex, so that ground below z = 0, as in a city model whose feet stand lower than its median ground,
+    is within them)."""
     lat, lon, h = spec.origin if spec.origin is not None else (None, None, None)
     zmax = max([o.z_max for o in spec.objects] + [0.0])
+    zmin = 0.0
+    if gt_z is not None:
+        zmin, zmax = min(zmin, gt_z[0]), max(zmax, gt_z[1])
     xmin, ymin, xmax, ymax = spec.bounds
     return {
         "format": SCENE_FORMAT,
@@ -86,7 +95,7 @@ def scene_json(spec: SceneSpec, textured, proxies: dict, deficits: dict | None =
         "units": "m",
         "frame": "local ENU (x east, y north, z up); origin at the geodetic point below",
         "origin": None if spec.origin is None else origin_entry(lat, lon, h, spec.import_info),
-        "bounds": {"min": [xmin, ymin, 0.0], "max": [xmax, ymax, zmax]},
+        "bounds": {"min": [xmin, ymin, zmin], "max": [xmax, ymax, zmax]},
         "ground_z": 0.0,
         "import_offset_m": list(spec.offset),
         "gt": {"mesh": "gt_mesh.obj", "parts": textured.parts, "textures": textured.textures,

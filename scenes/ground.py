@@ -14,6 +14,7 @@ proxies (recorded in scene.json).
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +22,8 @@ import trimesh
 
 from scenes.source import TERRAIN_CLASSES, Part, Source
 from sgpg.errors import InputError
+
+log = logging.getLogger(__name__)
 
 GROUND_SPREAD_M = 1.0          # building bases further apart than this do not make a trusted ground
 COVERAGE_FOR_TERRAIN = 0.8     # a mesh seen from above covering this share of its footprint, and
@@ -90,7 +93,12 @@ def find_ground(src: Source, override: float | None, path) -> Ground:
     grounds = [p for p in src.parts if p.semantic == "ground"]
     if grounds:
         z = np.concatenate([p.vertices[:, 2] for p in grounds])
-        return Ground(_surface_median(grounds), f"the buildings' {len(grounds)} ground surfaces", float(np.ptp(z)))
+        g = Ground(_surface_median(grounds), f"the buildings' {len(grounds)} ground surfaces", float(np.ptp(z)))
+        if g.spread_m > GROUND_SPREAD_M:
+            log.warning("%s: the %d ground surfaces span %.1f m (the lowest %.2f m below the ground taken, their "
+                        "area-weighted median): the site is not flat; give --ground-z if the take-off spot is "
+                        "elsewhere", path, len(grounds), g.spread_m, g.z - float(z.min()))
+        return g
     lows = np.array(list(_components(src).values()))
     if len(lows) >= 2 and np.ptp(lows) <= GROUND_SPREAD_M:
         return Ground(float(np.median(lows)), f"the lowest vertices of {len(lows)} separate buildings", float(np.ptp(lows)))

@@ -338,3 +338,36 @@ def test_textured_mesh_keeps_its_texture_in_the_render(tmp_path, fmt):
     assert (np.linalg.norm(unit(got) - unit(expect), axis=1) < 0.1).all()
     meta = json.loads((scene / "scene.json").read_text())
     assert len(meta["gt"]["parts"]) >= 2            # the wall's own texture is a part of its own
+
+
+def test_scene_bounds_hold_the_ground_truth_below_the_ground(tmp_path):
+    """A building whose feet stand 1 m below the given ground: scene.json's lower bound is the GT's, not 0."""
+    from eval.cli import main
+
+    box = trimesh.creation.box((10, 8, 11))
+    box.apply_translation((0, 0, 4.5))                      # z from -1 to 10
+    f = tmp_path / "low.obj"
+    box.export(f)
+    out = tmp_path / "scene"
+    assert main(["-q", "scene", "--from-mesh", str(f), "--ground-z", "0", "--origin", "47.0,8.0,400", "--out",
+                 str(out)]) == 0
+    bounds = json.loads((out / "scene.json").read_text())["bounds"]
+    assert bounds["min"][2] == pytest.approx(-1.0, abs=1e-6) and bounds["max"][2] >= 10.0 - 1e-6
+
+
+def test_ground_surfaces_that_span_more_than_a_metre_are_said(tmp_path, caplog):
+    """Den Haag's case: ground surfaces 2.7 m apart give their median, with a warning naming the spread."""
+    import logging
+
+    from scenes.cityjson import read_cityjson
+    from scenes.ground import find_ground
+    from tests.sites import rect, write_cityjson
+
+    blocks = [{"id": "low", "footprint": rect(0, 0, 10, 10), "base": 400.0, "height": 8.0},
+              {"id": "mid", "footprint": rect(20, 0, 30, 10), "base": 401.0, "height": 8.0},
+              {"id": "high", "footprint": rect(40, 0, 50, 10), "base": 402.7, "height": 8.0}]
+    f = write_cityjson(tmp_path / "slope.city.json", blocks, origin=(2600000.0, 1200000.0))
+    with caplog.at_level(logging.WARNING, logger="scenes.ground"):
+        g = find_ground(read_cityjson(f), None, f)
+    assert g.spread_m == pytest.approx(2.7, abs=0.01) and 400.0 <= g.z <= 402.7
+    assert any("span 2.7 m" in r.getMessage() for r in caplog.records)
