@@ -51,12 +51,64 @@ def _cjio():
     return cityjson
 
 
+def _shifted(boundaries, offset: int):
+    """Vertex indices of nested CityJSON boundaries, shifted by offset."""
+    if isinstance(boundaries, list):
+        return [_shifted(b, offset) for b in boundaries]
+    return boundaries + offset if isinstance(boundaries, int) else boundaries
+
+
+def _from_seq(path: Path) -> dict:
+    """A CityJSONSeq file (.city.jsonl: a CityJSON header line, then one CityJSONFeature a line, each with its
+    own vertices) as one CityJSON document, the features' vertex indices shifted onto one vertex list."""
+    import json
+
+    doc, verts = None, []
+    with open(path) as f:
+        for n, line in enumerate(f, 1):
+            if not line.strip():
+                continue
+            try:
+                obj = json.loads(line)
+            except ValueError as exc:
+                raise InputError(f"{path}: line {n} is not JSON ({exc})") from None
+            if doc is None:
+                if obj.get("type") != "CityJSON":
+                    raise InputError(f"{path}: the first line of a CityJSONSeq must be its CityJSON header")
+                doc = {**obj, "CityObjects": dict(obj.get("CityObjects") or {})}
+                verts = list(obj.get("vertices") or [])
+                continue
+            if obj.get("type") != "CityJSONFeature":
+                raise InputError(f"{path}: line {n} is a {obj.get('type')!r}, not a CityJSONFeature")
+            offset = len(verts)
+            verts += obj.get("vertices") or []
+            for oid, city_object in (obj.get("CityObjects") or {}).items():
+                for g in city_object.get("geometry", []):
+                    g["boundaries"] = _shifted(g.get("boundaries", []), offset)
+                doc["CityObjects"][oid] = city_object
+    if doc is None:
+        raise InputError(f"{path} is empty")
+    doc["vertices"] = verts
+    return doc
+
+
+class _Named(io.StringIO):
+    """Text in memory with a file name, for readers that want one."""
+
+
 def _load(path: Path):
+    import json
+
     cityjson = _cjio()
     sniff(path)
     try:
-        with open(path) as f:
-            cm = cityjson.reader(f)
+        if path.suffix.lower() == ".jsonl":
+            text = _Named(json.dumps(_from_seq(path)))
+            text.name = str(path)                            # cjio's reader records its file's name
+            cm = cityjson.reader(text)
+        else:
+            with open(path) as f:
+                cm = cityjson.reader(f)
     except (ValueError, UnicodeDecodeError) as exc:          # cjio raises ValueError for non-CityJSON and bad JSON
         raise InputError(f"{path} is not a readable CityJSON file: {str(exc).splitlines()[0][:160]}") from None
     version = str(cm.get_version())

@@ -60,7 +60,7 @@ def scene_kind(source: str) -> str:
     if p.is_file():
         if p.name == SceneFiles(p.parent).scene_json.name:
             raise InputError(f"{p} is the scene file; give its folder {p.parent}")
-        if p.suffix.lower() in SUPPORTED or p.suffix.lower() == ".json":
+        if p.suffix.lower() in SUPPORTED or p.suffix.lower() in (".json", ".jsonl"):
             return "mesh"
         raise InputError(f"{p} is neither a scene folder, a CityJSON file nor a mesh file ({', '.join(SUPPORTED)})")
     if "/" in source or "\\" in source or p.suffix:

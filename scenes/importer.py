@@ -100,7 +100,7 @@ def read_source(path: Path, units: str, bbox, lod) -> Source:
     from scenes.meshfile import read_mesh_source
 
     path = Path(path)
-    if path.suffix.lower() == ".json":
+    if path.suffix.lower() in (".json", ".jsonl"):                # CityJSON, or CityJSONSeq (.city.jsonl)
         if units != "m":
             raise InputError("--units applies to mesh files; CityJSON coordinates are in their CRS's units")
         return read_cityjson(path, bbox, lod)

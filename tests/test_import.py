@@ -371,3 +371,38 @@ def test_ground_surfaces_that_span_more_than_a_metre_are_said(tmp_path, caplog):
         g = find_ground(read_cityjson(f), None, f)
     assert g.spread_m == pytest.approx(2.7, abs=0.01) and 400.0 <= g.z <= 402.7
     assert any("span 2.7 m" in r.getMessage() for r in caplog.records)
+
+
+def test_a_cityjsonseq_file_reads_as_its_cityjson(tmp_path):
+    """The 3D BAG's tile format: a header line, then one feature a line with its own vertices."""
+    from scenes.cityjson import read_cityjson
+    from sgpg.errors import InputError
+    from tests.sites import courtyard_blocks, write_cityjson
+
+    whole = write_cityjson(tmp_path / "site.city.json", courtyard_blocks(), origin=(2600000.0, 1200000.0))
+    doc = json.loads(whole.read_text())
+    header = {k: v for k, v in doc.items() if k not in ("CityObjects", "vertices")} | {"CityObjects": {}, "vertices": []}
+    lines = [json.dumps(header)]
+    for oid, obj in doc["CityObjects"].items():
+        used = sorted({i for g in obj["geometry"] for i in json.dumps(g["boundaries"]).replace("[", " ").replace(
+            "]", " ").replace(",", " ").split() for i in [int(i)]})
+        local = {old: new for new, old in enumerate(used)}
+
+        def remap(b):
+            return [remap(x) for x in b] if isinstance(b, list) else local[b]
+        feature_obj = json.loads(json.dumps(obj))
+        for g in feature_obj["geometry"]:
+            g["boundaries"] = remap(g["boundaries"])
+        lines.append(json.dumps({"type": "CityJSONFeature", "id": oid, "CityObjects": {oid: feature_obj},
+                                 "vertices": [doc["vertices"][i] for i in used]}))
+    seq = tmp_path / "site.city.jsonl"
+    seq.write_text("\n".join(lines) + "\n")
+    a, b = read_cityjson(whole), read_cityjson(seq)
+    va = np.concatenate([p.vertices for p in a.parts])
+    vb = np.concatenate([p.vertices for p in b.parts])
+    assert len(a.parts) == len(b.parts) and np.allclose(np.sort(va, axis=0), np.sort(vb, axis=0))
+    assert a.crs == b.crs
+    bad = tmp_path / "bad.city.jsonl"
+    bad.write_text(lines[0] + "\n" + json.dumps({"type": "Building"}) + "\n")
+    with pytest.raises(InputError, match="line 2 is a 'Building', not a CityJSONFeature"):
+        read_cityjson(bad)
