@@ -54,19 +54,11 @@ SPECS = ROOT / "bench" / "experiments" / "specs"
 
 
 def spec_runs(spec_name: str, extra_vary: list[tuple[str, list[str]]] = ()):
-    """The (name, RunConfig) runs of an experiment spec (bench/experiments/specs/NAME.toml), as `sgpg sweep
-    --spec` expands them, with more --vary axes if given."""
-    from eval.config import RunConfig
-    from eval.experiments.sweep import SWEPT, expand, parse_list, parse_vary, read_spec
-    from eval.overrides import apply_set
+    """(spec, runs) of an experiment spec (bench/experiments/specs/NAME.toml), as `sgpg sweep --spec` expands it."""
+    from eval.experiments.sweep import expand_spec, read_spec
 
     spec = read_spec(SPECS / f"{spec_name}.toml")
-    base = RunConfig()
-    for assignment in spec.sets:
-        base = apply_set(base, assignment)
-    lists = {k: parse_list(spec.axes.get(k), k) for k in SWEPT}
-    varies = [parse_vary(f"{p}=" + ";".join(v), base) for p, v in [*spec.vary, *extra_vary]]
-    return spec, expand(base, lists, varies)
+    return spec, expand_spec(spec, extra_vary)
 
 
 def run_spec(spec_name: str, root: Path, workers: int = 2, extra_vary=()) -> list[tuple[str, Path, dict]]:

@@ -55,12 +55,10 @@ SPECS = sorted((Path(__file__).resolve().parents[1] / "bench" / "experiments" / 
 
 @pytest.mark.parametrize("path", SPECS, ids=lambda p: p.stem)
 def test_every_experiment_spec_reads_and_expands(path):
-    from eval.experiments.sweep import read_spec
+    from eval.experiments.sweep import expand_spec, read_spec
 
     spec = read_spec(path)
-    base = RunConfig()
-    lists = {k: parse_list(spec.axes.get(k), k) for k in ("scene", "proxy", "planner", "gsd", "overlap")}
-    runs = expand(base, lists, [parse_vary(f"{p}=" + ";".join(v), base) for p, v in spec.vary])
+    runs = expand_spec(spec)
     want = {"overlap_zhlp_2cm": 7, "town_fronts_grids": 3, "town_fronts_planners": 3, "share_default": 4, "share_lam": 3,
             "energy": 4, "sensitivity_ablated": 9, "sensitivity_again": 3, "global_views": 3}
     assert len(runs) == want[spec.name] and spec.description

@@ -29,12 +29,12 @@ def _gt_clearance(run: Path) -> dict:
 
     from sgpg.contract.records import PlanRecord, SceneRecord
     from sgpg.geometry.raycast import Raycaster
-    from sgpg.mission import mission_clearance
+    from sgpg.mission import mission_checks
 
     plan = PlanRecord.from_json(run / "plan.json")
     scene = SceneRecord.from_folder(run / "scene")
     gt = Raycaster(trimesh.load(scene.gt_path(run / "scene"), force="mesh", process=False))
-    return {name: round(d, 3) for name, d, _ in mission_clearance(run / "mission", plan, scene, gt)}
+    return {c["file"]: round(c["clearance_m"], 3) for c in mission_checks(run / "mission", plan, scene, gt)}
 
 
 def _same(it, w: dict, k: int) -> bool:

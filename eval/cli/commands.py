@@ -392,24 +392,25 @@ def cmd_check(args) -> int:
     print(f"{args.against}: plan " + c.summary())
     ok = c.ok
     if (paths.mission / "index.json").is_file():
-        from sgpg.mission import mission_clearance
-
-        for name, d, at in mission_clearance(paths.mission, plan, scene, rc):
-            bad = d < margin - 0.05
-            ok &= not bad
-            print(f"{args.against}: {name}: closest {d:.2f} m" + (f" at {at}, inside the {margin:g} m margin" if bad else ""))
-        ok &= _check_returns(paths, plan, scene, rc, margin, args.against)
+        ok &= _check_files(paths, plan, scene, rc, margin, args.against)
     return 0 if ok else 1
 
 
-def _check_returns(paths: RunPaths, plan, scene, rc, margin: float, against: str) -> bool:
-    """The way home from every point of every file at the return altitude it sets, and its lost-link action."""
-    from sgpg.mission import mission_returns
+def _check_files(paths: RunPaths, plan, scene, rc, margin: float, against: str) -> bool:
+    """Every mission file as its client flies it, and the way home from every point of it at the return altitude
+    it sets, with its lost-link action."""
+    from sgpg.mission import mission_checks
 
+    checks = mission_checks(paths.mission, plan, scene, rc)
     ok = True
-    for r in mission_returns(paths.mission, plan, scene, rc, scene.ground_z):
-        problems = []
-        if r["return_altitude_m"] is None:
+    for c in checks:
+        bad = c["clearance_m"] < margin - 0.05
+        ok &= not bad
+        print(f"{against}: {c['file']}: closest {c['clearance_m']:.2f} m"
+              + (f" at {c['at']}, inside the {margin:g} m margin" if bad else ""))
+    for c in (c for c in checks if "return" in c):
+        r, problems = c["return"], []
+        if r["altitude_m"] is None:
             problems.append("it sets no return altitude")
         elif r["clearance_m"] < margin - 0.05:
             problems.append(f"the way home passes {r['clearance_m']:.2f} m from the {against} at {r['at']}")
@@ -417,8 +418,8 @@ def _check_returns(paths: RunPaths, plan, scene, rc, margin: float, against: str
             problems.append(f"lost link does not return: {r['lost_link_problem']}")
         ok &= not problems
         where = f" (set it in {r['set_in_app']})" if r["set_in_app"] else ""
-        alt = "-" if r["return_altitude_m"] is None else f"{r['return_altitude_m']:g} m"
-        print(f"{against}: {r['file']}: return at {alt}{where}, closest on the way home "
+        alt = "-" if r["altitude_m"] is None else f"{r['altitude_m']:g} m"
+        print(f"{against}: {c['file']}: return at {alt}{where}, closest on the way home "
               f"{r['clearance_m']:.2f} m" + ("; " + "; ".join(problems) if problems else ""))
     return ok
 

@@ -131,6 +131,17 @@ def read_spec(path: Path) -> Spec:
                 tuple(f"{k}={_toml_text(v)}" for k, v in sets.items()), str(doc.get("until", "evaluate")))
 
 
+def expand_spec(spec: Spec, extra_vary: list[tuple[str, list[str]]] = ()) -> list[tuple[str, RunConfig]]:
+    """The runs of a spec on the default config: its [set] values applied, its axes and [vary] (and extra_vary)
+    expanded, every value checked by its field's parser."""
+    base = RunConfig()
+    for assignment in spec.sets:
+        base = apply_set(base, assignment)
+    lists = {k: parse_list(spec.axes.get(k), k) for k in SWEPT}
+    varies = [parse_vary(f"{p}=" + ";".join(v), base) for p, v in [*spec.vary, *extra_vary]]
+    return expand(base, lists, varies)
+
+
 def _toml_text(v) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"

@@ -95,13 +95,10 @@ class Runner:
 
     def hashes(self, stage: Stage) -> tuple[str, str]:
         """(config hash, inputs hash) of the stage as it would run now."""
-        return self._hashes(stage)
-
-    def _hashes(self, stage: Stage) -> tuple[str, str]:
         return config_hash(getattr(self.cfg, stage.section)), inputs_hash(stage.inputs(self.paths, self.cfg))
 
     def up_to_date(self, stage: Stage) -> bool:
-        return self.ledger.up_to_date(stage.name, *self._hashes(stage), self._outputs(stage, self.paths))
+        return self.ledger.up_to_date(stage.name, *self.hashes(stage), self._outputs(stage, self.paths))
 
     def why_stale(self, stage: Stage) -> list[str]:
         """Why the stage would run (a setting, an input file or an output that differs); empty if up to date."""
@@ -161,7 +158,7 @@ class Runner:
     def _record(self, stage: Stage, t0: float) -> None:
         self.timings[stage.name] = time.perf_counter() - t0
         section = getattr(self.cfg, stage.section)
-        self.ledger.complete(stage.name, *self._hashes(stage), self._outputs(stage, self.paths), self.timings[stage.name],
+        self.ledger.complete(stage.name, *self.hashes(stage), self._outputs(stage, self.paths), self.timings[stage.name],
                              settings(section), stage.inputs(self.paths, self.cfg))
 
     def run(self, names: list[str], force: bool = False, on_failure=None) -> None:

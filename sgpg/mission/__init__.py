@@ -123,10 +123,10 @@ def _write_client(ctx: ExportContext, client: str, limit: int, out: Path) -> lis
     return rows
 
 
-def file_clearance(path: Path, heights: Heights, origin, home: np.ndarray, raycaster) -> tuple[float, list]:
-    """A written file read back: the smallest distance of its flown polylines to the mesh and where."""
+def file_clearance(path: Path, lines: list[np.ndarray], home: np.ndarray, raycaster) -> tuple[float, list]:
+    """A written file's flown polylines (read back): the smallest distance to the mesh and where."""
     worst, where = np.inf, []
-    for line in read_polylines(path, heights, origin):
+    for line in lines:
         for end in (line[0], line[-1]):
             if np.linalg.norm(end[:2] - home[:2]) > 0.5:
                 raise PlanningError(f"{path.name} does not start and end over the take-off spot")
@@ -136,16 +136,27 @@ def file_clearance(path: Path, heights: Heights, origin, home: np.ndarray, rayca
     return float(worst), where
 
 
+def file_return_clearance(lines: list[np.ndarray], home: np.ndarray, altitude_abs: float,
+                          raycaster) -> tuple[float, list]:
+    """The smallest distance to the mesh of the ways home from a file's flown polylines at a return altitude."""
+    worst, where = np.inf, []
+    for line in lines:
+        d, at = return_clearance(line, home, altitude_abs, raycaster)
+        if d < worst:
+            worst, where = d, at
+    return float(worst), where
+
+
 def _check_file(ctx: ExportContext, path: Path, row: dict) -> dict:
     home = np.asarray(ctx.plan.home, float)
-    d, at = file_clearance(path, ctx.heights, ctx.scene.origin, home, ctx.site.raycaster)
+    lines = read_polylines(path, ctx.heights, ctx.scene.origin)
+    d, at = file_clearance(path, lines, home, ctx.site.raycaster)
     if d < ctx.margin_m - 0.05:
         raise PlanningError(f"{path.name}, read back, flies {d:.2f} m from the proxy at {at}, inside the "
                             f"{ctx.margin_m:g} m margin")
     out = {"min_clearance_to_proxy_m": round(d, 3)}
     if "return_altitude_m" in row:
-        r, where = file_return_clearance(path, ctx.heights, ctx.scene.origin, home, ctx.site.ground_z,
-                                         row["return_altitude_m"], ctx.site.raycaster)
+        r, where = file_return_clearance(lines, home, ctx.site.ground_z + row["return_altitude_m"], ctx.site.raycaster)
         if r < ctx.margin_m - 0.05:
             raise PlanningError(f"{path.name}: the way home at its {row['return_altitude_m']:g} m return altitude "
                                 f"passes {r:.2f} m from the proxy at {where}, inside the {ctx.margin_m:g} m margin")
@@ -153,34 +164,11 @@ def _check_file(ctx: ExportContext, path: Path, row: dict) -> dict:
     return out
 
 
-def file_return_clearance(path: Path, heights: Heights, origin, home: np.ndarray, ground_z: float, altitude: float,
-                          raycaster) -> tuple[float, list]:
-    """The smallest distance to the mesh of the ways home from a written file's flight at its return altitude."""
-    worst, where = np.inf, []
-    for line in read_polylines(path, heights, origin):
-        d, at = return_clearance(line, home, ground_z + altitude, raycaster)
-        if d < worst:
-            worst, where = d, at
-    return float(worst), where
-
-
-def mission_clearance(folder: Path, plan, scene, raycaster, geoid_grid: str = MissionConfig().geoid_grid) -> list:
-    """(file, smallest distance, where) of every file that mission/index.json lists."""
-    from sgpg.contract.records import read_json_file
-
-    index = read_json_file(Path(folder) / "index.json")
-    heights = resolve_heights("takeoff", scene, takeoff_height(plan, scene), geoid_grid)
-    home = np.asarray(plan.home, float)
-    return [(f["file"], *file_clearance(Path(folder) / f["file"], heights, scene.origin, home, raycaster))
-            for f in index.get("files", [])]
-
-
-def mission_returns(folder: Path, plan, scene, raycaster, ground_z: float,
-                    geoid_grid: str = MissionConfig().geoid_grid) -> list[dict]:
-    """Per file that mission/index.json lists with a return altitude: the altitude the file makes the vehicle
-    return at (its .params or KMZ, or the index for Litchi, whose app must be set to it), the smallest
-    distance to the mesh of the way home from every point of its flight at that altitude, and whether its
-    lost-link action returns."""
+def mission_checks(folder: Path, plan, scene, raycaster, geoid_grid: str = MissionConfig().geoid_grid) -> list[dict]:
+    """Every file that mission/index.json lists, read back once: its smallest distance to the mesh (and where);
+    for a file with a return altitude also the altitude the file makes the vehicle return at (its .params or
+    KMZ, or the index for Litchi, whose app must be set to it), the smallest distance of the way home from
+    every point of its flight at that altitude, and whether its lost-link action returns."""
     from sgpg.contract.records import read_json_file
     from sgpg.mission.returns import written_return
 
@@ -189,14 +177,17 @@ def mission_returns(folder: Path, plan, scene, raycaster, ground_z: float,
     home = np.asarray(plan.home, float)
     out = []
     for row in index.get("files", []):
-        if "return_altitude_m" not in row:
-            continue
         path = Path(folder) / row["file"]
-        alt, lost_link = written_return(path, row)
-        d, at = (file_return_clearance(path, heights, scene.origin, home, ground_z, alt, raycaster) if alt is not None
-                 else (float("-inf"), []))
-        out.append({"file": row["file"], "return_altitude_m": alt, "clearance_m": d, "at": at,
-                    "lost_link_problem": lost_link, "set_in_app": row.get("return_altitude_in")})
+        lines = read_polylines(path, heights, scene.origin)
+        d, at = file_clearance(path, lines, home, raycaster)
+        check = {"file": row["file"], "clearance_m": d, "at": at}
+        if "return_altitude_m" in row:
+            alt, lost_link = written_return(path, row)
+            r, where = (file_return_clearance(lines, home, scene.ground_z + alt, raycaster) if alt is not None
+                        else (float("-inf"), []))
+            check["return"] = {"altitude_m": alt, "clearance_m": r, "at": where, "lost_link_problem": lost_link,
+                               "set_in_app": row.get("return_altitude_in")}
+        out.append(check)
     return out
 
 
