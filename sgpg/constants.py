@@ -30,6 +30,10 @@ PROXIES = ("box", "coarse", "inter")
 
 DEFAULT_MARGIN_M = 2.0             # the safety margin around the proxy (the paper's SDSM margin)
 MAX_ALTITUDE_M = 120.0             # altitude limit above the ground (a common regulatory ceiling)
+# The lowest photo stop above the ground: a barometer drifts a metre or two over a sortie and a GNSS height
+# errs as much, people, cars and vans stand 2-3 m tall and none of them are in the proxy; 5 m keeps a stop
+# over them with that error (lower it only over a closed site: --min-height)
+MIN_HEIGHT_M = 5.0
 MAX_OVERLAP = 0.9                  # higher overlaps are refused unless forced (the work grows as 1 / (1 - f)^2)
 MAX_TARGETS = 250_000              # planning work limit: estimated targets (forced with --force)
 MAX_GRID_CELLS = 40_000_000        # SDSM / height-map cells (forced with --force)

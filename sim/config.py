@@ -1,4 +1,4 @@
-"""The flight stage's config: motion, settle rule, renderer, realism, vehicle and controller."""
+"""The flight stage's config: motion, settle rule (watched), renderer, realism, vehicle and controller."""
 
 from __future__ import annotations
 
@@ -19,8 +19,8 @@ class FlightConfig:
     settle_vel_ms: float = opt(0.05, "settled: speed below this, m/s")
     settle_yaw_deg: float = opt(0.5, "settled: heading error below this, deg")
     settle_gimbal_deg: float = opt(0.3, "settled: gimbal pitch error below this, deg")
-    settle_hold_s: float = opt(0.3, "settled: all of the above for this long, s")
-    settle_timeout_s: float = opt(25.0, "shoot anyway after this long, s (counted as not settled)")
+    settle_hold_s: float = opt(0.3, "settled: all of the above for this long, s (the rule is watched during each "
+                               "stop's fixed wait, uav.settle_s, and a shot taken before it held counts as not settled)")
     yaw_rate_dps: float | None = opt(None, "heading rate, deg/s (default: the plan's vehicle)")
     timestep_s: float = opt(1 / 100, "physics and control time step, s (100 Hz: 5 cm per step at the 5 m/s cruise, "
                             "well under the airframe's size; against 200 Hz on mini: a third less flight time, tracking "

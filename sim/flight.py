@@ -34,7 +34,7 @@ def motion(cfg: FlightConfig, plan: PlanRecord) -> Motion:
     cruise = cfg.cruise_speed_ms if cfg.cruise_speed_ms is not None else float(uav.get("cruise_speed_ms", 5.0))
     yaw_rate = cfg.yaw_rate_dps if cfg.yaw_rate_dps is not None else float(uav.get("yaw_rate_dps", 30.0))
     return Motion(cruise, cfg.vertical_speed_ms, cfg.accel_ms2, yaw_rate, cfg.settle_pos_m, cfg.settle_vel_ms,
-                  cfg.settle_yaw_deg, cfg.settle_gimbal_deg, cfg.settle_hold_s, cfg.settle_timeout_s)
+                  cfg.settle_yaw_deg, cfg.settle_gimbal_deg, cfg.settle_hold_s)
 
 
 class Shutter:
@@ -80,6 +80,7 @@ def _execute(script, physics: Physics, vehicle, shutter: Shutter, progress, n_vi
     cur = physics.p_ref.copy()
     not_settled = shots = 0
     t_arrive = t_gimbal = 0.0
+    met, st = None, None
     for ev in script:
         if ev.kind == "battery":
             batteries.swap(int(ev.value), physics)
@@ -96,11 +97,14 @@ def _execute(script, physics: Physics, vehicle, shutter: Shutter, progress, n_vi
             vehicle.set_gimbal_pitch(ev.value)
         elif ev.kind == "phase":
             physics.phase = ev.label
+        elif ev.kind == "settle":
+            met, st = physics.settle(ev.value, np.radians(ev.viewpoint.pitch_deg)), ev.stop
         elif ev.kind == "shoot":
-            settled = physics.settle(np.radians(ev.viewpoint.pitch_deg))
-            not_settled += not settled
-            shutter(ev.viewpoint, physics, settled, {"arrival_to_shot_s": physics.t - t_arrive,
-                                                     "gimbal_to_shot_s": physics.t - t_gimbal})
+            not_settled += met is None
+            shutter(ev.viewpoint, physics, met is not None, {"arrival_to_shot_s": physics.t - t_arrive,
+                                                             "gimbal_to_shot_s": physics.t - t_gimbal,
+                                                             "gimbal_to_settled_s": met, "gimbal_s": st.gimbal_s,
+                                                             "settle_s": st.settle_s})
             shots += 1
             if progress:
                 progress(shots, n_views, "viewpoints")

@@ -36,7 +36,6 @@ class Motion:
     settle_yaw_deg: float
     settle_gimbal_deg: float
     settle_hold_s: float
-    settle_timeout_s: float
 
 
 def wrap(a: float) -> float:
@@ -105,8 +104,18 @@ class Physics:
     def hold(self, seconds: float) -> None:
         self._timed(int(round(seconds / self.dt)), lambda k: None)
 
-    def segment(self, a: np.ndarray, b: np.ndarray) -> None:
-        """Fly a straight segment a -> b with a trapezoidal speed profile, stopping at b."""
+    def _yaw_toward(self, target: float | None, rate_dps: float | None) -> bool:
+        """Move the heading setpoint one step toward `target` (rad) at the rate; True once it is there."""
+        if target is None:
+            return True
+        rate = np.radians(rate_dps or self.motion.yaw_rate_dps) * self.dt
+        e = wrap(target - self.heading)
+        self.heading = wrap(self.heading + float(np.clip(e, -rate, rate)))
+        return abs(e) <= rate
+
+    def segment(self, a: np.ndarray, b: np.ndarray, heading_to: float | None = None) -> None:
+        """Fly a straight segment a -> b with a trapezoidal speed profile, stopping at b; with `heading_to`
+        (rad) the heading setpoint turns toward it on the way at the yaw rate (a client's turn along the leg)."""
         d = b - a
         L = float(np.linalg.norm(d))
         if L < 1e-6:
@@ -127,23 +136,42 @@ class Physics:
                 r = T - t
                 s, v, a_ = L - 0.5 * acc * r * r, acc * r, -acc
             self.p_ref, self.v_ref, self.a_ref = a + u * s, u * v, u * a_
+            self._yaw_toward(heading_to, None)
 
         self._timed(int(np.ceil(T / self.dt)), reference)
         self.p_ref, self.v_ref, self.a_ref = b.copy(), np.zeros(3), np.zeros(3)
 
-    def turn(self, target_heading: float) -> None:
-        """Rotate the heading setpoint at the yaw rate limit."""
-        rate = np.radians(self.motion.yaw_rate_dps) * self.dt
+    def turn(self, target_heading: float, rate_dps: float | None = None) -> None:
+        """Rotate the heading setpoint at the yaw rate limit (or `rate_dps`)."""
         while abs(wrap(target_heading - self.heading)) > 1e-9:
-            e = wrap(target_heading - self.heading)
-            self.heading = wrap(self.heading + float(np.clip(e, -rate, rate)))
+            self._yaw_toward(target_heading, rate_dps)
             self.step()
 
-    def settle(self, want_pitch: float | None = None) -> bool:
-        """Hold until position, speed, heading (and gimbal) are within thresholds for the hold time."""
+    def hold_turning(self, seconds: float, target_heading: float | None, rate_dps: float | None) -> float | None:
+        """Hold for `seconds` while the heading setpoint turns toward a target (rad); the time it got there, or
+        None if the hold ended first (a wait that runs a turn, as ArduPilot's NAV_DELAY runs CONDITION_YAW)."""
+        reached = None if target_heading is not None else 0.0
+        for k in range(int(round(seconds / self.dt))):
+            if self._yaw_toward(target_heading, rate_dps) and reached is None:
+                reached = k * self.dt
+            self.step()
+        return reached
+
+    def wait_gimbal(self, want_pitch: float, timeout_s: float = 10.0) -> bool:
+        """Hold until the camera's pitch is within the settle rule's gimbal threshold of `want_pitch` (rad)."""
+        for _ in range(int(round(timeout_s / self.dt))):
+            if abs(np.degrees(self.vehicle.gimbal_pitch() - want_pitch)) < self.motion.settle_gimbal_deg:
+                return True
+            self.step()
+        return False
+
+    def settle(self, seconds: float, want_pitch: float | None = None) -> float | None:
+        """Hold for `seconds` (the stop's fixed wait, as a mission file commands it) while watching the settle
+        rule: position, speed, heading (and gimbal) within thresholds for the hold time. Returns when the rule
+        was first met (s into the wait), or None if it was not met by the end."""
         m = self.motion
-        held, waited = 0.0, 0.0
-        while waited < m.settle_timeout_s:
+        held, waited, met = 0.0, 0.0, None
+        for _ in range(int(round(seconds / self.dt))):
             pos, vel, R, _ = self.vehicle.state()
             yaw_err = abs(wrap(np.arctan2(R[1, 0], R[0, 0]) - self.heading))
             ok = (np.linalg.norm(pos - self.p_ref) < m.settle_pos_m and np.linalg.norm(vel) < m.settle_vel_ms
@@ -151,8 +179,8 @@ class Physics:
             if ok and want_pitch is not None:
                 ok = abs(np.degrees(self.vehicle.gimbal_pitch() - want_pitch)) < m.settle_gimbal_deg
             held = held + self.dt if ok else 0.0
-            if held >= m.settle_hold_s:
-                return True
+            if met is None and held >= m.settle_hold_s:
+                met = waited
             self.step()
             waited += self.dt
-        return False
+        return met

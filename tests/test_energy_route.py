@@ -12,20 +12,23 @@ from sgpg.site.sdsm import build_sdsm
 
 def test_straight_leg_by_hand():
     uav = UAVParams(mass_kg=7.1, rotor_area_m2=0.894, frontal_area_m2=0.2, drag_coefficient=1.0,
-                    cruise_speed_ms=5.0, settle_shoot_s=2.0)
+                    cruise_speed_ms=5.0, settle_s=1.5, shoot_s=0.5)
     W = 7.1 * GRAVITY
     p_lift = W ** 1.5 / np.sqrt(2 * AIR_DENSITY * 0.894)      # ideal induced power
     p_drag = 0.5 * 1.0 * 0.2 * AIR_DENSITY * 5.0 ** 3
     assert p_lift == pytest.approx(392.6, abs=0.1)      # 69.63 N ** 1.5 / 1.480
     assert p_drag == pytest.approx(15.31, abs=0.01)
-    # 100 m at 5 m/s = 20 s moving, then a 90 deg turn (3 s at 30 deg/s) plus 2 s settle-and-shoot
+    # 100 m at 5 m/s = 20 s moving, then a 90 deg turn (3 s at 30 deg/s) plus 1.5 s settle and 0.5 s shot
     e, t = leg_cost(100.0, 90.0, 0.0, uav)
     assert t == pytest.approx(20 + 3 + 2)
     assert e == pytest.approx((p_lift + p_drag) * 20 + p_lift * 5)
+    # the gimbal tilts after the turn, not during it (as every client runs a stop): 30 deg at 60 deg/s adds 0.5 s
+    assert leg_cost(100.0, 90.0, -30.0, uav)[1] == pytest.approx(20 + 3 + 0.5 + 2)
     pc = path_cost(np.array([[0, 0, 10.0], [100, 0, 10.0]]), np.array([0.0, 90.0]), np.array([0.0, 0.0]),
                    np.array([True, True]), uav)
     assert pc.length_m == pytest.approx(100.0)
-    assert pc.energy_j == pytest.approx(p_lift * (20 + 2 + 5) + p_drag * 20)
+    # the first stop is sized for a half turn (6 s), the second turns 90 deg from it
+    assert pc.energy_j == pytest.approx(p_lift * (20 + 8 + 5) + p_drag * 20)
 
 
 def _wall_world():

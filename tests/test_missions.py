@@ -34,7 +34,7 @@ LITCHI_COLUMNS = (["latitude", "longitude", "altitude(m)", "heading(deg)", "curv
                   + ["altitudemode", "speed(m/s)", "poi_latitude", "poi_longitude", "poi_altitude(m)",
                      "poi_altitudemode", "photo_timeinterval", "photo_distinterval"])
 
-NS = {"k": "http://www.opengis.net/kml/2.2", "wpml": "http://www.dji.com/wpmz/1.0.2"}
+NS = {"k": "http://www.opengis.net/kml/2.2", "wpml": "http://www.dji.com/wpmz/1.0.6"}
 # Elements DJI's WPML reference marks required (for a waypoint template flown by an M300 RTK), by parent.
 WPML_REQUIRED = {
     "missionConfig": ["flyToWaylineMode", "finishAction", "exitOnRCLost", "executeRCLostAction",
@@ -79,7 +79,7 @@ WPML_ENUMS = {"flyToWaylineMode": {"safely", "pointToPoint"},
 
 @pytest.fixture(scope="module")
 def sortie_plan(mini_scene):
-    """mini on a 60 Wh battery (several sorties), exported with a 20-waypoint Litchi limit."""
+    """mini on a 60 Wh battery (several sorties), exported with a 12-waypoint Litchi limit."""
     from sgpg.plan.planner import PlanConfig, plan
     from sgpg.primitives.candidates import GeometryConfig
     from sgpg.route.solver import RouteConfig
@@ -94,7 +94,7 @@ def exported(sortie_plan, mini_scene, tmp_path_factory):
     out = tmp_path_factory.mktemp("mission")
     scene = SceneRecord.from_folder(mini_scene)
     index = export_plan(sortie_plan.record, scene, sortie_plan.site, sortie_plan.config,
-                        MissionConfig(litchi_max_waypoints=20), out)
+                        MissionConfig(litchi_max_waypoints=12), out)
     return out, index, scene
 
 
@@ -171,13 +171,13 @@ def test_every_photo_is_exported_in_route_order(exported, sortie_plan):
 def test_litchi_files_follow_the_column_layout_and_limit(exported):
     out, index, _ = exported
     files = _files(index, "litchi")
-    assert any(f["parts"] > 1 for f in files)             # the 20-waypoint limit split a sortie
+    assert any(f["parts"] > 1 for f in files)             # the 12-waypoint limit split a sortie
     for f in files:
         with open(out / f["file"], newline="") as fh:
             rows = list(csv.reader(fh))
         assert rows[0] == LITCHI_COLUMNS and len(LITCHI_COLUMNS) == 46
         body = rows[1:]
-        assert 2 <= len(body) <= 20
+        assert 2 <= len(body) <= 12
         assert all(len(r) == 46 for r in body)
         pos = geodetic_to_enu(np.array([[float(r[0]), float(r[1]), 0.0] for r in body]), (float(body[0][0]),
                                                                                            float(body[0][1]), 0.0))
@@ -240,13 +240,27 @@ def test_qgc_plan_states_frames_gimbal_and_delay(exported):
         assert items[0]["command"] == 22 and items[-1]["command"] == 21
         cmds = [it["command"] for it in items]
         assert (115 in cmds) == (f["client"] == "qgc-ardupilot")
+        settle = sortie_plan_uav().settle_s
         for k, it in enumerate(items):
             if it["command"] == 2000:
-                assert items[k - 1]["command"] == 93 and items[k - 1]["params"][0] >= 5.0   # sim settle p95
+                # the stop in the order the firmware finishes it before the shutter (sgpg.route.stops)
+                ardu = f["client"] == "qgc-ardupilot"
+                before = [x["command"] for x in items[k - (4 if ardu else 3):k]]
+                assert before == ([16, 115, 1000, 93] if ardu else [16, 1000, 93])
+                assert items[k - 1]["params"][0] >= settle                                      # the settle wait
+                assert items[k + 1]["command"] == 93 and items[k + 1]["params"][0] > 0         # the shot hold
                 assert items[k - 2]["command"] == 1000 and items[k - 2]["params"][4] == 12     # earth-frame pitch
+                if ardu:
+                    assert items[k - 3]["params"][1] == sortie_plan_uav().yaw_rate_dps          # the sized yaw rate
             if it["command"] in (16, 21, 22):
                 assert it["frame"] == 3 and it["AltitudeMode"] == 1
         assert json.loads((out / f["file"]).read_text())["sgpg"]["heights"] == "above the take-off point"
+
+
+def sortie_plan_uav():
+    from sgpg.route.energy import UAVParams
+
+    return UAVParams()
 
 
 def test_every_exported_polyline_clears_the_ground_truth(exported, sortie_plan, mini_scene):
@@ -422,3 +436,60 @@ def test_geojson_is_valid_rfc7946(exported, sortie_plan):
         lon, lat, _ = f["geometry"]["coordinates"][0] if f["geometry"]["type"] == "LineString" else f["geometry"]["coordinates"]
         assert -180 <= lon <= 180 and -90 <= lat <= 90
     assert doc["height_reference"].startswith("WGS84 ellipsoid")
+
+
+def _sized_stop_seconds(record, sortie: int) -> float:
+    """The hover time the sortie was sized with (its photo stops, sgpg.route.energy.path_cost)."""
+    from sgpg.route.energy import path_cost
+    from sgpg.route.flightpath import FlightPath
+
+    f = FlightPath.sorties_of(record)[sortie - 1]
+    return path_cost(f.points, f.yaw_deg, f.pitch_deg, f.photo, sortie_plan_uav()).hover_s
+
+
+def _model_turns(headings, pitches) -> float:
+    """Turn-then-tilt seconds of a file's stops in order, the first from a half turn and a level gimbal."""
+    from sgpg.route.stops import FIRST_TURN_DEG, angle_diff_deg
+
+    u = sortie_plan_uav()
+    dy = [FIRST_TURN_DEG] + [float(angle_diff_deg(a, b)) for a, b in zip(headings[1:], headings[:-1])]
+    dp = [pitches[0]] + list(np.diff(pitches))
+    return float(np.sum(np.abs(dy)) / u.yaw_rate_dps + np.sum(np.abs(dp)) / u.gimbal_rate_dps)
+
+
+def test_every_file_waits_as_its_sortie_was_sized(sortie_plan, mini_scene, tmp_path):
+    """One stop model: the waits each client's file commands (plus the turns it commands, at the sized rates)
+    add up to the stop time the sortie's energy was sized with."""
+    out = tmp_path
+    index = export_plan(sortie_plan.record, SceneRecord.from_folder(mini_scene), sortie_plan.site, sortie_plan.config,
+                        MissionConfig(), out)
+    whole = [f for f in index["files"] if f.get("parts") == 1]
+    assert {f["client"].split("-")[0] for f in whole} >= {"qgc", "dji", "litchi"}
+    for f in whole:
+        sized = _sized_stop_seconds(sortie_plan.record, f["sortie"])
+        if f["client"] == "qgc-ardupilot":          # the delays carry the whole stop
+            items = json.loads((out / f["file"]).read_text())["mission"]["items"]
+            written = sum(it["params"][0] for it in items if it["command"] == 93)
+        elif f["client"].startswith("dji"):
+            with zipfile.ZipFile(out / f["file"]) as z:
+                doc = etree.fromstring(z.read("wpmz/waylines.wpml"))
+            p = {k: [float(e.text) for e in doc.iter(f"{{{NS['wpml']}}}{k}")]
+                 for k in ("aircraftHeading", "gimbalPitchRotateAngle", "hoverTime")}
+            written = sum(p["hoverTime"]) + _model_turns(p["aircraftHeading"], p["gimbalPitchRotateAngle"])
+        elif f["client"] == "litchi":
+            with open(out / f["file"]) as fh:
+                acts = [(int(r[f"actiontype{k}"]), float(r[f"actionparam{k}"])) for r in csv.DictReader(fh)
+                        for k in range(1, 16)]
+            written = (sum(v for a, v in acts if a == 0) / 1000
+                       + _model_turns([v for a, v in acts if a == 4], [v for a, v in acts if a == 5]))
+        else:
+            continue
+        assert written == pytest.approx(sized, abs=0.01 * (1 + f["photos"])), f["file"]
+
+
+def test_ardupilot_holds_its_heading_along_legs(exported):
+    from sgpg.mission.returns import read_params
+
+    out, index, _ = exported
+    for f in _files(index, "qgc-ardupilot"):
+        assert read_params((out / f["params"]).read_text())["WP_YAW_BEHAVIOR"] == 0

@@ -201,7 +201,7 @@ def test_viewpoint_pushed_into_wall_is_moved_out():
     from sgpg.primitives.sampling import Samples
     t = Samples(np.array([[5.5, 0.0, 0.0], [5.0, 0.0, 0.5]]), np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]),
                 np.ones(2), np.zeros(2, int), np.zeros(2, int), np.tile([1.0, 0, 0], (2, 1)))
-    vp = place_viewpoints(t, cam, sd, rc, ViewpointConfig(0.008))
+    vp = place_viewpoints(t, cam, sd, rc, ViewpointConfig(0.008, min_height_m=0.0))
     assert len(vp) == 2 and vp.adjusted.all()
     assert not sd.inside(vp.position).any()
     assert rc.segments_clear(vp.target + vp.normal * 1e-3, vp.position, skip_start=0.05).all()
@@ -243,3 +243,19 @@ def test_sampling_spacing_follows_overlap():
     prims = extract_primitives(segment(mesh, ground_z=0.0))
     total = sum(p.area for p in prims.polygons)
     assert samples.area[samples.kind == POLYGON].sum() == pytest.approx(total)
+
+
+def test_no_view_below_the_minimum_height():
+    """Views along the normal of a wall's foot would stand a metre above the ground: they are tilted up the cone
+    to the minimum height, or their targets are reported; 0 keeps the paper's placement."""
+    mesh, rc, sd, cam, samples = _plan_box()
+    paper = place_viewpoints(samples, cam, sd, rc, ViewpointConfig(0.02, min_height_m=0.0))
+    assert (paper.position[:, 2] < 5.0).any() and len(paper.too_low) == 0
+    vp = place_viewpoints(samples, cam, sd, rc, ViewpointConfig(0.02, min_height_m=5.0))
+    assert vp.position[:, 2].min() >= 5.0 - 1e-9
+    low_in_paper = paper.sample[~paper.adjusted & (paper.position[:, 2] < 5.0)]
+    assert len(low_in_paper) and np.isin(low_in_paper, vp.too_low).all()
+    assert len(vp) + len(vp.unplaceable) == len(samples)
+    assert vp.adjusted[np.isin(vp.sample, vp.too_low)].all()        # every raised view was moved, none left low
+    assert np.isin(vp.lost_to_height, vp.unplaceable).all() and np.isin(vp.lost_to_height, vp.too_low).all()
+    assert not np.isin(vp.lost_to_height, paper.unplaceable).any()   # a loss the limit caused, not one it found

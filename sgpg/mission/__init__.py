@@ -32,6 +32,7 @@ from sgpg.mission.waypoints import waypoints
 from sgpg.mission.wpml import write_wpml
 from sgpg.route.clearance import polyline_clearance
 from sgpg.route.flightpath import FlightPath
+from sgpg.route.stops import FIRST_TURN_DEG
 
 log = logging.getLogger(__name__)
 
@@ -93,7 +94,7 @@ def _write_client(ctx: ExportContext, client: str, limit: int, out: Path) -> lis
     m, rows = ctx.mission, []
     home = np.asarray(ctx.plan.home, float)
     for fp in parts:
-        wps = waypoints(fp.flight, ctx.scene.origin, heights)
+        wps = waypoints(fp.flight, ctx.scene.origin, heights, ctx.planner.uav)
         note = {"sortie": fp.sortie, "part": fp.part, "parts": fp.parts, "heights": HEIGHT_WORDS[heights.ref],
                 "photos": wps.photos}
         rtl = return_altitude(fp.flight.points, home, ctx.site.sdsm, ctx.site.ground_z)
@@ -101,7 +102,7 @@ def _write_client(ctx: ExportContext, client: str, limit: int, out: Path) -> lis
             for fw in ("px4", "ardupilot"):
                 name = _file_name(client, f"_{fw}", fp, ext)
                 alt = for_client(rtl, fw, name)
-                n = write_qgc(wps, out / name, fw, ctx.speed, m.photo_delay_s, note | {"firmware": fw})
+                n = write_qgc(wps, out / name, fw, ctx.speed, ctx.planner.uav.yaw_rate_dps, note | {"firmware": fw})
                 params = name.removesuffix(ext) + ".params"
                 write_text_atomic(out / params, params_text(fw, alt, f"sgpg: return altitude and lost-link actions "
                                                                      f"for {name} (load before flying it)"))
@@ -111,12 +112,12 @@ def _write_client(ctx: ExportContext, client: str, limit: int, out: Path) -> lis
             name = _file_name(client, "", fp, ext)
             alt = for_client(rtl, "dji", name)
             text = f"sgpg: sortie {fp.sortie}, part {fp.part} of {fp.parts}; heights {HEIGHT_WORDS[heights.ref]}"
-            n = write_wpml(wps, out / name, ctx.speed, m.photo_delay_s, alt, m.dji_aircraft, text)
+            n = write_wpml(wps, out / name, ctx.speed, alt, m.dji_aircraft, text)
             rows.append({"file": name, "client": f"dji-wpml-{m.dji_aircraft}", "waypoints": n} | note
                         | {"return_altitude_m": alt})
         else:
             name = _file_name(client, "", fp, ext)
-            n = write_litchi(wps, out / name, ctx.speed, m.photo_delay_s)
+            n = write_litchi(wps, out / name, ctx.speed)
             rows.append({"file": name, "client": "litchi", "waypoints": n} | note
                         | {"return_altitude_m": rtl, "return_altitude_in": "the Litchi app's RTH altitude setting",
                            "app_settings": LITCHI_APP_SETTINGS})
@@ -196,6 +197,12 @@ def check_mission_request(mission_cfg: MissionConfig, scene) -> None:
     resolve_heights(mission_cfg.altitude_ref, scene, float(scene.origin[2]), mission_cfg.geoid_grid)
 
 
+def _stop_row(uav) -> dict:
+    return {"settle_s": uav.settle_s, "shoot_s": uav.shoot_s, "yaw_rate_dps": uav.yaw_rate_dps,
+            "gimbal_rate_dps": uav.gimbal_rate_dps, "first_turn_deg": FIRST_TURN_DEG,
+            "model": "turn, then gimbal, then settle, shoot, hold (sgpg.route.stops)"}
+
+
 def export_plan(plan, scene, site, planner_cfg, mission_cfg: MissionConfig, out: Path) -> dict:
     """Write every client's files for `plan` (a PlanRecord) into folder `out`; returns the index."""
     out = Path(out)
@@ -212,7 +219,7 @@ def export_plan(plan, scene, site, planner_cfg, mission_cfg: MissionConfig, out:
     for r in rows:
         r.update(_check_file(ctx, out / r["file"], r))
     index = {"format": 1, "altitude_reference": heights.ref, "origin_height_reference": origin_datum(scene),
-             "photo_delay_s": mission_cfg.photo_delay_s, "sorties": len(plan_sorties(plan)), "files": rows}
+             "photo_stop": _stop_row(planner_cfg.uav), "sorties": len(plan_sorties(plan)), "files": rows}
     write_text_atomic(out / "index.json", dumps(index))
     log.info("mission files: %d for %d sorties, closest to the proxy %.2f m", len(rows), index["sorties"],
              min(r["min_clearance_to_proxy_m"] for r in rows))

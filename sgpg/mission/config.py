@@ -1,4 +1,5 @@
-"""The mission files' options: height reference, per-client limits, photo delay, DJI aircraft."""
+"""The mission files' options: height reference, per-client limits, DJI aircraft. (A photo stop's waits are
+the plan's vehicle's: sgpg.route.energy.UAVParams.settle_s, shoot_s.)"""
 
 from __future__ import annotations
 
@@ -9,10 +10,6 @@ from sgpg.options import opt
 
 ALTITUDE_REFS = ("takeoff", "ellipsoid", "amsl")
 DJI_AIRCRAFT = ("m300", "m350", "m3e")
-# The simulator's settle rule (sim.config: 5 cm, 5 cm/s, 0.5 deg heading, 0.3 deg gimbal, held 0.3 s,
-# in wind and gusts) takes from the gimbal command to the shot 1.6 to 1.8 s at the median and 3.8 to
-# 5.0 s at the 95th percentile on mini and town (bench/results/energy.json); 5.5 s covers the 95th.
-PHOTO_DELAY_S = 5.5
 
 
 @dataclass(frozen=True)
@@ -22,8 +19,6 @@ class MissionConfig:
                             flag="altitude-ref", choices=ALTITUDE_REFS)
     geoid_grid: str = opt("us_nga_egm96_15.tif", "PROJ grid of geoid heights above WGS84 used for amsl (EGM96, "
                           "DJI's height model); a file name in PROJ's data folder or a path", flag="geoid-grid")
-    photo_delay_s: float = opt(PHOTO_DELAY_S, "wait after the gimbal command before each photo, s (QGC NAV_DELAY, "
-                               "Litchi stay, DJI hover)", flag="photo-delay")
     litchi_max_waypoints: int = opt(99, "most waypoints per Litchi mission file")
     wpml_max_waypoints: int = opt(65535, "most waypoints per DJI WPML wayline (the spec's index range)")
     qgc_max_items: int = opt(500, "most MAVLink mission items per QGC file (PX4 stores 500 on NuttX boards)")
@@ -38,5 +33,3 @@ class MissionConfig:
         for name in ("litchi_max_waypoints", "wpml_max_waypoints", "qgc_max_items"):
             if getattr(self, name) < 2:
                 raise InputError(f"{name} must be at least 2 (a mission needs two waypoints), got {getattr(self, name)}")
-        if not 0.0 <= self.photo_delay_s <= 30.0:
-            raise InputError(f"photo delay must be within [0, 30] s, got {self.photo_delay_s}")

@@ -9,7 +9,8 @@ Heights are above the take-off point (altitudemode 0; Litchi has no absolute hei
 straight lines, a stop at every waypoint. rotationdir (0 clockwise, 1 counter-clockwise) is the
 shorter way from each waypoint's heading to the next one's. gimbalmode 2 interpolates the pitch
 between waypoints. A photo stop carries the actions rotate aircraft (4, the heading, 0-360), tilt
-camera (5, pitch), stay (0, the photo delay in ms) and take photo (1): the photo faces the planned
+camera (5, pitch), stay (0, the stop's settle wait in ms), take photo (1) and stay (the shot hold), run
+in sequence (sgpg.route.stops): the photo faces the planned
 heading whatever Heading Mode the app flies the waypoints in (the heading column counts only in
 Custom); a further shot merged onto the same waypoint does the same. The app settings a CSV cannot
 carry are in APP_SETTINGS (index.json lists them beside every Litchi file). Litchi wants waypoints at least 0.6 m apart: a pass-through point
@@ -24,10 +25,8 @@ import io
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from sgpg.contract.records import write_text_atomic
-from sgpg.mission.waypoints import Waypoint, Waypoints, shorter_cw
+from sgpg.mission.waypoints import Waypoint, Waypoints, shorter_cw, stands
 
 N_ACTIONS = 15
 HEADER = (["latitude", "longitude", "altitude(m)", "heading(deg)", "curvesize(m)", "rotationdir", "gimbalmode",
@@ -39,6 +38,7 @@ MIN_SPACING_M = 0.6
 ACTION_STAY, ACTION_PHOTO, ACTION_TILT = 0, 1, 5
 MAX_STAY_MS = 32767
 ACTION_ROTATE = 4
+ACTIONS_PER_PHOTO = 5          # rotate, tilt, stay, photo, stay
 APP_SETTINGS = {"heading_mode": "Custom (the CSV's headings between stops; each photo turns the aircraft first "
                                 "in any mode)",
                 "path_mode": "Straight Lines (the clearance was checked on straight legs)",
@@ -58,29 +58,21 @@ def heading_360(deg: float) -> float:
     return round(deg % 360.0, 2) % 360.0
 
 
-def _photo_actions(w: Waypoint, delay_s: float) -> list[tuple[int, float]]:
-    return [(ACTION_ROTATE, heading_360(w.yaw_deg)), (ACTION_TILT, round(w.pitch_deg, 2)),
-            (ACTION_STAY, min(int(round(delay_s * 1000)), MAX_STAY_MS)), (ACTION_PHOTO, 0)]
+def _stay(seconds: float) -> tuple[int, float]:
+    return ACTION_STAY, min(int(round(seconds * 1000)), MAX_STAY_MS)
 
 
-def litchi_rows(wps: Waypoints, delay_s: float) -> list[Row]:
+def _photo_actions(w: Waypoint) -> list[tuple[int, float]]:
+    return [(ACTION_ROTATE, heading_360(w.yaw_deg)), (ACTION_TILT, round(w.pitch_deg, 2)), _stay(w.stop.settle_s),
+            (ACTION_PHOTO, 0), _stay(w.stop.shoot_s)]
+
+
+def litchi_rows(wps: Waypoints) -> list[Row]:
     """Waypoints merged to Litchi's spacing, with their actions."""
-    rows: list[Row] = []
-    for w in wps.points:
-        acts = _photo_actions(w, delay_s) if w.photo else []
-        if rows and np.linalg.norm(w.enu - rows[-1].w.enu) < MIN_SPACING_M:
-            prev = rows[-1]
-            if not w.photo:
-                continue
-            if not prev.actions:                      # a pass-through point right before a stop: the stop replaces it
-                rows[-1] = Row(w, acts, w.yaw_deg)
-                continue
-            more = acts                                               # another shot from the same spot
-            if len(prev.actions) + len(more) <= N_ACTIONS:
-                prev.actions += more
-                prev.end_yaw = w.yaw_deg
-                continue
-        rows.append(Row(w, acts, w.yaw_deg))
+    rows = []
+    for st in stands(wps, MIN_SPACING_M, N_ACTIONS // ACTIONS_PER_PHOTO):
+        acts = [a for shot in st.shots for a in _photo_actions(shot)]
+        rows.append(Row(st.w, acts, st.shots[-1].yaw_deg if st.shots else st.w.yaw_deg))
     return rows
 
 
@@ -93,9 +85,9 @@ def _line(row: Row, nxt: Row, speed: float) -> list:
             + [0, speed, 0, 0, 0, 0, -1, -1])
 
 
-def write_litchi(wps: Waypoints, path: Path, speed: float, delay_s: float) -> int:
+def write_litchi(wps: Waypoints, path: Path, speed: float) -> int:
     """Write one mission CSV; returns its number of waypoints."""
-    rows = litchi_rows(wps, delay_s)
+    rows = litchi_rows(wps)
     buf = io.StringIO()
     out = csv.writer(buf, lineterminator="\n")
     out.writerow(HEADER)

@@ -19,8 +19,8 @@ from sgpg.route.clearance import check_flight
 from sgpg.route.flightpath import FlightPath
 from sgpg.route.sorties import Cutter, Tour
 
-# Mission items a photo stop adds beyond its waypoint: QGC writes heading (ArduPilot), gimbal, delay, photo.
-QGC_ITEMS_PER_PHOTO = 4
+# Mission items a photo stop adds beyond its waypoint: QGC writes heading (ArduPilot), gimbal, delay, photo, hold.
+QGC_ITEMS_PER_PHOTO = 5
 QGC_FIXED_ITEMS = 3           # take-off, the speed, land
 
 

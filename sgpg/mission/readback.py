@@ -17,7 +17,15 @@ from sgpg.errors import InputError
 from sgpg.mission.geodesy import geodetic_to_enu
 from sgpg.mission.heights import Heights
 
-WPML_NS = {"kml": "http://www.opengis.net/kml/2.2", "wpml": "http://www.dji.com/wpmz/1.0.2"}
+KML_NS = "http://www.opengis.net/kml/2.2"
+
+
+def wpml_namespaces(root) -> dict:
+    """The kml and wpml prefixes of a WPML document, its wpmz version whichever it is (1.0.2 to 1.0.6)."""
+    wpml = root.nsmap.get("wpml")
+    if not wpml or not wpml.startswith("http://www.dji.com/wpmz/"):
+        raise InputError(f"not a DJI WPML document (wpml namespace {wpml!r})")
+    return {"kml": KML_NS, "wpml": wpml}
 
 
 def to_enu(lat, lon, values, kind: str, heights: Heights, origin) -> np.ndarray:
@@ -59,6 +67,7 @@ def read_wpml(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
     """The executable wayline (waylines.wpml) of a .kmz."""
     with zipfile.ZipFile(path) as z:
         root = etree.fromstring(z.read("wpmz/waylines.wpml"))
+    WPML_NS = wpml_namespaces(root)
     folder = root.find("kml:Document/kml:Folder", WPML_NS)
     mode = folder.findtext("wpml:executeHeightMode", namespaces=WPML_NS)
     kind = {"relativeToStartPoint": "takeoff", "WGS84": "ellipsoid"}[mode]

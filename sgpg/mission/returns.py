@@ -23,9 +23,12 @@ ALTIMETER_M = 1.0            # a barometer's or GNSS height's error over a sorti
 # 0.3-3000 m (in cm), DJI return-to-home height 20-500 m (DJI Pilot 2)
 CLIENT_RANGE = {"px4": (0.0, 150.0), "ardupilot": (0.3, 3000.0), "dji": (20.0, 500.0)}
 # the failsafe settings the parameter files set: on a lost data link or RC link, return (PX4 NAV_*_ACT 2 is
-# Return mode; ArduPilot FS_* 1 is RTL); ArduPilot's RTL_CONE_SLOPE 0 makes it climb to RTL_ALT near home too
+# Return mode; ArduPilot FS_* 1 is RTL); ArduPilot's RTL_CONE_SLOPE 0 makes it climb to RTL_ALT near home too;
+# its WP_YAW_BEHAVIOR 0 holds the heading along the legs (the default 2 faces the next waypoint), so that each
+# photo stop turns from the previous stop's heading, as the stop was sized (sgpg.route.stops)
 PARAMS = {"px4": (("RTL_TYPE", 0, 6), ("NAV_DLL_ACT", 2, 6), ("NAV_RCL_ACT", 2, 6)),
-          "ardupilot": (("RTL_CONE_SLOPE", 0.0, 9), ("FS_GCS_ENABLE", 1, 2), ("FS_THR_ENABLE", 1, 2))}
+          "ardupilot": (("RTL_CONE_SLOPE", 0.0, 9), ("FS_GCS_ENABLE", 1, 2), ("FS_THR_ENABLE", 1, 2),
+                        ("WP_YAW_BEHAVIOR", 0, 2))}
 
 
 def _flight_samples(points: np.ndarray, step: float) -> np.ndarray:
@@ -123,7 +126,7 @@ def written_return(path, row: dict) -> tuple[float | None, str | None]:
 
     from lxml import etree
 
-    from sgpg.mission.readback import WPML_NS
+    from sgpg.mission.readback import wpml_namespaces
 
     path = Path(path)
     if path.suffix == ".plan":
@@ -138,7 +141,8 @@ def written_return(path, row: dict) -> tuple[float | None, str | None]:
     if path.suffix == ".kmz":
         with zipfile.ZipFile(path) as z:
             root = etree.fromstring(z.read("wpmz/waylines.wpml"))
-        get = lambda k: root.findtext(f".//wpml:missionConfig/wpml:{k}", namespaces=WPML_NS)  # noqa: E731
+        ns = wpml_namespaces(root)
+        get = lambda k: root.findtext(f".//wpml:missionConfig/wpml:{k}", namespaces=ns)  # noqa: E731
         wrong = [f"{k} {get(k)!r} (return is {v!r})" for k, v in DJI_LOST_LINK.items() if get(k) != v]
         alt = get("globalRTHHeight")
         return (float(alt) if alt else None), ("; ".join(wrong) or None)

@@ -41,6 +41,9 @@ def grid_viewpoints(kind: str, site: Site, camera: Camera, cfg: GeometryConfig) 
         log.warning("baseline altitude %.1f m for GSD %.3f is below the obstacles (%.1f m); flying at %.1f m",
                     alt, cfg.gsd_m, need, need)
         alt = need
+    if alt < cfg.min_height_m:
+        log.warning("baseline altitude %.1f m is below the %.1f m minimum height; flying at it", alt, cfg.min_height_m)
+        alt = cfg.min_height_m
     if alt > cfg.max_altitude_m:
         raise InputError(f"baseline altitude {alt:.0f} m exceeds the altitude limit {cfg.max_altitude_m:.0f} m")
     fw, fh = camera.footprint(alt)

@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 
 import trimesh
 
-from sgpg.constants import MAX_ALTITUDE_M
+from sgpg.constants import MAX_ALTITUDE_M, MIN_HEIGHT_M
+from sgpg.errors import InputError
 from sgpg.geometry.camera import Camera
 from sgpg.geometry.raycast import Raycaster
 from sgpg.options import opt
@@ -44,15 +45,22 @@ class GeometryConfig:
     primitives: PrimitiveConfig = opt(factory=PrimitiveConfig, help="primitive extraction")
     max_angle_deg: float = opt(60.0, "largest tilt of an adjusted view from the surface normal, deg")
     max_altitude_m: float = opt(MAX_ALTITUDE_M, "altitude limit above the ground, m", flag="max-altitude", metavar="M")
+    min_height_m: float = opt(MIN_HEIGHT_M, "lowest viewpoint above the ground, m (views below it are tilted up the "
+                              "cone or dropped; 0 reproduces the paper, which has no such limit)", flag="min-height",
+                              metavar="M")
 
     def __post_init__(self):
         check_gsd_overlap(self.gsd_m, self.forward, self.side)
+        if not 0.0 <= self.min_height_m < self.max_altitude_m:
+            raise InputError(f"the minimum height ({self.min_height_m:g} m) must be at least 0 and below the altitude "
+                             f"limit ({self.max_altitude_m:g} m)")
 
     def sampling(self) -> SamplingConfig:
         return SamplingConfig(self.gsd_m, self.forward, self.side)
 
     def viewpoints(self) -> ViewpointConfig:
-        return ViewpointConfig(self.gsd_m, max_angle_deg=self.max_angle_deg, max_altitude_m=self.max_altitude_m)
+        return ViewpointConfig(self.gsd_m, max_angle_deg=self.max_angle_deg, max_altitude_m=self.max_altitude_m,
+                               min_height_m=self.min_height_m)
 
 
 @dataclass
@@ -71,7 +79,8 @@ class Geometry:
         vp = self.viewpoints
         return {"regions": self.segmentation.n_regions, **self.primitives.counts(),
                 "targets": len(self.samples), "hidden_targets": self.n_hidden_samples,
-                "viewpoints": len(vp), "adjusted": int(vp.adjusted.sum()), "unplaceable": int(len(vp.unplaceable))}
+                "viewpoints": len(vp), "adjusted": int(vp.adjusted.sum()), "unplaceable": int(len(vp.unplaceable)),
+                "below_min_height": int(len(vp.too_low)), "lost_to_min_height": int(len(vp.lost_to_height))}
 
 
 def run_geometry(mesh: trimesh.Trimesh, camera: Camera, config: GeometryConfig, ground_z: float = 0.0,

@@ -13,11 +13,11 @@ candidate is reported as unplaceable (ids kept), never silently dropped.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from sgpg.constants import MAX_ALTITUDE_M
+from sgpg.constants import MAX_ALTITUDE_M, MIN_HEIGHT_M
 from sgpg.errors import InputError
 from sgpg.geometry.camera import Camera
 from sgpg.geometry.orientation import direction, yaw_pitch_of
@@ -38,7 +38,11 @@ class ViewpointConfig:
     pitch_min_deg: float = -90.0
     pitch_max_deg: float = 30.0
     max_altitude_m: float = MAX_ALTITUDE_M   # above the ground (a common regulatory ceiling)
+    min_height_m: float = MIN_HEIGHT_M       # above the ground (sgpg.constants.MIN_HEIGHT_M)
     sight_skip_m: float = 0.05        # the first metres of a sight line leave the target's surface
+
+
+SET_FIELDS = ("unplaceable", "too_low", "lost_to_height")      # sample-id lists of the whole set, not one entry per view
 
 
 @dataclass(frozen=True)
@@ -53,6 +57,10 @@ class Viewpoints:
     sample: np.ndarray        # (n,) int index of the target in the Samples it came from
     adjusted: np.ndarray      # (n,) bool, moved from s + d n
     unplaceable: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))   # sample indices
+    too_low: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))   # sample indices whose view along
+                                                                                  # the normal was below min height
+    lost_to_height: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))   # of those, the ones left
+                                                         # without a view whose view along the normal was otherwise clear
 
     def __len__(self) -> int:
         return len(self.yaw)
@@ -62,15 +70,15 @@ class Viewpoints:
         return direction(self.yaw, self.pitch)
 
     def subset(self, mask: np.ndarray) -> "Viewpoints":
-        names = [f for f in self.__dataclass_fields__ if f != "unplaceable"]
-        return Viewpoints(*(getattr(self, f)[mask] for f in names), unplaceable=self.unplaceable)
+        names = [f for f in self.__dataclass_fields__ if f not in SET_FIELDS]
+        return Viewpoints(*(getattr(self, f)[mask] for f in names), **{f: getattr(self, f) for f in SET_FIELDS})
 
     @staticmethod
     def concat(parts: list["Viewpoints"]) -> "Viewpoints":
-        names = [f for f in Viewpoints.__dataclass_fields__ if f != "unplaceable"]
-        # parts cut from one set carry its unplaceable ids each: keep every id once
+        names = [f for f in Viewpoints.__dataclass_fields__ if f not in SET_FIELDS]
+        # parts cut from one set carry its sample-id lists each: keep every id once
         return Viewpoints(*(np.concatenate([getattr(p, f) for p in parts]) for f in names),
-                          unplaceable=np.unique(np.concatenate([p.unplaceable for p in parts])))
+                          **{f: np.unique(np.concatenate([getattr(p, f) for p in parts])) for f in SET_FIELDS})
 
 
 def cone_directions(normals: np.ndarray, cfg: ViewpointConfig) -> np.ndarray:
@@ -90,6 +98,7 @@ def valid_views(targets: np.ndarray, views: np.ndarray, sdsm: SDSM, rc: Raycaste
     """(n,) bool for viewpoint positions views (n, 3) looking at targets (n, 3)."""
     ok = ~sdsm.inside(views)
     ok &= views[:, 2] - sdsm.ground_z <= cfg.max_altitude_m
+    ok &= views[:, 2] - sdsm.ground_z >= cfg.min_height_m
     _, pitch = yaw_pitch_of(targets - views)
     ok &= (pitch >= np.radians(cfg.pitch_min_deg) - 1e-9) & (pitch <= np.radians(cfg.pitch_max_deg) + 1e-9)
     idx = np.flatnonzero(ok)
@@ -109,7 +118,12 @@ def place_viewpoints(samples: Samples, camera: Camera, sdsm: SDSM, rc: Raycaster
     idx = np.flatnonzero(np.ones(len(samples), bool) if mask is None else mask)
     s, n = samples.position[idx], samples.normal[idx]
     views = s + d * n
+    low = views[:, 2] - sdsm.ground_z < cfg.min_height_m
     ok = valid_views(s, views, sdsm, rc, cfg, n)
+    clear_low = np.zeros(len(idx), bool)               # low views that would be valid without the height limit
+    if low.any():
+        li = np.flatnonzero(low)
+        clear_low[li] = valid_views(s[li], views[li], sdsm, rc, replace(cfg, min_height_m=-np.inf), n[li])
     adjusted = np.zeros(len(idx), bool)
     bad = np.flatnonzero(~ok)
     if len(bad) and cfg.max_angle_deg >= cfg.ring_step_deg:
@@ -132,10 +146,15 @@ def place_viewpoints(samples: Samples, camera: Camera, sdsm: SDSM, rc: Raycaster
     u = samples.u_axis[idx[placed]]
     yaw, pitch = yaw_pitch_of(s[placed] - views[placed], nadir_yaw=np.arctan2(-u[:, 1], u[:, 0]))
     unplaceable = idx[~ok]
+    if low.any():
+        log.warning("%d views along the normal are below the %.1f m minimum height above the ground: %d tilted up to "
+                    "clear it, %d targets with an otherwise clear view left without one", int(low.sum()),
+                    cfg.min_height_m, int((low & ok).sum()), int((clear_low & ~ok).sum()))
     if len(unplaceable):
         log.warning("%d targets have no clear viewpoint (sample ids %s%s)", len(unplaceable),
                     unplaceable[:10].tolist(), "..." if len(unplaceable) > 10 else "")
     log.info("viewpoints: %d placed (%d adjusted), %d unplaceable", len(placed), int(adjusted[placed].sum()),
              len(unplaceable))
     return Viewpoints(views[placed], yaw, pitch, s[placed], n[placed], samples.kind[idx[placed]],
-                      samples.primitive[idx[placed]], idx[placed], adjusted[placed], unplaceable)
+                      samples.primitive[idx[placed]], idx[placed], adjusted[placed], unplaceable, idx[low],
+                      idx[clear_low & ~ok])

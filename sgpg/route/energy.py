@@ -6,8 +6,9 @@
 with the paper's assumptions: constant air density, constant cruise speed (no acceleration
 phases), climbing work returned on descent (gravity is conservative), and heading/gimbal changes
 made while hovering, their time counted in T_lift. A leg from viewpoint a to b costs
-(P_lift + P_drag) |b - a| / v + P_lift t_turn(a, b), with t_turn the hover time for the heading and
-gimbal changes plus a fixed settle-and-shoot time at b.
+(P_lift + P_drag) |b - a| / v + P_lift t_stop(a, b), with t_stop the photo stop at b: the turn, then the
+gimbal, then a settle wait and the shot (sgpg.route.stops, the model the mission files and the
+simulator share).
 
 Default parameters: a DJI M300 RTK class vehicle (`M300`):
 - mass 6.3 kg with two TB60 batteries, no payload (DJI M300 RTK specifications); 9.0 kg is its
@@ -18,11 +19,10 @@ Default parameters: a DJI M300 RTK class vehicle (`M300`):
 - drag coefficient C_D = 1.0: a bluff body at low Reynolds numbers (assumption);
 - air density D = 1.225 kg/m^3 (ISA sea level);
 - cruise speed 5 m/s: a common photogrammetry speed that keeps waypoint stops short (assumption);
-- heading rate 30 deg/s and gimbal rate 60 deg/s, turned at the same time: the paper takes its
-  hover-angle-time relation from [30] without numbers; these are conservative rates for an M300
-  in a waypoint mission (assumption);
-- settle and shoot 2.0 s per viewpoint: decelerate, settle, trigger (assumption; the simulator
-  measures the real figure).
+- heading rate 30 deg/s and gimbal rate 60 deg/s, turned one after the other (as the clients run a
+  stop's actions): the paper takes its hover-angle-time relation from [30] without numbers; these
+  are conservative rates for an M300 in a waypoint mission (assumption);
+- settle and shoot: see `UAVParams.settle_s` and `shoot_s` (the settle wait measured in the simulator).
 P_lift here is the ideal induced power of momentum theory, so absolute energies are lower than a
 real battery would deliver (no figure of merit, no avionics); the simulator reports both.
 """
@@ -34,7 +34,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from sgpg.constants import AIR_DENSITY, GRAVITY
+from sgpg.errors import InputError
 from sgpg.options import opt
+from sgpg.route.stops import FIRST_TURN_DEG, angle_diff_deg, stop_seconds  # noqa: F401 (angle_diff_deg: re-export)
+
+# The settle wait after the turn and the gimbal. The simulator's settle rule (sim.config: 5 cm, 5 cm/s, 0.5 deg
+# heading, 0.3 deg gimbal, held 0.3 s) is met within it at most stops in wind and gusts: see
+# bench/results/stops.json (python -m bench.micro.stops). The shot hold: a Zenmuse P1's shortest interval
+# between photos is 0.7 s (DJI specifications); 1 s lets the trigger land before the vehicle moves.
+SETTLE_S = 4.5
+SHOOT_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -47,9 +56,20 @@ class UAVParams:
     cruise_speed_ms: float = opt(5.0, "cruise speed between viewpoints, m/s (also the exported mission speed)")
     yaw_rate_dps: float = opt(30.0, "heading rate while hovering, deg/s")
     gimbal_rate_dps: float = opt(60.0, "gimbal pitch rate, deg/s")
-    settle_shoot_s: float = opt(2.0, "settle-and-shoot time per viewpoint, s")
+    settle_s: float = opt(SETTLE_S, "wait at each photo stop after the turn and the gimbal, before the shot, s (the "
+                          "QGC NAV_DELAY, DJI hover and Litchi stay of every file; the simulator waits it too)",
+                          flag="settle")
+    shoot_s: float = opt(SHOOT_S, "hold after the shutter before moving on, s", flag="shoot-hold")
     vertical_speed_ms: float = opt(2.0, "speed of mostly vertical segments (take-off, landing, transit climbs), m/s; "
                                    "used to size sorties, not by the route")
+
+    def __post_init__(self):
+        for name, hi in (("settle_s", 60.0), ("shoot_s", 30.0)):
+            if not 0.0 <= getattr(self, name) <= hi:
+                raise InputError(f"uav.{name} must be within [0, {hi:g}] s, got {getattr(self, name)}")
+        for name in ("yaw_rate_dps", "gimbal_rate_dps", "cruise_speed_ms", "vertical_speed_ms"):
+            if not getattr(self, name) > 0:
+                raise InputError(f"uav.{name} must be positive, got {getattr(self, name)}")
 
     @property
     def weight_n(self) -> float:
@@ -67,15 +87,9 @@ class UAVParams:
 M300 = UAVParams()
 
 
-def angle_diff_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Smallest absolute difference of angles in degrees (wrapping at 360)."""
-    d = np.abs(np.asarray(a, float) - np.asarray(b, float)) % 360.0
-    return np.minimum(d, 360.0 - d)
-
-
 def turn_time(dyaw_deg: np.ndarray, dpitch_deg: np.ndarray, uav: UAVParams = M300) -> np.ndarray:
-    """Hover time (s) to turn heading by dyaw and gimbal by dpitch at once, plus settle-and-shoot."""
-    return np.maximum(np.abs(dyaw_deg) / uav.yaw_rate_dps, np.abs(dpitch_deg) / uav.gimbal_rate_dps) + uav.settle_shoot_s
+    """Hover time (s) of photo stops turning by dyaw and tilting by dpitch (sgpg.route.stops)."""
+    return stop_seconds(np.asarray(dyaw_deg, float), np.asarray(dpitch_deg, float), uav)
 
 
 def leg_cost(length_m: np.ndarray, dyaw_deg: np.ndarray, dpitch_deg: np.ndarray,
@@ -99,7 +113,8 @@ class PathCost:
 def path_cost(points: np.ndarray, yaw_deg: np.ndarray, pitch_deg: np.ndarray, shots: np.ndarray,
               uav: UAVParams = M300) -> PathCost:
     """Totals along a polyline of points (n, 3) with headings/pitches; shots (n,) bool marks photo stops
-    (intermediate detour points only pass through: no turn, no settle)."""
+    (intermediate detour points only pass through: no turn, no settle). The first stop is sized as a
+    sortie's first (sgpg.route.stops.FIRST_TURN_DEG)."""
     seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
     moving = float(seg.sum() / uav.cruise_speed_ms)
     stops = np.flatnonzero(shots)
@@ -107,7 +122,7 @@ def path_cost(points: np.ndarray, yaw_deg: np.ndarray, pitch_deg: np.ndarray, sh
     if len(stops):
         dy = angle_diff_deg(yaw_deg[stops][1:], yaw_deg[stops][:-1])
         dp = np.abs(np.diff(pitch_deg[stops]))
-        hover = float(turn_time(np.r_[0.0, dy], np.r_[0.0, dp], uav).sum())
+        hover = float(turn_time(np.r_[FIRST_TURN_DEG, dy], np.r_[pitch_deg[stops][0], dp], uav).sum())
     t_lift = moving + hover
     energy = uav.p_lift_w * t_lift + uav.p_drag_w * moving
     return PathCost(float(seg.sum()), t_lift, energy, moving, hover)

@@ -28,6 +28,7 @@ from sgpg.constants import MAX_ALTITUDE_M
 from sgpg.errors import PlanningError
 from sgpg.options import opt
 from sgpg.route.energy import M300, UAVParams, angle_diff_deg, leg_cost
+from sgpg.route.stops import stop_seconds
 from sgpg.site.sdsm import SDSM
 
 log = logging.getLogger(__name__)
@@ -126,10 +127,10 @@ class LegCosts:
         if self._scalar is None:
             u = self.uav
             self._scalar = (self.pos.tolist(), self.yaw.tolist(), self.pitch.tolist(), (u.p_lift_w + u.p_drag_w) / u.cruise_speed_ms,
-                            u.p_lift_w, u.yaw_rate_dps, u.gimbal_rate_dps, u.settle_shoot_s)
-        pos, yaw, pitch, per_m, lift, yr, gr, settle = self._scalar
+                            u.p_lift_w, u)
+        pos, yaw, pitch, per_m, lift, u = self._scalar
         dy = abs(yaw[a] - yaw[b]) % 360.0
-        hover = max(min(dy, 360.0 - dy) / yr, abs(pitch[a] - pitch[b]) / gr) + settle
+        hover = stop_seconds(min(dy, 360.0 - dy), pitch[a] - pitch[b], u)
         return per_m * math.dist(pos[a], pos[b]) + lift * hover
 
     def __call__(self, a: int, b: int) -> float:

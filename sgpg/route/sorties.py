@@ -28,6 +28,7 @@ from sgpg.errors import InputError, PlanningError
 from sgpg.options import opt
 from sgpg.route.energy import UAVParams, angle_diff_deg, moving_energy, turn_time
 from sgpg.route.solver import climb_over_points
+from sgpg.route.stops import first_stop_seconds
 from sgpg.site.sdsm import SDSM
 
 log = logging.getLogger(__name__)
@@ -142,7 +143,7 @@ class Cutter:
         if a not in self._e_in:
             t, u = self.tour, self.uav
             pts = _chain(self.ground, t.home, self.inbound(a), t.points[a])
-            self._e_in[a] = moving_energy(pts, u)[0] + u.p_lift_w * u.settle_shoot_s
+            self._e_in[a] = moving_energy(pts, u)[0] + u.p_lift_w * first_stop_seconds(t.pitch_deg[a], u)
         return self._e_in[a]
 
     def energy_out(self, k: int) -> float:
