@@ -37,6 +37,9 @@ class FlightConfig:
     sortie: int | None = opt(None, "fly only sortie N of the plan (1-based); default: all of them, the battery "
                              "swapped at home between them", flag="sortie", metavar="N")
     write_depth: bool = opt(False, "also save GT depth per photograph (debugging only)", flag="debug-depth")
+    poses_only: bool = opt(False, "record each photograph's pose without rendering it (flight, energy and pose "
+                           "studies: nothing to reconstruct; the gusts then differ from a rendered flight of the same seed, whose "
+                           "image effects draw from the same stream)", flag="poses-only")
 
     def __post_init__(self):
         if not 1e-3 <= self.timestep_s <= 0.02:

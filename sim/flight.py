@@ -9,7 +9,7 @@ Any contact of the vehicle with the scene outside take-off and landing ends the 
 from __future__ import annotations
 
 import logging
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -49,13 +49,17 @@ class Shutter:
         import time
 
         centre, R_wc = self.vehicle.camera_pose()
+        if self.cfg.poses_only:
+            noise = self.rng.standard_normal(3) * np.asarray(self.realism.rtk_sigma_m)
+            self.rec.photo(None, None, vp, centre, R_wc, noise, physics.t, physics.energy, settled, timing)
+            return
         cfw = np.concatenate([R_wc.T, (-R_wc.T @ centre)[:, None]], axis=1)
         t0 = time.perf_counter()
         out = render(self.world, self.camera, cfw, self.cfg.near_m, self.cfg.far_m, depth=self.cfg.write_depth)
         self.seconds += time.perf_counter() - t0
         rgb, depth = (out[0], out[1]) if self.cfg.write_depth else (out, None)
         rgb = degrade(rgb, self.realism, self.rng)
-        noise = self.rng.standard_normal(3) * np.asarray(self.realism.rtk_sigma_m)
+        noise = self.rng.standard_normal(3) * np.asarray(self.realism.rtk_sigma_m)     # drawn after the image's effects
         self.rec.photo(rgb, depth, vp, centre, R_wc, noise, physics.t, physics.energy, settled, timing)
 
 
@@ -111,9 +115,19 @@ def _execute(script, physics: Physics, vehicle, shutter: Shutter, progress, n_vi
     return not_settled
 
 
-def fly(plan: PlanRecord, scene_dir: Path, flight_dir: Path, config: FlightConfig = FlightConfig(),
-        progress=None) -> FlightSummary:
-    """Fly `plan` in the scene and write flight_dir/ (images, captures.json, telemetry.csv, summary.json)."""
+@dataclass
+class Rig:
+    """A world with the vehicle on the ground under the plan's take-off point, its physics, recorder and shutter."""
+    world: World
+    vehicle: Vehicle
+    physics: Physics
+    recorder: Recorder
+    shutter: Shutter
+    ground_z: float
+
+
+def rig(plan: PlanRecord, scene_dir: Path, flight_dir: Path, config: FlightConfig) -> Rig:
+    """Set up a flight (the caller closes rig.world)."""
     camera = Camera.from_dict(plan.camera)
     rng = np.random.default_rng(config.seed)
     world = World(Path(scene_dir), timestep=config.timestep_s)
@@ -127,22 +141,32 @@ def fly(plan: PlanRecord, scene_dir: Path, flight_dir: Path, config: FlightConfi
                           Gust(config.effective_realism(), rng), config.timestep_s, motion(config, plan), start,
                           rec.on_step)
         physics.heading = np.radians(90.0)
-        shutter = Shutter(world, vehicle, camera, config, rng, rec)
+        return Rig(world, vehicle, physics, rec, Shutter(world, vehicle, camera, config, rng, rec), ground_z)
+    except BaseException:
+        world.close()
+        raise
+
+
+def fly(plan: PlanRecord, scene_dir: Path, flight_dir: Path, config: FlightConfig = FlightConfig(),
+        progress=None) -> FlightSummary:
+    """Fly `plan` in the scene and write flight_dir/ (images, captures.json, telemetry.csv, summary.json)."""
+    r = rig(plan, scene_dir, flight_dir, config)
+    try:
         status, crash_at, not_settled = "ok", None, 0
-        script = mission_script(plan, ground_z, vehicle.camera_offset, config.sortie)
+        script = mission_script(plan, r.ground_z, r.vehicle.camera_offset, config.sortie)
         batteries = Batteries()
         try:
-            not_settled = _execute(script, physics, vehicle, shutter, progress,
+            not_settled = _execute(script, r.physics, r.vehicle, r.shutter, progress,
                                    sum(ev.kind == "shoot" for ev in script), batteries)
         except Crash as c:
             status, crash_at = "crashed", c.location
-            log.error("crashed at %s after %d captures", np.round(crash_at, 2).tolist(), len(rec.captures))
-        summary = _summary(plan, physics, rec, shutter, status, crash_at, not_settled, batteries.used(physics),
-                           sum(ev.kind == "shoot" for ev in script), config.sortie is None)
-        rec.write(summary)
+            log.error("crashed at %s after %d captures", np.round(crash_at, 2).tolist(), len(r.recorder.captures))
+        summary = _summary(plan, r.physics, r.recorder, r.shutter, status, crash_at, not_settled,
+                           batteries.used(r.physics), sum(ev.kind == "shoot" for ev in script), config.sortie is None)
+        r.recorder.write(summary)
         return summary
     finally:
-        world.close()
+        r.world.close()
 
 
 def _sortie_use(plan: PlanRecord, used: list[dict]) -> list[dict]:

@@ -147,15 +147,29 @@ class Physics:
             self._yaw_toward(target_heading, rate_dps)
             self.step()
 
-    def hold_turning(self, seconds: float, target_heading: float | None, rate_dps: float | None) -> float | None:
-        """Hold for `seconds` while the heading setpoint turns toward a target (rad); the time it got there, or
-        None if the hold ended first (a wait that runs a turn, as ArduPilot's NAV_DELAY runs CONDITION_YAW)."""
-        reached = None if target_heading is not None else 0.0
+    def hold_turning(self, seconds: float, target_heading: float | None, rate_dps: float | None,
+                     on_reached=None) -> float | None:
+        """Hold for `seconds` while the heading setpoint turns toward a target (rad), calling on_reached() once it
+        is there; the time it got there, or None if the hold ended first (a wait that runs a turn, as
+        ArduPilot's NAV_DELAY runs CONDITION_YAW and then the commands held back behind it)."""
+        reached = None
         for k in range(int(round(seconds / self.dt))):
-            if self._yaw_toward(target_heading, rate_dps) and reached is None:
+            if reached is None and self._yaw_toward(target_heading, rate_dps):
                 reached = k * self.dt
+                if on_reached is not None:
+                    on_reached()
             self.step()
         return reached
+
+    def steady(self, want_pitch: float | None = None) -> bool:
+        """The settle rule's thresholds met now (position, speed, heading and gimbal; not held)."""
+        m = self.motion
+        pos, vel, R, _ = self.vehicle.state()
+        ok = (np.linalg.norm(pos - self.p_ref) < m.settle_pos_m and np.linalg.norm(vel) < m.settle_vel_ms
+              and np.degrees(abs(wrap(np.arctan2(R[1, 0], R[0, 0]) - self.heading))) < m.settle_yaw_deg)
+        if ok and want_pitch is not None:
+            ok = abs(np.degrees(self.vehicle.gimbal_pitch() - want_pitch)) < m.settle_gimbal_deg
+        return bool(ok)
 
     def wait_gimbal(self, want_pitch: float, timeout_s: float = 10.0) -> bool:
         """Hold until the camera's pitch is within the settle rule's gimbal threshold of `want_pitch` (rad)."""
@@ -172,12 +186,7 @@ class Physics:
         m = self.motion
         held, waited, met = 0.0, 0.0, None
         for _ in range(int(round(seconds / self.dt))):
-            pos, vel, R, _ = self.vehicle.state()
-            yaw_err = abs(wrap(np.arctan2(R[1, 0], R[0, 0]) - self.heading))
-            ok = (np.linalg.norm(pos - self.p_ref) < m.settle_pos_m and np.linalg.norm(vel) < m.settle_vel_ms
-                  and np.degrees(yaw_err) < m.settle_yaw_deg)
-            if ok and want_pitch is not None:
-                ok = abs(np.degrees(self.vehicle.gimbal_pitch() - want_pitch)) < m.settle_gimbal_deg
+            ok = self.steady(want_pitch)
             held = held + self.dt if ok else 0.0
             if met is None and held >= m.settle_hold_s:
                 met = waited

@@ -60,12 +60,13 @@ class Recorder:
         self.rows.append([physics.t, *pos, *vel, roll, pitch, yaw, *physics.vehicle.w, power, physics.energy,
                           physics.phase])
 
-    def photo(self, rgb: np.ndarray, depth: np.ndarray | None, vp, centre: np.ndarray, R_wc: np.ndarray,
+    def photo(self, rgb: np.ndarray | None, depth: np.ndarray | None, vp, centre: np.ndarray, R_wc: np.ndarray,
               noise: np.ndarray, t_s: float, energy_j: float, settled: bool, timing: dict | None = None) -> None:
-        """Save one photograph (rgb (h, w, 3) uint8) and its capture record."""
+        """Save one photograph (rgb (h, w, 3) uint8; None: its pose only, image "") and its capture record."""
         k = len(self.captures)
-        name = FlightFiles.image_name(k)
-        write_image(self.dir / name, cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+        name = FlightFiles.image_name(k) if rgb is not None else ""
+        if rgb is not None:
+            write_image(self.dir / name, cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
         if depth is not None:
             np.save(self.files.depth_file(k), depth.astype(np.float32))
         cfw = np.concatenate([R_wc.T, (-R_wc.T @ centre)[:, None]], axis=1)
@@ -81,10 +82,14 @@ class Recorder:
 
     def write(self, summary) -> None:
         """captures.json, telemetry.csv and summary.json (the summary last: it marks a complete flight)."""
+        self.write_tables()
+        summary.write(self.files.summary)
+
+    def write_tables(self) -> None:
+        """captures.json and telemetry.csv."""
         write_captures(self.files.captures_json, self.captures)
         with open(self.files.telemetry_csv, "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(TELEMETRY_COLUMNS)
             for row in self.rows:
                 w.writerow([f"{v:.5f}" if isinstance(v, float) else v for v in row])
-        summary.write(self.files.summary)

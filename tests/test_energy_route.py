@@ -131,3 +131,14 @@ def test_nearest_free_skips_taken_nodes_and_picks_the_closest():
     d = np.linalg.norm(pos - pos[17], axis=1)
     assert not taken[j]
     assert d[j] == d[~taken].min()
+
+
+def test_a_battery_too_small_for_one_stop_is_refused_in_one_line():
+    from sgpg.errors import InputError
+    from sgpg.route.sorties import BatteryConfig, Tour, cut_sorties
+
+    tour = Tour(np.zeros(3), 0.0, np.array([[10.0, 0, 10], [20.0, 0, 10]]), np.array([0.0, 180.0]),
+                np.array([-30.0, -60.0]), tuple(np.zeros((0, 3)) for _ in range(3)))
+    # a half turn (6 s at 30 deg/s), a 30 deg tilt (0.5 s at 60 deg/s), the 4.5 s settle and the 1 s hold
+    with pytest.raises(InputError, match="longest photo stop: 12 s"):
+        cut_sorties(tour, None, UAVParams(), BatteryConfig(capacity_wh=1.0), 120.0)

@@ -177,6 +177,8 @@ def _single(args, name: str) -> tuple[Runner, RunPaths] | None:
 
 
 def cmd_fly(args) -> int:
+    if getattr(args, "mission", None):
+        return _fly_file(args)
     done = _single(args, "fly")
     if done is None:
         return 0
@@ -186,6 +188,34 @@ def cmd_fly(args) -> int:
           f"max {100 * s.max_tracking_error_m:.1f} cm, real-time x{s.real_time_factor:.0f}, "
           f"render {s.render_fps:.1f} fps")
     return 0
+
+
+def _fly_file(args) -> int:
+    """`sgpg fly --mission FILE`: fly a written mission file with its client's semantics, not the plan."""
+    from sim.file_flight import fly_run_file
+
+    cfg = _config(args, RunConfig(), STAGE_SECTIONS["fly"])
+    if cfg is None:
+        return 0
+    if not Path(args.run).is_dir():
+        raise InputError(f"run folder {args.run} does not exist")
+    progress = StageBar("fly " + Path(args.mission).name, not getattr(args, "quiet", False))
+    try:
+        s, out = fly_run_file(Path(args.run), Path(args.mission), args.mission_out, cfg.flight, progress)
+    finally:
+        progress.close()
+    e = s["errors"]
+    line = (f"{s['file']} ({s['client']}) {s['status']}: {s['photos']}/{s['photos_in_file']} photos, "
+            f"{s['flight_time_s']:.0f} s, {s['energy_j'] / 1000:.1f} kJ")
+    if "energy_ratio_to_sized" in s:
+        line += (f" ({100 * s['energy_ratio_to_sized']:.0f}% of the sortie's sizing, {100 * s['left_share']:.0f}% of "
+                 f"the battery left, reserve {100 * s['reserve']:.0f}%)")
+    if e["position_m"]["max"] is not None:
+        line += (f"; photo position error p95 {100 * e['position_m']['p95']:.1f} cm, heading p95 "
+                 f"{e['yaw_deg']['p95']:.2f} deg, pitch p95 {e['pitch_deg']['p95']:.2f} deg")
+    print(line + f" -> {out}")
+    ok = s["status"] == "ok" and s.get("above_reserve", True) and s["photos"] == s["photos_in_file"]
+    return 0 if ok else 1
 
 
 def cmd_reconstruct(args) -> int:

@@ -64,6 +64,7 @@ def _single(sub, common, name: str, section: str, help: str, description: str, f
     add_section_flags(p, (section,))
     add_common_run_flags(p)
     p.set_defaults(func=func)
+    return p
 
 
 def _run(sub, common) -> None:
@@ -172,9 +173,15 @@ def build_parser() -> argparse.ArgumentParser:
     common = _common()
     _scene(sub, common)
     _plan(sub, common)
-    _single(sub, common, "fly", "flight", "fly RUN/plan.json in the simulator and take the pictures",
-            "pybullet quadrotor with a stabilised gimbal flies the plan in RUN/scene and writes RUN/flight/ "
-            "(images, captures.json, telemetry.csv, summary.json).", c.cmd_fly, seed="wind, noise and image effects")
+    fly = _single(sub, common, "fly", "flight", "fly RUN/plan.json in the simulator and take the pictures",
+                  "pybullet quadrotor with a stabilised gimbal flies the plan in RUN/scene and writes RUN/flight/ "
+                  "(images, captures.json, telemetry.csv, summary.json); with --mission FILE it flies that written "
+                  "mission file as its client would (waits, speeds, turns, gimbal, photo triggers) into "
+                  "RUN/mission_flights/NAME/.", c.cmd_fly, seed="wind, noise and image effects")
+    fly.add_argument("--mission", metavar="FILE", help="fly this mission file of RUN/mission (.plan, .kmz, .csv) "
+                                                       "instead of the plan")
+    fly.add_argument("--mission-out", metavar="DIR", type=Path, help="folder for the --mission flight (default "
+                                                                     "RUN/mission_flights/NAME)")
     _single(sub, common, "reconstruct", "reconstruct", "SfM + dense model from RUN/flight (pycolmap, CPU)",
             "Writes RUN/recon/: sparse/ (COLMAP model), dense.ply, summary.json, colmap.log.", c.cmd_reconstruct)
     _single(sub, common, "evaluate", "evaluate", "precision/recall/F-score against the GT",

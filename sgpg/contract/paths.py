@@ -136,6 +136,10 @@ class RunPaths(_Folder):
     def plan_rrd(self) -> Path:
         return self.root / "plan.rrd"
 
+    def mission_flight(self, file_name: str) -> Path:
+        """Where `sgpg fly --mission FILE` writes the flight of one mission file (not a stage's output)."""
+        return self.root / "mission_flights" / Path(file_name).stem
+
     # -- flight --------------------------------------------------------------------------------
     @property
     def flight(self) -> Path:

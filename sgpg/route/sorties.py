@@ -209,9 +209,24 @@ class Cutter:
                           f"the battery gives above its reserve; raise --battery-wh")
 
 
+def _check_longest_stop(tour: Tour, uav: UAVParams, battery: BatteryConfig) -> None:
+    """InputError when the battery cannot hover through the route's longest photo stop (sgpg.route.stops)."""
+    if not len(tour):
+        return
+    dy = angle_diff_deg(tour.yaw_deg[1:], tour.yaw_deg[:-1])
+    dp = np.abs(np.diff(tour.pitch_deg))
+    longest = float(np.max(np.r_[first_stop_seconds(tour.pitch_deg, uav), turn_time(dy, dp, uav)]))
+    need = uav.p_lift_w * longest * battery.energy_factor
+    if need > battery.budget_j:
+        raise InputError(f"the battery is too small for the longest photo stop: {longest:.0f} s of hovering takes "
+                         f"{need / 3600:.2f} Wh (calibrated), more than the {battery.budget_j / 3600:.2f} Wh it gives "
+                         f"above its reserve; raise --battery-wh or shorten --settle")
+
+
 def cut_sorties(tour: Tour, sdsm: SDSM | None, uav: UAVParams, battery: BatteryConfig,
                 max_altitude_m: float) -> list[Piece]:
     """The route cut into battery-sized sorties."""
+    _check_longest_stop(tour, uav, battery)
     cutter = Cutter(tour, sdsm, uav, max_altitude_m)
     pieces = cutter.balanced(battery.budget_j, battery.energy_factor)
     if len(pieces) > 1:
