@@ -26,25 +26,48 @@ def _plane(n=200_000, seed=0, z=0.0):
     return np.c_[rng.uniform(0, 20, (n, 2)), np.full(n, z)]
 
 
-def test_identical_clouds_score_one():
-    gt = _plane()
-    m = compare(gt, gt)
+def _plane_truth(density=400.0, z=0.0):
+    import trimesh
+
+    from eval.scoring.truth import ground_truth
+
+    mesh = trimesh.Trimesh([[0, 0, z], [20, 0, z], [20, 20, z], [0, 20, z]], [[0, 1, 2], [0, 2, 3]], process=False)
+    return ground_truth(mesh, density, 10_000_000, 0, ground_z=z)
+
+
+def _box_truth(density=400.0):
+    """A 6 m box on 40 x 40 m of ground (ground, four walls, a roof)."""
+    import trimesh
+    from shapely.geometry import box as sbox
+
+    from eval.scoring.truth import ground_truth
+    from scenes import geometry as geo
+
+    fp = sbox(-5, -4, 5, 4)
+    mesh = trimesh.util.concatenate([geo.prism(fp, 0.0, 6.0, bottom=False),
+                                     geo.cap(sbox(-20, -20, 20, 20).difference(fp), 0.0)])
+    return ground_truth(mesh, density, 10_000_000, 0, ground_z=0.0)
+
+
+def test_identical_surfaces_score_one_and_precision_is_exact():
+    gt = _plane_truth()
+    m = compare(_plane(1_000_000), gt)          # 2,500 points per m^2 on the surface
     assert m["status"] == "ok"
     for d in ("0.05", "0.1", "0.2", "0.5"):
         assert m["precision"][d] == pytest.approx(1.0) and m["recall"][d] == pytest.approx(1.0)
         assert m["fscore"][d] == pytest.approx(1.0)
-    # 2 cm is finer than the 5 cm grid the reconstruction is sampled on: quantised, but not far off
-    assert m["precision"]["0.02"] > 0.9 and m["recall"]["0.02"] > 0.8
+    # points on the surface are at distance 0 from it: precision is 1 at 2 cm too (to GT samples 5 cm apart,
+    # or to 5 cm voxel centroids, it was not)
+    assert m["precision"]["0.02"] == pytest.approx(1.0) and m["precision_90_m"] < 1e-4
+    assert m["recall"]["0.02"] > 0.8
 
 
 def test_scores_never_fall_with_the_threshold():
-    """A dense surface with sparse outliers: on one sample of the reconstruction, precision and
-    recall can only grow with the threshold (downsampled afresh per threshold, precision fell)."""
+    """A dense surface with sparse outliers: precision and recall can only grow with the threshold."""
     rng = np.random.default_rng(3)
-    gt = _plane(200_000)
     dense = _plane(400_000, seed=4, z=0.01)
     outliers = np.c_[rng.uniform(0, 20, (3000, 2)), rng.uniform(0.15, 3.0, 3000)]
-    m = compare(np.vstack([dense, outliers]), gt)
+    m = compare(np.vstack([dense, outliers]), _plane_truth())
     for key in ("precision", "recall", "fscore"):
         values = [m[key][str(d)] for d in (0.02, 0.05, 0.1, 0.2, 0.5)]
         assert values == sorted(values), (key, values)
@@ -52,19 +75,60 @@ def test_scores_never_fall_with_the_threshold():
 
 
 def test_shifted_plane_gives_known_precision_and_recall():
-    gt = _plane()
+    gt = _plane_truth()
     rec = _plane(seed=1, z=0.07)            # 7 cm above the GT everywhere
     m = compare(rec, gt)
     assert m["precision"]["0.05"] == 0.0 and m["recall"]["0.05"] == 0.0
-    # within 0.1 m apart from the few points whose nearest GT sample is also > 7 cm away sideways
-    assert m["precision"]["0.1"] > 0.995 and m["recall"]["0.1"] > 0.99
-    assert 0.07 <= m["precision_90_m"] < 0.085
+    assert m["precision"]["0.1"] == pytest.approx(1.0)           # exact: every point is 7 cm off
+    assert m["precision_90_m"] == pytest.approx(0.07, abs=1e-5)
+    assert m["recall"]["0.1"] > 0.99
     # half the reconstruction missing: recall halves, precision stays
-    half = rec[rec[:, 0] < 10]
-    m2 = compare(half, gt)
-    assert m2["precision"]["0.1"] > 0.995
+    m2 = compare(rec[rec[:, 0] < 10], gt)
+    assert m2["precision"]["0.1"] == pytest.approx(1.0)
     assert m2["recall"]["0.1"] == pytest.approx(0.5, abs=0.01)
     assert m2["recall_90_m"] > 5.0
+
+
+def test_a_dense_patch_does_not_outvote_a_sparse_one():
+    """Precision weighs each 5 cm voxel of the reconstruction once: a patch ten times denser than the rest
+    counts by its area, not its points."""
+    gt = _plane_truth()
+    good = _plane(50_000, seed=1, z=0.0)
+    dense_bad = np.c_[np.random.default_rng(2).uniform(0, 2, (500_000, 2)), np.full(500_000, 0.3)]   # 4 m^2, 30 cm off
+    m = compare(np.vstack([good, dense_bad]), gt)
+    assert 0.95 < m["precision"]["0.1"] < 0.98                   # one 30 cm voxel in 32; by points 9%
+
+
+def test_scores_per_class_and_without_the_ground():
+    gt = _box_truth()
+    roof = np.c_[np.random.default_rng(0).uniform(-5, 5, (40_000, 2)) * [1, 0.8], np.full(40_000, 6.0)]
+    m = compare(roof, gt)
+    bc = m["by_class"]
+    assert set(bc) == {"ground", "wall", "roof", "other"}
+    assert bc["roof"]["recall"]["0.1"] > 0.99 and bc["roof"]["precision"]["0.1"] == pytest.approx(1.0)
+    assert bc["wall"]["recall"]["0.1"] < 0.03 and bc["ground"]["recall"]["0.1"] == 0.0   # the walls' top 10 cm
+    assert bc["other"]["n_gt_points"] == 0
+    # the roof (and the walls' top 10 cm, 3.6 m^2) is 84 of the 304 m^2 of buildings and of 1,824 m^2 with the ground
+    assert m["without_ground"]["recall"]["0.1"] == pytest.approx(83.6 / 304, abs=0.01)
+    assert m["recall"]["0.1"] == pytest.approx(83.6 / (304 + 1600 - 80), abs=0.005)
+    assert m["without_ground"]["fscore"]["0.1"] > m["fscore"]["0.1"]
+
+
+def test_doubling_the_gt_density_moves_no_figure_by_0p2_points():
+    """Recall and its 90% distance are integrals over the surface sampled by the GT points: 400 per m^2 is
+    enough that twice as many change them by less than 0.2 pt (and 2 mm)."""
+    import trimesh
+
+    rng = np.random.default_rng(5)
+    base = _box_truth(400.0)
+    pts = np.asarray(trimesh.sample.sample_surface(base.mesh, 600_000, seed=11)[0])
+    part = pts[pts[:, 0] > -14.0]
+    rec = part + rng.normal(0, 0.04, part.shape)             # a noisy reconstruction, a strip of ground missing
+    a, b = compare(rec, base), compare(rec, _box_truth(800.0))
+    for key in ("precision", "recall", "fscore"):
+        for d in ("0.02", "0.05", "0.1", "0.2", "0.5"):
+            assert abs(a[key][d] - b[key][d]) < 0.002, (key, d, a[key][d], b[key][d])
+    assert abs(a["recall_90_m"] - b["recall_90_m"]) < 0.002 and a["precision_90_m"] == b["precision_90_m"]
 
 
 def test_far_distances_are_close_to_exact():
@@ -83,15 +147,16 @@ def test_far_distances_are_close_to_exact():
 
 
 def test_empty_reconstruction_is_zero_and_a_status():
-    m = compare(np.zeros((0, 3)), _plane(1000))
+    m = compare(np.zeros((0, 3)), _plane_truth(10.0))
     assert m["status"] == "empty reconstruction"
     assert all(v == 0.0 for v in m["precision"].values()) and all(v == 0.0 for v in m["recall"].values())
+    assert m["by_class"]["roof"]["fscore"]["0.1"] == 0.0
 
 
 def test_roi_crop_and_voxel_grid():
-    gt = _plane()
-    m = compare(gt, gt, MetricsConfig(roi=((0, 0, -1), (5, 5, 1))))
-    assert m["n_gt_points"] < len(gt) / 10
+    gt = _plane_truth()
+    m = compare(_plane(), gt, MetricsConfig(roi=((0, 0, -1), (5, 5, 1))))
+    assert m["n_gt_points"] < len(gt.samples) / 10
     pts = np.array([[0.01, 0.01, 0.0], [0.02, 0.02, 0.0], [0.3, 0.0, 0.0]])
     ds = voxel_downsample(pts, 0.05)
     assert len(ds) == 2
@@ -287,12 +352,11 @@ def test_dense_on_half_size_images_lands_on_the_surface(small_run, mini_scene):
 
     from eval.reconstruction.dense import DenseConfig, run_dense
     from eval.scoring.evaluate import _read_ply
-    from eval.scoring.metrics import evaluated_gt_mesh, sample_gt
-    from sgpg.contract.records import SceneRecord
+    from eval.scoring.metrics import scene_ground_truth
 
     rec = pycolmap.Reconstruction(small_run / "recon" / "sparse")
     K = get_camera("p4rtk_sim").K
-    gt = sample_gt(evaluated_gt_mesh(mini_scene, SceneRecord.from_folder(mini_scene)), 200.0, 1_000_000, 0)
+    gt = scene_ground_truth(mini_scene, MetricsConfig(gt_density=200.0))
     scores = {}
     for name, cfg in (("full", DenseConfig(max_images=2)), ("half", DenseConfig(max_images=2, max_gsd_m=0.05))):
         res = run_dense(rec, small_run / "flight" / "images", K, small_run / f"dense_{name}.ply", cfg, gsd_m=0.025)

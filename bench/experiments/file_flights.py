@@ -20,7 +20,6 @@ import tempfile
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-
 from bench.common import run_spec, write, yes
 from sgpg.contract.status import Outcome
 

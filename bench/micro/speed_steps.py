@@ -49,18 +49,12 @@ def dense(run: Path, variants: list[dict]) -> list[dict]:
     """Dense stereo on RUN's sparse model once per variant ({"scale": s} or {"reference_cover": n,
     "reference_cell_gsd": c}), each scored against the GT at 0.1 m as the evaluate stage scores it."""
     import pycolmap
-    from scipy.spatial import cKDTree
 
     import eval.reconstruction.dense as ed
     from eval.scoring.evaluate import _read_ply
-    from eval.scoring.metrics import (
-        MetricsConfig,
-        compare,
-        evaluated_gt_mesh,
-        sample_gt,
-    )
+    from eval.scoring.metrics import MetricsConfig, compare, scene_ground_truth
     from sgpg.contract.paths import RunPaths
-    from sgpg.contract.records import PlanRecord, SceneRecord, read_json_file
+    from sgpg.contract.records import PlanRecord, read_json_file
     from sgpg.geometry.camera import Camera
 
     paths = RunPaths(run)
@@ -68,9 +62,7 @@ def dense(run: Path, variants: list[dict]) -> list[dict]:
     rec = pycolmap.Reconstruction(paths.sparse)
     gsd = read_json_file(paths.recon_summary)["sfm"]["mean_gsd_m"]
     mc = MetricsConfig()
-    gt = sample_gt(evaluated_gt_mesh(paths.scene, SceneRecord.from_folder(paths.scene)), mc.gt_density,
-                   mc.max_gt_points, mc.seed)
-    tree = cKDTree(gt)
+    gt = scene_ground_truth(paths.scene, mc)
     rows = []
     for v in variants:
         s = v.get("scale", 1.0)
@@ -80,7 +72,7 @@ def dense(run: Path, variants: list[dict]) -> list[dict]:
         try:
             with tempfile.TemporaryDirectory() as tmp:
                 res = ed.run_dense(rec, paths.images, camera.K, Path(tmp) / "dense.ply", cfg, gsd_m=gsd)
-                m = compare(_read_ply(Path(tmp) / "dense.ply"), gt, mc, tree)
+                m = compare(_read_ply(Path(tmp) / "dense.ply"), gt, mc)
         finally:
             ed.stereo_scale = original
         rows.append({**v, "dense_s": res.seconds, "n_points": res.n_points, "n_references": res.n_references,

@@ -17,7 +17,8 @@ from pathlib import Path
 
 COSTS = {"n_images": ("images", 1.0), "energy_j": ("energy, Eq. 6 (kJ)", 1e-3),
          "energy_flown_j": ("energy as flown (kJ)", 1e-3)}
-QUALITIES = {"fscore_0.1": "F-score at 0.1 m", "reconstructable": "reconstructable fraction (planner)"}
+QUALITIES = {"fscore_0.1": "F-score at 0.1 m", "fscore_buildings_0.1": "F-score at 0.1 m without the ground",
+             "reconstructable": "reconstructable fraction (planner)"}
 GROUP = ("scene", "proxy", "planner")
 
 
@@ -66,6 +67,14 @@ def quality_key(rows: list[dict]) -> str:
     return "fscore_0.1" if any(_number(r.get("fscore_0.1")) is not None for r in rows) else "reconstructable"
 
 
+def quality_keys(rows: list[dict]) -> list[str]:
+    """The headline quality, then the buildings-only F beside it when the runs have one."""
+    qk = quality_key(rows)
+    more = ["fscore_buildings_0.1"] if qk == "fscore_0.1" and any(
+        _number(r.get("fscore_buildings_0.1")) is not None for r in rows) else []
+    return [qk] + more
+
+
 def groups(rows: list[dict]) -> dict[str, list[dict]]:
     """Rows by planner (with the scene and proxy in the label when the sweep varies them)."""
     varied = [k for k in GROUP if k == "planner" or len({str(r.get(k)) for r in rows}) > 1]
@@ -92,9 +101,9 @@ def _fmt(v, scale=1.0, pct=False) -> str:
 def markdown(rows: list[dict]) -> str:
     """Per cost: every planner's quality at the costs of all front points, and the cost each needs to reach
     the best score of every planner."""
-    qk = quality_key(rows)
-    parts = [f"# Pareto fronts: {QUALITIES[qk]} against cost\n"]
-    for ck in used_costs(rows):
+    keys = quality_keys(rows)
+    parts = [f"# Pareto fronts: {' and '.join(QUALITIES[k] for k in keys)} against cost\n"]
+    for qk, ck in ((q, c) for q in keys for c in used_costs(rows)):
         label, scale = COSTS[ck]
         frs = fronts(rows, ck, qk)
         names = list(frs)
@@ -113,11 +122,10 @@ def markdown(rows: list[dict]) -> str:
 
 
 def write_csv(path: Path, rows: list[dict]) -> None:
-    qk = quality_key(rows)
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["group", "cost", "cost_value", "quality", "quality_value", "run", "on_front"])
-        for ck in used_costs(rows):
+        for qk, ck in ((q, c) for q in quality_keys(rows) for c in used_costs(rows)):
             for g, rs in groups(rows).items():
                 fr = set(front((r.get(ck), r.get(qk)) for r in rs))
                 for r in rs:

@@ -43,7 +43,7 @@ PATHS = {"scene": "scene.source", "proxy": "plan.planner.proxy", "planner": "pla
          "gsd": "plan.planner.geometry.gsd_m"}
 COLUMNS = ["name", "scene", "proxy", "planner", "gsd_m", "forward", "side", "status", "n_images", "n_registered",
            "reconstructable", "precision_0.1", "precision_90_m", "recall_0.1", "recall_90_m", "fscore_0.1",
-           "length_m", "time_s", "energy_j", "planning_s", "flown_time_s", "energy_flown_j"]
+           "fscore_buildings_0.1", "length_m", "time_s", "energy_j", "planning_s", "flown_time_s", "energy_flown_j"]
 
 
 def parse_list(text: str | None, kind: str) -> list:
@@ -218,7 +218,9 @@ def row(name: str, cfg: RunConfig, m: dict, varied: tuple[str, ...] = ()) -> dic
             "status": m.get("status"), "n_images": m.get("n_images"), "n_registered": m.get("n_registered"),
             "reconstructable": plan.get("reconstructable_fraction"), "precision_0.1": g("precision", "0.1"),
             "precision_90_m": m.get("precision_90_m"), "recall_0.1": g("recall", "0.1"),
-            "recall_90_m": m.get("recall_90_m"), "fscore_0.1": g("fscore", "0.1"), "length_m": plan.get("path_length_m"),
+            "recall_90_m": m.get("recall_90_m"), "fscore_0.1": g("fscore", "0.1"),
+            "fscore_buildings_0.1": ((m.get("without_ground") or {}).get("fscore") or {}).get("0.1"),
+            "length_m": plan.get("path_length_m"),
             "time_s": plan.get("flight_time_s"), "energy_j": plan.get("energy_j"),
             "planning_s": g("timings", "planning_time_s"), "flown_time_s": g("flown", "flight_time_s"),
             "energy_flown_j": g("flown", "energy_j")} | {p: _plain(get_path(cfg, p)) for p in varied}
@@ -289,13 +291,14 @@ def markdown_table(rows: list[dict]) -> str:
         return "-" if v is None else f"{v / 1000:.1f}"
 
     head = ("| run | overlap | #imgs | reconstructable % | precision 0.1 m % | precision 90% m | recall 0.1 m % | "
-            "recall 90% m | F-score % | length m | time s | energy kJ | flown kJ | planning s |")
+            "recall 90% m | F-score % | F buildings % | length m | time s | energy kJ | flown kJ | planning s |")
     lines = [head, "|" + "|".join([" --- "] * (head.count("|") - 1)) + "|"]
     for r in rows:
         failed = r["status"] and not Outcome.of(r["status"]).ok
-        q = [pct(r["precision_0.1"]), num(r["precision_90_m"]), pct(r["recall_0.1"]), num(r["recall_90_m"]), pct(r["fscore_0.1"])]
+        q = [pct(r["precision_0.1"]), num(r["precision_90_m"]), pct(r["recall_0.1"]), num(r["recall_90_m"]), pct(r["fscore_0.1"]),
+             pct(r.get("fscore_buildings_0.1"))]
         if failed:
-            q = [str(r["status"])] + [""] * 4
+            q = [str(r["status"])] + [""] * 5
         lines.append(f"| {r['name']} | {round(r['forward'] * 100)}-{round(r['side'] * 100)}% | {r['n_images'] if r['n_images'] is not None else '-'} | "
                      f"{pct(r['reconstructable'])} | " + " | ".join(q) + f" | {num(r['length_m'], 0)} | {num(r['time_s'], 0)} | "
                      f"{kj(r['energy_j'])} | {kj(r.get('energy_flown_j'))} | {num(r['planning_s'], 1)} |")
@@ -316,12 +319,13 @@ def write_outputs(out: Path, rows: list[dict], swept: list[str], varied: tuple[s
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    metrics = ["n_images", "reconstructable", "precision_0.1", "recall_0.1", "fscore_0.1", "length_m", "energy_j"]
+    metrics = ["n_images", "reconstructable", "precision_0.1", "recall_0.1", "fscore_0.1", "fscore_buildings_0.1",
+               "length_m", "energy_j"]
     for k in swept:
         xs = [str(_key(r, k)) for r in rows]
         fig, axes = plt.subplots(1, len(metrics), figsize=(3.2 * len(metrics), 3.2), dpi=100)
         for ax, mname in zip(axes, metrics):
-            ys = [r[mname] if r[mname] is not None else float("nan") for r in rows]
+            ys = [r.get(mname) if r.get(mname) is not None else float("nan") for r in rows]
             ax.plot(range(len(xs)), ys, "o-")
             ax.set_xticks(range(len(xs)))
             ax.set_xticklabels(xs, rotation=45, fontsize=7)

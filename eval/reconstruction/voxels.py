@@ -11,11 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 
-def voxel_means(points: np.ndarray, voxel: float, values: np.ndarray | None = None,
-                weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
-    """(centroids (m, 3), mean values (m, c) or None, summed weights (m,)) of the occupied voxels."""
-    if len(points) == 0:
-        return points, values, np.zeros(0)
+def voxel_index(points: np.ndarray, voxel: float) -> np.ndarray:
+    """(n,) index of each point's occupied voxel (0 .. m - 1) on the absolute grid."""
     cells = np.floor(points / voxel).astype(np.int64)
     cells -= cells.min(axis=0)
     span = cells.max(axis=0) + 1
@@ -24,7 +21,15 @@ def voxel_means(points: np.ndarray, voxel: float, values: np.ndarray | None = No
         _, inv = np.unique(keys, return_inverse=True)
     else:
         _, inv = np.unique(cells, axis=0, return_inverse=True)
-    inv = inv.ravel()
+    return inv.ravel()
+
+
+def voxel_means(points: np.ndarray, voxel: float, values: np.ndarray | None = None,
+                weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+    """(centroids (m, 3), mean values (m, c) or None, summed weights (m,)) of the occupied voxels."""
+    if len(points) == 0:
+        return points, values, np.zeros(0)
+    inv = voxel_index(points, voxel)
     w = np.ones(len(points)) if weights is None else np.asarray(weights, float)
     total = np.bincount(inv, weights=w) if weights is not None else np.bincount(inv)
 

@@ -110,9 +110,25 @@ def markdown(paths: RunPaths, plan: PlanRecord, m: MetricsRecord) -> str:
               "| threshold (m) | precision (%) | recall (%) | F-score (%) |", "| --- | --- | --- | --- |"]
     for d in m.precision:
         lines.append(f"| {d} | {_fmt(m.precision[d], True)} | {_fmt(m.recall[d], True)} | {_fmt(m.fscore[d], True)} |")
-    lines += ["", f"90% distances: precision {_fmt(m.precision_90_m)} m, recall {_fmt(m.recall_90_m)} m.", "",
+    lines += ["", f"90% distances: precision {_fmt(m.precision_90_m)} m, recall {_fmt(m.recall_90_m)} m.", ""]
+    lines += _class_table(m.extra)
+    lines += [
               "![route, viewpoints and GT coverage](report.png)", ""]
     return "\n".join(lines)
+
+
+def _class_table(extra: dict) -> list[str]:
+    """F at each threshold per surface class and without the ground (precision from exact distances)."""
+    by = extra.get("by_class") or {}
+    if not by:
+        return []
+    cols = [(c, by[c]) for c in by] + [("buildings (no ground)", extra.get("without_ground") or {})]
+    lines = ["F-score (%) by surface class (GT samples of each: " +
+             ", ".join(f"{c} {v.get('n_gt_points', 0):,}" for c, v in cols[:-1]) + "):", "",
+             "| threshold (m) | " + " | ".join(c for c, _ in cols) + " |", "|" + " --- |" * (len(cols) + 1)]
+    for d in (extra.get("by_class", {}).get("wall", {}).get("fscore") or {}):
+        lines.append(f"| {d} | " + " | ".join(_fmt((v.get("fscore") or {}).get(d), True) for _, v in cols) + " |")
+    return lines + [""]
 
 
 def write_report(paths: RunPaths, metrics: MetricsRecord, dist: Distances, out: RunPaths) -> None:

@@ -16,15 +16,14 @@ from eval.reconstruction.sfm import FAILED
 from eval.scoring.metrics import (
     FIGURE_CAP_M,
     compare,
-    evaluated_gt_mesh,
     flown_reconstructable_fraction,
-    sample_gt,
+    scene_ground_truth,
 )
+from eval.scoring.truth import GroundTruth
 from sgpg.contract.paths import RunPaths
 from sgpg.contract.records import (
     MetricsRecord,
     PlanRecord,
-    SceneRecord,
     read_captures,
 )
 from sgpg.contract.status import Outcome
@@ -44,7 +43,7 @@ class Distances:
     gt_points: np.ndarray        # (n, 3) a subsample of the GT samples
     gt_to_recon: np.ndarray      # (n,) their distance to the dense cloud, capped at FIGURE_CAP_M (inf: none near)
     dense_points: np.ndarray     # (m, 3) a subsample of the dense cloud
-    dense_to_gt: np.ndarray      # (m,) their distance to the GT samples
+    dense_to_gt: np.ndarray      # (m,) their distance to the GT surface
     sparse_points: np.ndarray    # (k, 3) the SfM points
     sparse_to_gt: np.ndarray     # (k,)
 
@@ -85,38 +84,35 @@ def _sparse_points(paths: RunPaths) -> np.ndarray:
     return np.array([p.xyz for p in rec.points3D.values()]).reshape(-1, 3)
 
 
-def _distances(paths: RunPaths, gt: np.ndarray, gt_tree: cKDTree, dense: np.ndarray, workers: int) -> Distances:
-    gsub = _subsample(gt, FIGURE_GT_POINTS)
+def _distances(paths: RunPaths, gt: GroundTruth, dense: np.ndarray, workers: int) -> Distances:
+    gsub = _subsample(gt.samples, FIGURE_GT_POINTS)
     if len(dense):
         g2r = cKDTree(dense).query(gsub, distance_upper_bound=FIGURE_CAP_M + 0.01, workers=workers)[0]
     else:
         g2r = np.full(len(gsub), np.inf)
     dsub = _subsample(dense, RECORDING_DENSE_POINTS)
     sparse = _sparse_points(paths)
-    return Distances(gsub, g2r, dsub, gt_tree.query(dsub, workers=workers)[0] if len(dsub) else np.zeros(0),
-                     sparse, gt_tree.query(sparse, workers=workers)[0] if len(sparse) else np.zeros(0))
+    return Distances(gsub, g2r, dsub, gt.closest(dsub)[0], sparse, gt.closest(sparse)[0])
 
 
 def evaluate(paths: RunPaths, cfg, progress=None) -> tuple[MetricsRecord, Distances]:
     """Metrics (file contract plus extras) and distances of the run at `paths`; cfg: EvaluateConfig."""
     step = (lambda k, label: progress(k, 5, label)) if progress else (lambda k, label: None)
     plan = PlanRecord.from_json(paths.plan_json)
-    scene = SceneRecord.from_folder(paths.scene)
     caps = read_captures(paths.captures_json)
     summary = ReconSummary.read(paths.recon_summary)
     t0 = time.perf_counter()
     mc = cfg.metrics
     step(0, "GT samples")
-    mesh = evaluated_gt_mesh(paths.scene, scene)
-    gt = sample_gt(mesh, mc.gt_density, mc.max_gt_points, mc.seed)
-    gt_tree = cKDTree(gt)
+    gt = scene_ground_truth(paths.scene, mc)
+    mesh = gt.mesh
     step(1, "precision and recall")
     ok = summary.outcome is Outcome.OK and paths.dense_ply.is_file()
     dense = _read_ply(paths.dense_ply) if ok else np.zeros((0, 3))
-    m = compare(dense, gt, mc, gt_tree)
+    m = compare(dense, gt, mc)
     status = m["status"] if ok else (summary.status if summary.outcome is not Outcome.OK else Outcome.NO_DENSE_MODEL.value)
     step(2, "distances for the pictures")
-    dist = _distances(paths, gt, gt_tree, dense, mc.workers)
+    dist = _distances(paths, gt, dense, mc.workers)
     step(3, "flown reconstructable fraction")
     sfm = summary.sfm
     flown = flown_reconstructable_fraction(mesh, caps, Camera.from_dict(plan.camera), plan.gsd_m,
@@ -127,6 +123,7 @@ def evaluate(paths: RunPaths, cfg, progress=None) -> tuple[MetricsRecord, Distan
     extra = {"reprojection_error_px": sfm.get("reprojection_error_px"), "mean_gsd_m": sfm.get("mean_gsd_m"),
              "alignment_error_m": sfm.get("alignment_error_m"), "n_dense_points": m["n_recon_points"],
              "n_gt_points": m["n_gt_points"], "reconstructable_fraction_flown": flown, "plan": plan.metrics,
+             "by_class": m["by_class"], "without_ground": m["without_ground"],
              "seconds": {"evaluate_s": time.perf_counter() - t0, "reconstruct_s": summary.seconds}}
     record = MetricsRecord(status=status, precision=m["precision"], recall=m["recall"], fscore=m["fscore"],
                            precision_90_m=m["precision_90_m"], recall_90_m=m["recall_90_m"], n_images=len(caps),

@@ -1,23 +1,25 @@
-"""Model quality against the ground truth, the paper's protocol (section 4.1).
+"""Model quality against the ground truth, the paper's protocol (section 4.1) with exact distances.
 
-- GT points: the GT mesh sampled uniformly at `gt_density` points/m^2 (400) over the surfaces that
-  exist to be seen: the GT of built-in scenes already leaves out ground under buildings and bottom
-  faces; for imported meshes the same visibility filter as the planner's (faces facing down at the
-  ground, faces enclosed in solids) is applied;
-- reconstruction: downsampled once, on a voxel grid of half the headline threshold (0.05 m for
-  0.1 m, as Tanks and Temples does at its threshold), and every threshold is scored on that one
-  sample, so precision and recall can only grow with the threshold (downsampling afresh per
-  threshold let sparse outliers keep their own voxels while dense surfaces collapsed, and precision
-  fell from 0.2 to 0.5 m). The headline F-score is what it was; below the headline the scores carry
-  the grid's quantisation (a voxel centroid lies within 4.3 cm of its points);
-- nearest-neighbour distances both ways (scipy cKDTree); precision(d) = share of reconstructed
-  points within d of the GT, recall(d) = share of GT points within d of the reconstruction,
-  F = 2PR / (P + R), at 0.02, 0.05, 0.1, 0.2 and 0.5 m; the 90% distances both ways;
-- an optional crop to a region of interest (axis-aligned box) applied to both clouds;
-- distances are exact up to 1 m; beyond that (only the 90% distances need them) they are taken to a
-  0.25 m voxel version of the other cloud, within its voxel diagonal (0.43 m) of the exact value: an
-  unbounded kd-tree query from a point metres away from a dense surface visits a large part of the
-  tree (a nadir flight's facades took half an hour on town).
+- GT: the GT mesh over the surfaces that exist to be seen (the GT of built-in scenes already leaves out
+  ground under buildings and bottom faces; for imported meshes the planner's visibility filter, faces
+  facing down at the ground and faces enclosed in solids, is applied), sampled uniformly at `gt_density`
+  points/m^2 (400) for recall, every face and sample classed ground, wall, roof or other
+  (eval.scoring.truth);
+- precision(d): the share of the reconstruction within d of the GT surface, each point's distance the
+  exact point-to-mesh distance (not to the nearest GT sample, which at 5 cm spacing read 20.6% at 2 cm
+  where the surface gives 73%); every 5 cm voxel of the reconstruction (half the headline threshold, as
+  Tanks and Temples samples at its threshold) weighs as one, so a dense patch does not outvote a sparse
+  one, but the points keep their own positions (voxel centroids carry up to 4.3 cm of quantisation);
+- recall(d): the share of GT samples within d of the nearest reconstructed point (all of them); dense
+  enough that doubling the density moves every figure by less than 0.2 pt (a test);
+- F = 2PR / (P + R) at 0.02, 0.05, 0.1, 0.2 and 0.5 m, the 90% distances both ways (precision's voxel
+  weighted), the same per class (`by_class`) and without the ground (`without_ground`: the GT less its
+  ground class, the reconstruction less the points nearest to it), since flat ground is 59-64% of the
+  built-in scenes' GT and dilutes what plans differ in;
+- an optional crop to a region of interest (axis-aligned box) applied to both;
+- recall distances are exact up to 1 m; beyond that (only the 90% distances need them) they are taken to
+  a 0.25 m voxel version of the cloud, within its voxel diagonal (0.43 m) of the exact value: an unbounded
+  kd-tree query from a point metres away from a dense surface visits a large part of the tree.
 Also the reconstructable fraction from H on the GT mesh for the flown camera poses.
 """
 
@@ -30,7 +32,8 @@ import numpy as np
 import trimesh
 from scipy.spatial import cKDTree
 
-from eval.reconstruction.voxels import voxel_means
+from eval.reconstruction.voxels import voxel_index, voxel_means
+from eval.scoring.truth import CLASSES, GROUND, GroundTruth, ground_truth
 from sgpg.options import opt
 
 log = logging.getLogger(__name__)
@@ -48,15 +51,6 @@ class MetricsConfig:
         None, "region of interest (min corner, max corner) applied to both clouds, world ENU")
     seed: int = opt(0, "seed of the GT sampling")
     workers: int = opt(2, "threads of the nearest-neighbour queries")
-
-
-def sample_gt(mesh: trimesh.Trimesh, density: float, max_points: int, seed: int) -> np.ndarray:
-    """(n, 3) uniform samples of a mesh surface at `density` points per m^2 (capped at max_points)."""
-    n = int(min(max_points, mesh.area * density))
-    if n < int(mesh.area * density):
-        log.warning("GT sampling capped at %d points (%.0f pts/m^2 instead of %.0f)", n, n / mesh.area, density)
-    pts, _ = trimesh.sample.sample_surface(mesh, n, seed=seed)
-    return np.asarray(pts)
 
 
 def voxel_downsample(points: np.ndarray, voxel: float) -> np.ndarray:
@@ -77,39 +71,59 @@ def nearest_distances(cloud: np.ndarray, query: np.ndarray, workers: int = 2, tr
     return d
 
 
-def crop(points: np.ndarray, roi) -> np.ndarray:
-    if roi is None or len(points) == 0:
-        return points
+def in_roi(points: np.ndarray, roi) -> np.ndarray:
+    """(n,) bool: the points inside the region of interest (all of them without one)."""
+    if roi is None:
+        return np.ones(len(points), bool)
     lo, hi = np.asarray(roi[0]), np.asarray(roi[1])
-    return points[((points >= lo) & (points <= hi)).all(axis=1)]
+    return ((points >= lo) & (points <= hi)).all(axis=1)
 
 
-def compare(recon: np.ndarray, gt: np.ndarray, cfg: MetricsConfig = MetricsConfig(), gt_tree: cKDTree | None = None) -> dict:
-    """Precision/recall/F-score and 90% distances of a reconstructed cloud against GT points
-    (gt_tree: a kd-tree of `gt` already built, used when no region of interest crops it)."""
-    if cfg.roi is not None:
-        gt_tree = None
-    gt = crop(gt, cfg.roi)
-    recon = crop(recon, cfg.roi)
+def _weighted_quantile(values: np.ndarray, weights: np.ndarray, q: float) -> float:
+    order = np.argsort(values)
+    c = np.cumsum(weights[order])
+    return float(values[order][min(int(np.searchsorted(c, q * c[-1])), len(c) - 1)])
+
+
+def _curves(d_rec: np.ndarray, w: np.ndarray, d_gt: np.ndarray) -> dict:
+    """Precision, recall, F at every threshold and the 90% distances of one class (or all)."""
     out = {"precision": {}, "recall": {}, "fscore": {}, "precision_90_m": None, "recall_90_m": None,
-           "n_recon_points": int(len(recon)), "n_gt_points": int(len(gt))}
-    if len(recon) == 0 or len(gt) == 0:
-        for d in THRESHOLDS:
-            out["precision"][str(d)] = out["recall"][str(d)] = out["fscore"][str(d)] = 0.0
+           "n_recon_points": int(len(d_rec)), "n_gt_points": int(len(d_gt))}
+    for d in THRESHOLDS:
+        p = float(w[d_rec < d].sum() / w.sum()) if len(d_rec) else 0.0
+        r = float((d_gt < d).mean()) if len(d_gt) else 0.0
+        out["precision"][str(d)], out["recall"][str(d)] = p, r
+        out["fscore"][str(d)] = 2 * p * r / (p + r) if p + r > 0 else 0.0
+    if len(d_rec):
+        out["precision_90_m"] = _weighted_quantile(d_rec, w, 0.9)
+    if len(d_gt):
+        out["recall_90_m"] = float(np.percentile(d_gt, 90))
+    return out
+
+
+def compare(recon: np.ndarray, gt: GroundTruth, cfg: MetricsConfig = MetricsConfig()) -> dict:
+    """Precision/recall/F-score and 90% distances of a reconstructed cloud against the ground truth, for the
+    whole scene, per class (`by_class`) and without the ground (`without_ground`)."""
+    samples, s_cls = gt.samples, gt.sample_class
+    if cfg.roi is not None:
+        keep = in_roi(samples, cfg.roi)
+        samples, s_cls = samples[keep], s_cls[keep]
+        recon = recon[in_roi(recon, cfg.roi)] if len(recon) else recon
+    if len(recon) == 0 or len(samples) == 0:
+        empty = _curves(np.zeros(0), np.zeros(0), np.zeros(0))
+        out = empty | {"n_gt_points": int(len(samples)), "n_recon_points": int(len(recon)),
+                       "by_class": {c: _curves(np.zeros(0), np.zeros(0), np.zeros(0)) for c in CLASSES},
+                       "without_ground": empty}
         out["status"] = "empty reconstruction" if len(recon) == 0 else "empty ground truth"
         return out
-    gt_tree = gt_tree or cKDTree(gt)
-    rec_ds = voxel_downsample(recon, cfg.headline_m / 2)
-    d_rec = nearest_distances(gt, rec_ds, cfg.workers, gt_tree)
-    d_gt = nearest_distances(rec_ds, gt, cfg.workers, cKDTree(rec_ds))
-    out["precision_90_m"] = float(np.percentile(d_rec, 90))
-    out["recall_90_m"] = float(np.percentile(d_gt, 90))
-    out["n_recon_points_downsampled"] = int(len(rec_ds))
-    for d in THRESHOLDS:
-        p, r = float((d_rec < d).mean()), float((d_gt < d).mean())
-        out["precision"][str(d)] = p
-        out["recall"][str(d)] = r
-        out["fscore"][str(d)] = 2 * p * r / (p + r) if p + r > 0 else 0.0
+    d_rec, r_cls = gt.closest(recon)
+    inv = voxel_index(recon, cfg.headline_m / 2)
+    w = 1.0 / np.bincount(inv)[inv]
+    d_gt = nearest_distances(recon, samples, cfg.workers)
+    out = _curves(d_rec, w, d_gt)
+    out["n_recon_voxels"] = int(inv.max() + 1)
+    out["by_class"] = {c: _curves(d_rec[r_cls == k], w[r_cls == k], d_gt[s_cls == k]) for k, c in enumerate(CLASSES)}
+    out["without_ground"] = _curves(d_rec[r_cls != GROUND], w[r_cls != GROUND], d_gt[s_cls != GROUND])
     out["status"] = "ok"
     return out
 
@@ -127,6 +141,15 @@ def evaluated_gt_mesh(scene_dir, scene) -> trimesh.Trimesh:
         mesh.update_faces(keep)
         mesh.remove_unreferenced_vertices()
     return mesh
+
+
+def scene_ground_truth(scene_dir, cfg: MetricsConfig = MetricsConfig()) -> GroundTruth:
+    """The ground truth of a scene folder as the evaluate stage scores against it."""
+    from sgpg.contract.records import SceneRecord
+
+    scene = SceneRecord.from_folder(scene_dir)
+    return ground_truth(evaluated_gt_mesh(scene_dir, scene), cfg.gt_density, cfg.max_gt_points, cfg.seed,
+                        scene.ground_z, scene.raw.get("objects"))
 
 
 def flown_reconstructable_fraction(mesh: trimesh.Trimesh, captures: list, camera, gsd_m: float,
