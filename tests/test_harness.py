@@ -2,6 +2,7 @@ import json
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from eval.config import RunConfig
@@ -305,3 +306,31 @@ def test_plan_json_holds_no_wall_clock_time_so_planning_again_keeps_the_flight(t
     assert "seconds" not in plan["diagnostics"]["route"]
     times = json.loads(a.plan_timings.read_text())
     assert times["planning_time_s"] > 0 and times["stage_seconds"]["route_s"] > 0
+
+
+def _replicated(tmp_path, forge, name: str, fs: list[float]) -> Path:
+    """A sweep folder of replicates NAME_repK whose F values are fs (buildings F 2 pt below)."""
+    sweep = tmp_path / name
+    sweep.mkdir()
+    for k, f in enumerate(fs):
+        m = _metrics(f=f) | {"without_ground": {"fscore": {"0.1": f - 0.02}}}
+        forge(f"{name}/mini_rep{k}", m)
+    return sweep
+
+
+def test_the_paired_gate_fails_a_real_drop_and_passes_the_noise(tmp_path, forge):
+    """Replicate by replicate: a 1 pt drop on every seed fails; the same spread of values in another order
+    (noise: the mean unchanged) and a significant but tiny drop pass; a baseline of other replicates is refused."""
+    rng = np.random.default_rng(0)
+    base_f = list(0.95 + rng.normal(0, 0.005, 6))
+    base = tmp_path / "replicated.json"
+    assert regress(base, _replicated(tmp_path, forge, "b", base_f), update=True)[0]
+    doc = json.loads(base.read_text())
+    assert set(doc["replicates"]["fscore.0.1"]["values"]) == {str(k) for k in range(6)} and doc["alpha"] == 0.05
+    ok, text = regress(base, _replicated(tmp_path, forge, "drop", [f - 0.01 for f in base_f]))
+    assert not ok and "WORSE" in text
+    noisy = [f + e for f, e in zip(base_f, [0.004, -0.003, 0.002, -0.004, 0.003, -0.002])]
+    assert regress(base, _replicated(tmp_path, forge, "noise", noisy))[0]
+    assert regress(base, _replicated(tmp_path, forge, "tiny", [f - 0.002 for f in base_f]))[0]   # < 0.5 pt
+    with pytest.raises(InputError, match="share 0 replicates|share 1 replicates"):
+        regress(base, _replicated(tmp_path, forge, "one", [0.95]))

@@ -322,6 +322,8 @@ def _with_spec(args) -> None:
     args.set = list(spec.sets) + list(args.set or [])
     if args.until == "evaluate":
         args.until = spec.until
+    if not args.replicates:
+        args.replicates, args.first_seed = spec.replicates, spec.first_seed
     print(f"experiment {spec.name}: {spec.description}".rstrip(": "))
 
 
@@ -340,6 +342,10 @@ def cmd_sweep(args) -> int:
     if len({p for p, _ in varies}) != len(varies):
         raise InputError("--vary: a path is given twice; list all its values in one --vary")
     runs = expand(cfg, lists, varies)
+    if args.replicates:
+        from eval.experiments.replicates import replicate
+
+        runs = replicate(runs, args.replicates, args.first_seed)
     print(f"sweep of {len(runs)} runs -> {args.out}")
     bar = StageBar("sweep", not args.quiet)
     try:
@@ -348,6 +354,8 @@ def cmd_sweep(args) -> int:
     finally:
         bar.close()
     print((Path(args.out) / "sweep.md").read_text())
+    if (Path(args.out) / "replicates.md").is_file():
+        print((Path(args.out) / "replicates.md").read_text())
     return 0 if all(Outcome.of(r["status"]).ok for r in rows) else 1
 
 

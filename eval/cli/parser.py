@@ -104,6 +104,11 @@ def _sweep(sub, common) -> None:
     sw.add_argument("--vary", action="append", metavar="PATH=V1,V2,...",
                     help="sweep any config field (paths as for --set; V1;V2 for values with commas); repeatable: the "
                          "product")
+    sw.add_argument("--replicates", type=int, metavar="N", help="run every configuration over N scene and flight seeds "
+                    "(0..N-1, the same for all, so that they pair) and write replicates.md/.csv/.json: means, 95%% "
+                    "intervals and paired differences")
+    sw.add_argument("--first-seed", type=int, default=0, metavar="K", help="the replicates' first seed (default 0; "
+                    "judge on seeds a default was not tuned on)")
     sw.add_argument("--workers", type=int, default=2, help="parallel worker processes (default 2)")
     sw.add_argument("--ray-address", help="run the runs as tasks on this Ray cluster instead")
     sw.add_argument("--until", default="evaluate", choices=c.stage_choices(),

@@ -6,7 +6,8 @@ F-score, reconstructable fraction, registered images) fail when they drop by mor
 allowance; cost metrics (images, path length, planned flight time, energy) fail when they rise by more.
 The gate judges deterministic quantities only: a baseline that lists a wall-clock time is refused
 (times are measured by the benchmarks). A run whose status is not "ok" fails. `--update` rewrites the baseline's values from the run
-(an existing baseline keeps its name, note, metrics and tolerances).
+(an existing baseline keeps its name, note, metrics and tolerances). A baseline made from a replicated sweep
+is judged by paired tests instead (eval.experiments.paired_gate).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+from eval.experiments.replicates import SUFFIX
 from eval.experiments.verify import identity, identity_problems, ledger_problems, score_problems
 from sgpg.contract.paths import RunPaths
 from sgpg.contract.records import MetricsRecord, read_json_file, write_text_atomic
@@ -178,11 +180,37 @@ def _update(baseline_path: Path, runs: dict[str, tuple[Path, dict]]) -> tuple[bo
     return True, f"baseline {baseline_path} updated from {len(runs)} run(s)"
 
 
+def _paired(baseline_path: Path, runs: dict[str, tuple[Path, dict]], update: bool) -> tuple[bool, str]:
+    """The replicated gate (eval.experiments.paired_gate), every replicate verified first."""
+    from eval.experiments import paired_gate
+
+    for name, (folder, m) in runs.items():
+        found = problems(folder, m)
+        if found:
+            return False, f"{name}: NOT VERIFIED: {found[0]}"
+    if update:
+        old = read_json_file(baseline_path) if baseline_path.is_file() else {}
+        first = next(iter(runs.values()))[0]
+        doc = paired_gate.make(runs, lookup, old.get("name", baseline_path.stem), identity(first))
+        doc = {**{k: v for k, v in old.items() if k in ("note", "alpha")}, **doc}
+        write_text_atomic(baseline_path, json.dumps(doc, indent=1) + "\n")
+        return True, f"replicated baseline {baseline_path} updated from {len(runs)} replicates"
+    b = read_json_file(baseline_path)
+    identity_problems(b, identity(next(iter(runs.values()))[0]), str(baseline_path))
+    return paired_gate.judge(b, runs, lookup)
+
+
 def regress(baseline_path: Path, run: Path, update: bool = False) -> tuple[bool, str]:
     """Judge every run against its baseline entry, each run verified first (a run whose files or scores do
-    not hold together fails, with the reason); a baseline of another run is refused in one line."""
+    not hold together fails, with the reason); a baseline of another run is refused in one line. A baseline
+    with `replicates` (or --update from a replicated sweep into a new file) is the paired gate."""
     runs = load_run_metrics(run)
     baseline_path = Path(baseline_path)
+    replicated = all(SUFFIX.search(n) for n in runs) and len(runs) >= 2
+    if baseline_path.is_file() and "replicates" in (read_json_file(baseline_path) or {}):
+        return _paired(baseline_path, runs, update)
+    if update and replicated and not baseline_path.is_file():
+        return _paired(baseline_path, runs, update)
     if update:
         return _update(baseline_path, runs)
     if not baseline_path.exists():

@@ -22,7 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from eval.config import RunConfig
-from eval.experiments import pareto
+from eval.experiments import pareto, replicates
+from eval.experiments.replicates import replicate
 from eval.overrides import apply_set
 from eval.pipeline import lock
 from eval.pipeline.harness import metrics, run_all
@@ -97,9 +98,11 @@ class Spec:
     vary: tuple[tuple[str, tuple[str, ...]], ...]
     sets: tuple[str, ...]                     # PATH=VALUE
     until: str = "evaluate"
+    replicates: int = 0                       # each run over this many scene and flight seeds (0: once)
+    first_seed: int = 0                       # ... from this seed on
 
 
-SPEC_KEYS = {"name", "description", "sweep", "vary", "set", "until"}
+SPEC_KEYS = {"name", "description", "sweep", "vary", "set", "until", "replicates", "first_seed"}
 
 
 def read_spec(path: Path) -> Spec:
@@ -128,7 +131,8 @@ def read_spec(path: Path) -> Spec:
         raise InputError(f"spec {path}: [set] maps config paths to values")
     return Spec(str(doc.get("name", path.stem)), str(doc.get("description", "")), text,
                 tuple((k, tuple(str(x) for x in v)) for k, v in vary.items()),
-                tuple(f"{k}={_toml_text(v)}" for k, v in sets.items()), str(doc.get("until", "evaluate")))
+                tuple(f"{k}={_toml_text(v)}" for k, v in sets.items()), str(doc.get("until", "evaluate")),
+                int(doc.get("replicates", 0)), int(doc.get("first_seed", 0)))
 
 
 def expand_spec(spec: Spec, extra_vary: list[tuple[str, list[str]]] = ()) -> list[tuple[str, RunConfig]]:
@@ -139,7 +143,8 @@ def expand_spec(spec: Spec, extra_vary: list[tuple[str, list[str]]] = ()) -> lis
         base = apply_set(base, assignment)
     lists = {k: parse_list(spec.axes.get(k), k) for k in SWEPT}
     varies = [parse_vary(f"{p}=" + ";".join(v), base) for p, v in [*spec.vary, *extra_vary]]
-    return expand(base, lists, varies)
+    runs = expand(base, lists, varies)
+    return replicate(runs, spec.replicates, spec.first_seed) if spec.replicates else runs
 
 
 def _toml_text(v) -> str:
@@ -312,6 +317,7 @@ def write_outputs(out: Path, rows: list[dict], swept: list[str], varied: tuple[s
         w.writerows(rows)
     (out / "sweep.md").write_text(markdown_table(rows))
     pareto.write(out, rows)
+    replicates.write(out, rows)
     if not swept:
         return
     import matplotlib
