@@ -2,8 +2,12 @@
 semantic class.
 
 cjio (the CityJSON project's own library) reads the file (refusing duplicate object ids), upgrades
-v1.0/v1.1 to v2.0, cuts a bounding box out of a large file (objects whose centroid lies inside),
-applies the `transform` and triangulates each polygon with its holes (mapbox-earcut, through cjio).
+v1.0/v1.1 to v2.0, applies the `transform` and triangulates each polygon with its holes (mapbox-earcut,
+through cjio). A bounding box is cut here, not by cjio (whose rule keeps the objects whose centroid lies
+inside: a building reaching into the box was left out, a land-use polygon centred in it stretched the site
+far beyond): every object whose extent reaches into the box is kept with its parents and their children (a
+Building with all its BuildingParts), and the surfaces of objects that are not structures (terrain, land
+use, roads, water, vegetation covers) are clipped to the box grown by CLIP_MARGIN_M.
 Walking the geometry (MultiSurface, CompositeSurface, Solid, MultiSolid, CompositeSolid and
 GeometryInstance templates) with its semantics is done here: cjio 0.10 offers no object model for it.
 
@@ -126,17 +130,79 @@ def _crs(cm) -> str | None:
     return str(ref) if ref else None
 
 
+CLIP_MARGIN_M = 20.0          # ground-like surfaces are kept this far around a --bbox
+CLIPPED = {"terrain", "road", "water", "vegetation"}      # OBJECT_CLASS values of objects that are not structures
+
+
+def _indices(boundaries) -> list[int]:
+    out: list[int] = []
+    stack = [boundaries]
+    while stack:
+        b = stack.pop()
+        if isinstance(b, list):
+            stack.extend(b)
+        elif isinstance(b, int):
+            out.append(b)
+    return out
+
+
+def _reaches(obj: dict, xy: np.ndarray, box) -> bool:
+    """Whether an object's vertices' extent overlaps the box (x0, y0, x1, y1)."""
+    idx = [i for g in obj.get("geometry", []) for i in _indices(g.get("boundaries", []))]
+    if not idx:
+        return False
+    p = xy[np.asarray(idx)]
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    return bool(lo[0] <= box[2] and hi[0] >= box[0] and lo[1] <= box[3] and hi[1] >= box[1])
+
+
+def _family(objects: dict, chosen: set[str]) -> set[str]:
+    """The chosen objects with their parents, and every descendant of those (ids present in the file)."""
+    out = set(chosen)
+    for oid in chosen:
+        out.update(p for p in objects[oid].get("parents", []) if p in objects)
+    todo = list(out)
+    while todo:
+        for c in objects[todo.pop()].get("children", []):
+            if c in objects and c not in out:
+                out.add(c)
+                todo.append(c)
+    return out
+
+
 def _subset(cm, bbox, path: Path):
-    extent = np.array(cm.j["vertices"], float).reshape(-1, 3)
+    """The objects of `cm` that reach into bbox, with their families (cjio's model, changed in place)."""
+    xyz = np.array(cm.j["vertices"], float).reshape(-1, 3)
     if "transform" in cm.j:
         t = cm.j["transform"]
-        extent = extent * t["scale"] + t["translate"]
-    lo, hi = extent.min(axis=0), extent.max(axis=0)
-    sub = cm.get_subset_bbox(list(bbox))
-    if not sub.j["CityObjects"]:
+        xyz = xyz * t["scale"] + t["translate"]
+    objects = cm.j["CityObjects"]
+    chosen = {oid for oid, o in objects.items() if _reaches(o, xyz[:, :2], bbox)}
+    if not chosen:
+        lo, hi = xyz.min(axis=0), xyz.max(axis=0)
         raise InputError(f"{path}: no city objects in --bbox {','.join(f'{v:g}' for v in bbox)} (the data spans "
                          f"{lo[0]:.0f},{lo[1]:.0f},{hi[0]:.0f},{hi[1]:.0f} in the file's CRS)")
-    return sub
+    keep = _family(objects, chosen)
+    log.info("--bbox: %d of %d city objects reach into it (%d with their parents and parts)", len(chosen),
+             len(objects), len(keep))
+    cm.j["CityObjects"] = {oid: objects[oid] for oid in objects if oid in keep}
+    return cm
+
+
+def _clip(part: Part, box, margin: float) -> Part | None:
+    """A ground-like part cut to the box grown by margin (None when nothing is left)."""
+    import trimesh
+
+    m = trimesh.Trimesh(part.vertices, part.faces, process=False)
+    x0, y0, x1, y1 = box[0] - margin, box[1] - margin, box[2] + margin, box[3] + margin
+    for normal, origin in (([1, 0, 0], [x0, 0, 0]), ([-1, 0, 0], [x1, 0, 0]), ([0, 1, 0], [0, y0, 0]),
+                           ([0, -1, 0], [0, y1, 0])):
+        if len(m.faces) == 0:
+            return None
+        m = trimesh.intersections.slice_mesh_plane(m, normal, origin)
+    if len(m.faces) == 0:
+        return None
+    return Part(np.asarray(m.vertices), np.asarray(m.faces), part.semantic, part.obj)
 
 
 def _lod_of(g) -> float:
@@ -210,7 +276,7 @@ def _triangles(cm, g: dict, vnp: np.ndarray, default_class: str) -> dict[str, li
     return out, vnp
 
 
-def _parts(cm, lod: str | None) -> list[Part]:
+def _parts(cm, lod: str | None, bbox=None) -> list[Part]:
     vnp = np.array(cm.j["vertices"], float).reshape(-1, 3)
     parts = []
     for oid, obj in cm.j["CityObjects"].items():
@@ -220,7 +286,11 @@ def _parts(cm, lod: str | None) -> list[Part]:
             for cls, tris in by_class.items():
                 f = np.concatenate(tris)
                 used, inv = np.unique(f, return_inverse=True)
-                parts.append(Part(verts[used], inv.reshape(-1, 3), cls, str(obj.get("parents", [oid])[0])))
+                part = Part(verts[used], inv.reshape(-1, 3), cls, str(obj.get("parents", [oid])[0]))
+                if bbox is not None and default in CLIPPED:
+                    part = _clip(part, bbox, CLIP_MARGIN_M)
+                if part is not None:
+                    parts.append(part)
     return parts
 
 
@@ -232,7 +302,7 @@ def read_cityjson(path: Path, bbox=None, lod: str | None = None) -> Source:
     if bbox is not None:
         cm = _subset(cm, bbox, path)
     cm.decompress()
-    parts = _parts(cm, lod)
+    parts = _parts(cm, lod, bbox)
     if not parts:
         what = f"at LoD {lod}" if lod is not None else "with surfaces"
         raise InputError(f"{path}: no city objects {what} (LoDs present: {sorted(_lods(cm)) or 'none'})")

@@ -406,3 +406,50 @@ def test_a_cityjsonseq_file_reads_as_its_cityjson(tmp_path):
     bad.write_text(lines[0] + "\n" + json.dumps({"type": "Building"}) + "\n")
     with pytest.raises(InputError, match="line 2 is a 'Building', not a CityJSONFeature"):
         read_cityjson(bad)
+
+
+def _parts_and_landuse(tmp_path):
+    """A Building whose geometry lives in two BuildingParts (as in swissBUILDINGS3D and the 3D BAG), a long
+    building whose centroid lies outside the box but which reaches into it, and a 300 m land-use polygon."""
+    path = write_cityjson(tmp_path / "parts.city.json",
+                          [{"id": "part-1", "footprint": rect(0, 0, 10, 10), "base": 431.0, "height": 12.0},
+                           {"id": "part-2", "footprint": rect(10, 0, 20, 10), "base": 431.0, "height": 18.0},
+                           {"id": "long", "footprint": rect(28, -2, 90, 6), "base": 431.0, "height": 9.0}],
+                          origin=LV95)
+    doc = json.loads(path.read_text())
+    objs = doc["CityObjects"]
+    for k in ("part-1", "part-2"):
+        objs[k]["type"], objs[k]["parents"] = "BuildingPart", ["house"]
+    objs["house"] = {"type": "Building", "children": ["part-1", "part-2"]}
+    t = doc["transform"]
+    n = len(doc["vertices"])
+    ring = [(-150, -150), (150, -150), (150, 150), (-150, 150)]
+    doc["vertices"] += [[round((LV95[0] + x - t["translate"][0]) / t["scale"][0]),
+                         round((LV95[1] + y - t["translate"][1]) / t["scale"][1]),
+                         round((431.0 - t["translate"][2]) / t["scale"][2])] for x, y in ring]
+    objs["meadow"] = {"type": "LandUse", "geometry": [{"type": "MultiSurface", "lod": "1",
+                                                        "boundaries": [[[n, n + 1, n + 2, n + 3]]]}]}
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def test_bbox_keeps_what_reaches_in_with_its_parts_and_clips_the_ground(tmp_path):
+    """cjio's centroid rule kept the meadow (centred in the box) whole and left out the long building; a box
+    around one BuildingPart found no object. Now: both parts of the house, the long building, the meadow cut."""
+    from scenes.cityjson import CLIP_MARGIN_M, read_cityjson
+
+    path = _parts_and_landuse(tmp_path)
+    box = (LV95[0] + 2, LV95[1] + 2, LV95[0] + 30, LV95[1] + 8)          # one part, the long building's end
+    src = read_cityjson(path, box)
+    objs = {p.obj for p in src.parts}
+    assert objs == {"house", "long", "meadow"}
+    heights = sorted({round(float(p.vertices[:, 2].max()) - 431.0) for p in src.parts if p.obj == "house" and p.semantic == "roof"})
+    assert heights == [12, 18]                                             # both parts of the house
+    long_x = max(float(p.vertices[:, 0].max()) for p in src.parts if p.obj == "long")
+    assert long_x == pytest.approx(LV95[0] + 90, abs=0.01)                 # a structure is kept whole
+    meadow = np.concatenate([p.vertices for p in src.parts if p.obj == "meadow"])
+    assert meadow[:, 0].min() == pytest.approx(box[0] - CLIP_MARGIN_M, abs=0.01)
+    assert meadow[:, 1].max() == pytest.approx(box[3] + CLIP_MARGIN_M, abs=0.01)
+    whole = read_cityjson(path)
+    assert np.concatenate([p.vertices for p in whole.parts if p.obj == "meadow"])[:, 0].min() == pytest.approx(
+        LV95[0] - 150, abs=0.01)
