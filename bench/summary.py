@@ -17,7 +17,7 @@ from bench.common import RESULTS, yes
 
 HERE = Path(__file__).resolve().parent
 SOURCES = ("bench.micro.geometry", "bench.micro.scaling", "bench.micro.heuristic", "bench.experiments.economy",
-           "bench.micro.route", "bench.micro.sim", "bench.experiments.stops", "bench.experiments.file_flights", "bench.experiments.recon", "bench.experiments.speed",
+           "bench.micro.route", "bench.micro.sim", "bench.micro.void_rays", "bench.experiments.stops", "bench.experiments.file_flights", "bench.experiments.recon", "bench.experiments.speed",
            "bench.experiments.sensitivity", "bench.experiments.global_views", "bench.experiments.share",
            "bench.experiments.share_floor", "bench.micro.speed_steps")
 
@@ -39,6 +39,15 @@ def spec_rows(load) -> list[tuple[str, str, str, str, str]]:
                     f"{100 * min(r['fscore']['0.1'] for r in rows):.1f}-{100 * max(r['fscore']['0.1'] for r in rows):.1f}%, "
                     f"{sum(r['n_registered'] for r in rows)} of {sum(r['n_images'] for r in rows)} images registered",
                     yes(len(rows) == 7 and worker_min / 2 < 90)))
+    rep = load("planners_replicated")
+    if rep:
+        for pr in rep["pairs"]:
+            f, fb = pr["fscore_0.1"], pr["fscore_buildings_0.1"]
+            out.append(("planners_replicated", f"{pr['b']} less {pr['a']}, F at 0.1 m, paired over {f['n']} scene and "
+                        f"flight seeds (mini 5 cm, seeds 1-5)", "interval excludes 0",
+                        f"{100 * f['mean']:+.2f} pt [{100 * f['ci'][0]:+.2f}, {100 * f['ci'][1]:+.2f}], p {f['p']:.3f}; "
+                        f"buildings only {100 * fb['mean']:+.2f} pt [{100 * fb['ci'][0]:+.2f}, {100 * fb['ci'][1]:+.2f}]",
+                        yes(f["excludes_zero"])))
     return out
 
 

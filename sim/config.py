@@ -8,6 +8,7 @@ from sgpg.errors import InputError
 from sgpg.options import opt
 from sim.control import ControlGains
 from sim.params import Realism, VehicleParams
+from sim.surroundings import SurroundingsConfig
 
 
 @dataclass(frozen=True)
@@ -27,11 +28,12 @@ class FlightConfig:
                             "error and energy within 1.5%)")
     telemetry_hz: float = opt(10.0, "telemetry rate, Hz")
     near_m: float = opt(0.5, "renderer's near plane, m")
-    far_m: float = opt(300.0, "renderer's far plane, m")
+    far_m: float = opt(4000.0, "renderer's far plane, m (beyond the 3 km of ground the surroundings lay out)")
     seed: int = opt(0, "seed of wind gusts, position noise and image effects", flag="flight-seed", metavar="N")
     clean: bool = opt(False, "fly without wind, noise or lighting effects (idealised; overrides the realism options)",
                       flag="clean")
     realism: Realism = opt(factory=Realism, help="wind, noise and image effects")
+    surroundings: SurroundingsConfig = opt(factory=SurroundingsConfig, help="the world beyond the site")
     vehicle: VehicleParams = opt(factory=VehicleParams, help="simulated vehicle")
     gains: ControlGains = opt(factory=ControlGains, help="flight controller")
     sortie: int | None = opt(None, "fly only sortie N of the plan (1-based); default: all of them, the battery "

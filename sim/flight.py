@@ -115,6 +115,16 @@ def _execute(script, physics: Physics, vehicle, shutter: Shutter, progress, n_vi
     return not_settled
 
 
+def flight_extent(plan: PlanRecord) -> np.ndarray:
+    """(2, 2) xy min and max of the viewpoints, legs and home of a plan."""
+    pts = [np.asarray(plan.home, float).reshape(1, 3)] + [np.asarray(v.position, float).reshape(1, 3) for v in plan.viewpoints]
+    pts += [np.asarray(leg, float).reshape(-1, 3) for leg in plan.legs if len(leg)]
+    pts += [np.asarray(s.transit_in, float).reshape(-1, 3) for s in plan.sorties]
+    pts += [np.asarray(s.transit_out, float).reshape(-1, 3) for s in plan.sorties]
+    xy = np.concatenate(pts)[:, :2]
+    return np.array([xy.min(axis=0), xy.max(axis=0)])
+
+
 @dataclass
 class Rig:
     """A world with the vehicle on the ground under the plan's take-off point, its physics, recorder and shutter."""
@@ -130,7 +140,8 @@ def rig(plan: PlanRecord, scene_dir: Path, flight_dir: Path, config: FlightConfi
     """Set up a flight (the caller closes rig.world)."""
     camera = Camera.from_dict(plan.camera)
     rng = np.random.default_rng(config.seed)
-    world = World(Path(scene_dir), timestep=config.timestep_s)
+    world = World(Path(scene_dir), timestep=config.timestep_s, surroundings=config.surroundings,
+                  flight_extent=flight_extent(plan))
     try:
         ground_z = float(world.meta.get("ground_z", 0.0))
         start = start_position(plan, ground_z)

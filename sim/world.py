@@ -24,7 +24,9 @@ class SimError(RuntimeError):
 
 class World:
     def __init__(self, scene_dir: Path, timestep: float = FlightConfig.timestep_s, egl: bool = True,
-                 collision: bool = True):
+                 collision: bool = True, surroundings=None, flight_extent=None):
+        """surroundings: a sim.surroundings.SurroundingsConfig (None: the world ends with the scene);
+        flight_extent: (2, 2) xy min and max of everything the plan flies (the context keeps clear of it)."""
         with redirect_fd(2):          # pybullet prints its build time on import
             import pybullet as p
 
@@ -43,7 +45,9 @@ class World:
         if egl:
             self._load_egl()
         self.bodies = []
-        for part in self.scene.part_paths(self.scene_dir):
+        self._tmp = None
+        extra = self._surroundings(surroundings, flight_extent) if surroundings is not None else []
+        for part in [*self.scene.part_paths(self.scene_dir), *extra]:
             path = str(part)
             vis = p.createVisualShape(p.GEOM_MESH, fileName=path, physicsClientId=self.cid)
             col = -1
@@ -51,7 +55,23 @@ class World:
                 col = p.createCollisionShape(p.GEOM_MESH, fileName=path, flags=p.GEOM_FORCE_CONCAVE_TRIMESH,
                                              physicsClientId=self.cid)
             self.bodies.append(p.createMultiBody(0, col, vis, physicsClientId=self.cid))
-        log.info("world: %d GT parts loaded, EGL %s", len(self.bodies), "on" if self.egl_plugin >= 0 else "off")
+        log.info("world: %d GT parts and %d of surroundings loaded, EGL %s", len(self.bodies) - len(extra), len(extra),
+                 "on" if self.egl_plugin >= 0 else "off")
+
+    def _surroundings(self, cfg, flight_extent) -> list[Path]:
+        import tempfile
+
+        import numpy as np
+
+        from sim.surroundings import write_surroundings
+
+        b = self.meta.get("bounds") or {}
+        site = np.array([b.get("min", [0, 0, 0])[:2], b.get("max", [0, 0, 0])[:2]], float)
+        extent = site if flight_extent is None else np.asarray(flight_extent, float)
+        built_in = not self.meta.get("has_imported_gt") and self.meta.get("import_offset_m", [0, 0, 0]) == [0.0, 0.0, 0.0]
+        self._tmp = tempfile.TemporaryDirectory(prefix="sgpg_surroundings_")
+        return write_surroundings(Path(self._tmp.name), cfg, site, extent, float(self.meta.get("ground_z", 0.0)),
+                                  built_in)
 
     def _load_egl(self) -> None:
         spec = importlib.util.find_spec("eglRenderer")
@@ -73,6 +93,9 @@ class World:
                     self.p.unloadPlugin(self.egl_plugin, physicsClientId=self.cid)
             self.p.disconnect(physicsClientId=self.cid)
             self.cid = -1
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None
 
     def __enter__(self):
         return self

@@ -45,6 +45,7 @@ def test_client_limits_and_parameter_files():
     px4, ardu = read_params(params_text("px4", 34.0, "x")), read_params(params_text("ardupilot", 34.0, "x"))
     assert px4 == {"RTL_RETURN_ALT": 34.0, "RTL_TYPE": 0, "NAV_DLL_ACT": 2, "NAV_RCL_ACT": 2}
     assert ardu == {"RTL_ALT": 3400, "RTL_CONE_SLOPE": 0.0, "FS_GCS_ENABLE": 1, "FS_THR_ENABLE": 1, "WP_YAW_BEHAVIOR": 0}
+    assert read_params(params_text("px4", 34.0, "x", 30.0))["MPC_YAWRAUTO_MAX"] == 30.0    # the sized yaw rate
     text = params_text("px4", 34.0, "x")
     assert text.splitlines()[3] == "# Vehicle-Id Component-Id Name Value Type"
     assert "1\t1\tRTL_RETURN_ALT\t34.000000\t9" in text.splitlines()

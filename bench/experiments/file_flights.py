@@ -20,7 +20,7 @@ import tempfile
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from bench.common import run_spec, write, yes
+from bench.common import RESULTS, run_spec, write, yes
 from sgpg.contract.status import Outcome
 
 CLIENTS = ("qgc-px4", "qgc-ardupilot", "dji", "litchi")
@@ -44,6 +44,7 @@ def _client_row(rows: list[dict]) -> dict:
     return {"files_flown": len(rows), "crashed": sum(r["status"] != "ok" for r in rows),
             "photos": sum(r["photos"] for r in rows), "photos_in_files": sum(r["photos_in_file"] for r in rows),
             "gimbal_commands_skipped": sum(r["gimbal_commands_skipped"] for r in rows),
+            "photos_unsettled": sum(r["errors"]["unsettled"] for r in rows),
             "least_left_share": min((r["left_share"] for r in sized), default=None),
             "reserve": sized[0]["reserve"] if sized else None,
             "all_above_reserve": all(r["above_reserve"] for r in sized),
@@ -75,7 +76,10 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=None, help="keep the runs here (default: a temporary folder)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seeds", default="0,1", help="flight seeds, comma-separated")
+    ap.add_argument("--clients", default=",".join(CLIENTS), help="fly only these clients' files (the stored result's "
+                    "other clients are kept)")
     args = ap.parse_args()
+    clients = args.clients.split(",")
     root = args.out or Path(tempfile.mkdtemp(prefix="bench_file_flights_"))
     seeds = [int(s) for s in args.seeds.split(",")]
     jobs, plans = [], []
@@ -83,20 +87,32 @@ def main() -> None:
         if not Outcome.of(row["status"]).ok:
             raise SystemExit(f"run {name} failed: {row['status']}")
         index = json.loads((folder / "mission" / "index.json").read_text())
-        files = [r["file"] for r in index["files"] if not r["file"].endswith(".geojson")]
+        files = [r["file"] for r in index["files"] if _client(r["client"]) in clients]
         plans.append({"run": name, "battery_wh": row.get("plan.planner.battery.capacity_wh"),
                       "sorties": index["sorties"], "files": len(files)})
         jobs += [(str(folder), f, s) for f in files for s in seeds]
     with ProcessPoolExecutor(args.workers) as pool:
         flights = list(pool.map(_fly, jobs))
     by_client = {c: [f for f in flights if f["client"] == c] for c in CLIENTS}
-    clients = {c: _client_row(rows) for c, rows in by_client.items() if rows}
-    for c, r in clients.items():
+    rows = {c: _client_row(r) for c, r in by_client.items() if r}
+    for c, r in rows.items():
         print(c, json.dumps(r), flush=True)
+    kept = {}
+    old = RESULTS / "file_flights.json"
+    if set(clients) != set(CLIENTS) and old.is_file():
+        prev = json.loads(old.read_text())
+        kept = {"clients": {c: v for c, v in prev["clients"].items() if c not in clients},
+                "flights": [f for f in prev["flights"] if f["client"] not in clients]}
+    flat = [{k: v for k, v in f.items() if k != "errors"} | {"position_p95_m": f["errors"]["position_m"]["p95"]}
+            for f in flights]
     write("file_flights", {"spec": "bench/experiments/specs/file_flights.toml", "seeds": seeds, "plans": plans,
-                           "clients": clients, "flights": [{k: v for k, v in f.items() if k != "errors"}
-                                                           | {"position_p95_m": f["errors"]["position_m"]["p95"]}
-                                                           for f in flights]})
+                           "clients": kept.get("clients", {}) | rows, "flights": kept.get("flights", []) + flat,
+                           "flown_in_this_run": clients})
+
+
+def _client(name: str) -> str:
+    """index.json's client names as the flights report them (dji-wpml-m300 -> dji)."""
+    return "dji" if name.startswith("dji") else name
 
 
 if __name__ == "__main__":

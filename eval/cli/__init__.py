@@ -83,6 +83,15 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("sgpg: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:            # the reader went away (`sgpg regress ... | head`): nothing more to say
+        import io
+        import os
+
+        try:                           # later writes (and the interpreter's flush at exit) go nowhere
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError, io.UnsupportedOperation):
+            pass
+        return 0
     except SystemExit as exc:          # --help and --version
         return int(exc.code or 0)
     except Exception as exc:           # the environment (exit 2), or a bug: its traceback in a file, one line

@@ -17,6 +17,7 @@ from eval.scoring.metrics import (
     FIGURE_CAP_M,
     compare,
     flown_reconstructable_fraction,
+    on_site,
     scene_ground_truth,
 )
 from eval.scoring.truth import GroundTruth
@@ -24,6 +25,7 @@ from sgpg.contract.paths import RunPaths
 from sgpg.contract.records import (
     MetricsRecord,
     PlanRecord,
+    SceneRecord,
     read_captures,
 )
 from sgpg.contract.status import Outcome
@@ -109,6 +111,9 @@ def evaluate(paths: RunPaths, cfg, progress=None) -> tuple[MetricsRecord, Distan
     step(1, "precision and recall")
     ok = summary.outcome is Outcome.OK and paths.dense_ply.is_file()
     dense = _read_ply(paths.dense_ply) if ok else np.zeros((0, 3))
+    site = on_site(dense, SceneRecord.from_folder(paths.scene))
+    off_site = int((~site).sum())
+    dense = dense[site]
     m = compare(dense, gt, mc)
     status = m["status"] if ok else (summary.status if summary.outcome is not Outcome.OK else Outcome.NO_DENSE_MODEL.value)
     step(2, "distances for the pictures")
@@ -123,7 +128,7 @@ def evaluate(paths: RunPaths, cfg, progress=None) -> tuple[MetricsRecord, Distan
     extra = {"reprojection_error_px": sfm.get("reprojection_error_px"), "mean_gsd_m": sfm.get("mean_gsd_m"),
              "alignment_error_m": sfm.get("alignment_error_m"), "n_dense_points": m["n_recon_points"],
              "n_gt_points": m["n_gt_points"], "reconstructable_fraction_flown": flown, "plan": plan.metrics,
-             "by_class": m["by_class"], "without_ground": m["without_ground"],
+             "by_class": m["by_class"], "without_ground": m["without_ground"], "n_dense_points_off_site": off_site,
              "seconds": {"evaluate_s": time.perf_counter() - t0, "reconstruct_s": summary.seconds}}
     record = MetricsRecord(status=status, precision=m["precision"], recall=m["recall"], fscore=m["fscore"],
                            precision_90_m=m["precision_90_m"], recall_90_m=m["recall_90_m"], n_images=len(caps),

@@ -143,6 +143,19 @@ def evaluated_gt_mesh(scene_dir, scene) -> trimesh.Trimesh:
     return mesh
 
 
+SITE_PAD_M = 0.5               # the scored region: the scene's bounds grown by this
+
+
+def on_site(points: np.ndarray, scene) -> np.ndarray:
+    """(n,) bool: reconstructed points over the site (the scene's xy bounds, padded): what is scored. The flight's
+    world continues beyond the site (sim.surroundings); what is reconstructed there is not the site's model."""
+    b = scene.raw.get("bounds") or {}
+    if not b or not len(points):
+        return np.ones(len(points), bool)
+    lo, hi = np.asarray(b["min"][:2], float) - SITE_PAD_M, np.asarray(b["max"][:2], float) + SITE_PAD_M
+    return ((points[:, :2] >= lo) & (points[:, :2] <= hi)).all(axis=1)
+
+
 def scene_ground_truth(scene_dir, cfg: MetricsConfig = MetricsConfig()) -> GroundTruth:
     """The ground truth of a scene folder as the evaluate stage scores against it."""
     from sgpg.contract.records import SceneRecord

@@ -104,8 +104,9 @@ def _write_client(ctx: ExportContext, client: str, limit: int, out: Path) -> lis
                 alt = for_client(rtl, fw, name)
                 n = write_qgc(wps, out / name, fw, ctx.speed, ctx.planner.uav.yaw_rate_dps, note | {"firmware": fw})
                 params = name.removesuffix(ext) + ".params"
-                write_text_atomic(out / params, params_text(fw, alt, f"sgpg: return altitude and lost-link actions "
-                                                                     f"for {name} (load before flying it)"))
+                write_text_atomic(out / params, params_text(fw, alt, f"sgpg: return altitude, lost-link actions and "
+                                                                     f"yaw rate for {name} (load before flying it)",
+                                                            ctx.planner.uav.yaw_rate_dps))
                 rows.append({"file": name, "client": f"qgc-{fw}", "items": n} | note
                             | {"waypoints": len(wps), "return_altitude_m": alt, "params": params})
         elif client == "dji":

@@ -12,8 +12,8 @@ is done, skipped if the wait ends first); `photo` (label: the viewpoint id where
 
 Client semantics read from each client's documentation and source:
 - QGC/PX4: NAV_TAKEOFF climbs over the take-off spot; NAV_WAYPOINT flies to it and turns to param4 (the
-  waypoint completes once the heading is reached; PX4's auto yaw rate MPC_YAWRAUTO_MAX, 45 deg/s by
-  default); DO_CHANGE_SPEED; DO_GIMBAL_MANAGER_PITCHYAW commands the gimbal and goes on; NAV_DELAY waits;
+  waypoint completes once the heading is reached) at the auto yaw rate MPC_YAWRAUTO_MAX of the file's
+  .params (PX4's default 45 deg/s without it); DO_CHANGE_SPEED; DO_GIMBAL_MANAGER_PITCHYAW commands the gimbal and goes on; NAV_DELAY waits;
   IMAGE_START_CAPTURE fires and goes on; NAV_LAND descends.
 - QGC/ArduPilot: as PX4 but NAV_WAYPOINT's yaw is ignored; CONDITION_YAW (param2 its rate; 0, ArduPilot's own
   default, is flown at the vehicle's rate) and the gimbal command run during the next NAV_DELAY; the heading
@@ -100,8 +100,9 @@ def _qgc(path: Path, heights: Heights, origin, default_speed: float) -> FileMiss
         raise InputError(f"{path.name}: firmwareType {doc['mission'].get('firmwareType')} is neither PX4 (12) nor "
                          f"ArduPilot (3)")
     params = path.with_suffix(".params")
-    yaw_behavior = (read_params(params.read_text()).get("WP_YAW_BEHAVIOR", ARDUPILOT_FACE_NEXT) if params.is_file()
-                    else ARDUPILOT_FACE_NEXT)
+    pv = read_params(params.read_text()) if params.is_file() else {}
+    yaw_behavior = pv.get("WP_YAW_BEHAVIOR", ARDUPILOT_FACE_NEXT)
+    px4_rate = pv.get("MPC_YAWRAUTO_MAX", PX4_YAW_RATE_DPS)
     kind = None
     steps: list[Step] = []
     pending: list[Step] = []                  # ArduPilot do-commands waiting for the next navigation command
@@ -120,7 +121,7 @@ def _qgc(path: Path, heights: Heights, origin, default_speed: float) -> FileMiss
             steps.append(Step("goto", _enu(p[4], p[5], p[6], kind, heights, origin),
                               face_leg=fw == "ardupilot" and yaw_behavior != 0))
             if fw == "px4" and math.isfinite(p[3]):
-                steps.append(Step("yaw", value=float(p[3]), rate=PX4_YAW_RATE_DPS))
+                steps.append(Step("yaw", value=float(p[3]), rate=px4_rate))
         elif cmd == 178:
             steps.append(Step("speed", value=float(p[1])))
         elif cmd == 115:

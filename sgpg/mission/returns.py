@@ -67,11 +67,14 @@ def for_client(altitude: float, client: str, name: str) -> float:
     return max(altitude, lo)
 
 
-def params_text(firmware: str, altitude: float, note: str) -> str:
+def params_text(firmware: str, altitude: float, note: str, yaw_rate_dps: float | None = None) -> str:
     """A QGroundControl parameter file (.params: vehicle, component, name, value, MAV_PARAM_TYPE) with the
-    return altitude and the lost-link actions."""
+    return altitude, the lost-link actions and, for PX4, the auto-mode yaw rate the photo stops were sized with
+    (MPC_YAWRAUTO_MAX, 45 deg/s by default; ArduPilot's rate is in each CONDITION_YAW)."""
     rows = [("RTL_RETURN_ALT", float(altitude), 9)] if firmware == "px4" else [("RTL_ALT", int(round(altitude * 100)), 6)]
     rows += list(PARAMS[firmware])
+    if firmware == "px4" and yaw_rate_dps is not None:
+        rows.append(("MPC_YAWRAUTO_MAX", float(yaw_rate_dps), 9))
     lines = ["# Onboard parameters for Vehicle 1", f"# {note}", "#", "# Vehicle-Id Component-Id Name Value Type"]
     for name, value, kind in rows:
         text = f"{value:.6f}" if kind == 9 else str(int(value))
