@@ -42,12 +42,14 @@ def spec_rows(load) -> list[tuple[str, str, str, str, str]]:
     rep = load("planners_replicated")
     if rep:
         for pr in rep["pairs"]:
-            f, fb = pr["fscore_0.1"], pr["fscore_buildings_0.1"]
+            f, fb, im = pr["fscore_0.1"], pr["fscore_buildings_0.1"], pr.get("n_images") or {}
+            images = (f"; images {im['mean']:+.1f} [{im['ci'][0]:+.1f}, {im['ci'][1]:+.1f}]" if im.get("mean") is not None
+                      else "")
             out.append(("planners_replicated", f"{pr['b']} less {pr['a']}, F at 0.1 m, paired over {f['n']} scene and "
-                        f"flight seeds (mini 5 cm, seeds 1-5)", "interval excludes 0",
+                        f"flight seeds (mini 5 cm, seeds 1-5)", "does the interval exclude 0?",
                         f"{100 * f['mean']:+.2f} pt [{100 * f['ci'][0]:+.2f}, {100 * f['ci'][1]:+.2f}], p {f['p']:.3f}; "
-                        f"buildings only {100 * fb['mean']:+.2f} pt [{100 * fb['ci'][0]:+.2f}, {100 * fb['ci'][1]:+.2f}]",
-                        yes(f["excludes_zero"])))
+                        f"buildings only {100 * fb['mean']:+.2f} pt [{100 * fb['ci'][0]:+.2f}, {100 * fb['ci'][1]:+.2f}]"
+                        + images, "yes" if f["excludes_zero"] else "no (inside the noise)"))
     return out
 
 

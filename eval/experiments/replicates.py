@@ -24,7 +24,7 @@ from eval.config import RunConfig
 from sgpg.errors import InputError
 from sgpg.options import set_path
 
-METRICS = ("fscore_0.1", "precision_0.1", "recall_0.1", "fscore_buildings_0.1")
+METRICS = ("fscore_0.1", "precision_0.1", "recall_0.1", "fscore_buildings_0.1", "n_images", "energy_j")
 SUFFIX = re.compile(r"_rep(\d+)$")
 CONFIDENCE = 0.95
 
@@ -109,9 +109,12 @@ def _pct(x) -> str:
 
 def markdown(s: dict) -> str:
     lines = [f"# Replicates: mean and {round(100 * s['confidence'])}% interval over scene and flight seeds\n",
-             "| configuration | n | F % | precision % | recall % | F buildings % |", "| --- | --- | --- | --- | --- | --- |"]
+             "| configuration | n | F % | precision % | recall % | F buildings % | images |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
     for c, v in s["configs"].items():
-        cells = [f"{_pct(v[m]['mean'])} [{_pct(v[m]['ci'][0])}, {_pct(v[m]['ci'][1])}]" for m in METRICS]
+        cells = [f"{_pct(v[m]['mean'])} [{_pct(v[m]['ci'][0])}, {_pct(v[m]['ci'][1])}]" for m in METRICS[:4]]
+        im = v["n_images"]
+        cells.append("-" if im["mean"] is None else f"{im['mean']:.1f} [{im['ci'][0] or 0:.1f}, {im['ci'][1] or 0:.1f}]")
         lines.append(f"| {c} | {v['fscore_0.1']['n']} of {v['replicates']} | " + " | ".join(cells) + " |")
     if s["pairs"]:
         lines += ["", "Paired differences (second less first, replicate by replicate; points of %):", "",
