@@ -171,6 +171,7 @@ def fly_file(mission: FileMission, plan: PlanRecord, scene_dir: Path, out_dir: P
     try:
         r.physics.motion = replace(r.physics.motion, cruise_speed_ms=mission.speed)
         r.physics.phase = "mission"
+        r.shutter.rtk.new_fix()                       # one file, one battery, one RTK fix
         fl = Flier(r, targets, progress)
         status, crash_at = "ok", None
         try:

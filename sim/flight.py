@@ -20,6 +20,7 @@ from sgpg.geometry.camera import Camera
 from sim.camera import degrade, render
 from sim.config import FlightConfig
 from sim.control import Controller
+from sim.georef import RtkError
 from sim.mission import mission_script, start_position
 from sim.physics import Crash, Gust, Motion, Physics
 from sim.recorder import Recorder
@@ -43,14 +44,16 @@ class Shutter:
     def __init__(self, world, vehicle, camera: Camera, cfg: FlightConfig, rng, recorder: Recorder):
         self.world, self.vehicle, self.camera, self.cfg, self.rng, self.rec = world, vehicle, camera, cfg, rng, recorder
         self.realism = cfg.effective_realism()
+        self.rtk = RtkError(self.realism, rng)
         self.seconds = 0.0
 
     def __call__(self, vp, physics: Physics, settled: bool, timing: dict) -> None:
         import time
 
         centre, R_wc = self.vehicle.camera_pose()
+        velocity = self.vehicle.state()[1]
         if self.cfg.poses_only:
-            noise = self.rng.standard_normal(3) * np.asarray(self.realism.rtk_sigma_m)
+            noise = self.rtk.reported(centre, velocity, physics.t) - centre
             self.rec.photo(None, None, vp, centre, R_wc, noise, physics.t, physics.energy, settled, timing)
             return
         cfw = np.concatenate([R_wc.T, (-R_wc.T @ centre)[:, None]], axis=1)
@@ -59,7 +62,7 @@ class Shutter:
         self.seconds += time.perf_counter() - t0
         rgb, depth = (out[0], out[1]) if self.cfg.write_depth else (out, None)
         rgb = degrade(rgb, self.realism, self.rng)
-        noise = self.rng.standard_normal(3) * np.asarray(self.realism.rtk_sigma_m)     # drawn after the image's effects
+        noise = self.rtk.reported(centre, velocity, physics.t) - centre     # drawn after the image's effects
         self.rec.photo(rgb, depth, vp, centre, R_wc, noise, physics.t, physics.energy, settled, timing)
 
 
@@ -88,6 +91,7 @@ def _execute(script, physics: Physics, vehicle, shutter: Shutter, progress, n_vi
     for ev in script:
         if ev.kind == "battery":
             batteries.swap(int(ev.value), physics)
+            shutter.rtk.new_fix()
         elif ev.kind == "hold":
             physics.hold(ev.value)
         elif ev.kind == "fly":

@@ -80,9 +80,21 @@ class Realism:
                                               parse=parse_vector3, metavar="E,N,U")
     gust_sigma_ms: float = opt(1.0, "gust strength, m/s 1-sigma (Ornstein-Uhlenbeck)", flag="gusts", metavar="MS")
     gust_tau_s: float = opt(3.0, "gust correlation time, s")
-    rtk_sigma_m: tuple[float, float, float] = opt((0.02, 0.02, 0.03), "1-sigma noise on the positions given to "
-                                                  "reconstruction, m", flag="rtk-noise", parse=parse_vector3,
-                                                  metavar="SX,SY,SZ")
+    rtk_sigma_m: tuple[float, float, float] = opt((0.01, 0.01, 0.015), "1-sigma noise per photo on the positions "
+                                                  "given to reconstruction, m (a DJI RTK module's stated accuracy: "
+                                                  "1 cm + 1 ppm horizontal, 1.5 cm + 1 ppm vertical)",
+                                                  flag="rtk-noise", parse=parse_vector3, metavar="SX,SY,SZ")
+    rtk_bias_sigma_m: tuple[float, float, float] = opt((0.015, 0.015, 0.03), "1-sigma of each sortie's RTK bias, m "
+                                                       "(a network RTK fix's error held over a sortie; an assumption "
+                                                       "of a few centimetres, larger in height; a base station on an "
+                                                       "unsurveyed point errs by metres)", flag="rtk-bias",
+                                                       parse=parse_vector3, metavar="SX,SY,SZ")
+    rtk_bias_m: tuple[float, float, float] = opt((0.0, 0.0, 0.0), "a fixed bias added to every sortie's, m (east, "
+                                                 "north, up; for studies of a known error)", parse=parse_vector3,
+                                                 metavar="E,N,U")
+    rtk_drift_m_per_sqrt_min: float = opt(0.003, "RTK drift within a sortie, m per sqrt(minute) (random walk; assumption)")
+    trigger_delay_s: float = opt(0.05, "from the camera trigger (when the position is stamped) to the exposure, s "
+                                 "(assumption for a mechanical shutter)")
     image_noise_sigma: float = opt(2.0, "sensor noise, DN (0..255)")
     exposure_jitter: float = opt(0.06, "relative exposure gain jitter (1 sigma)")
     vignetting: float = opt(0.25, "corner darkening fraction")
@@ -90,4 +102,7 @@ class Realism:
 
     @staticmethod
     def clean() -> "Realism":
-        return Realism((0.0, 0.0, 0.0), 0.0, 0.0, (0.0, 0.0, 0.0), 0.0, 0.0, 0.0, 0.0)
+        zero = (0.0, 0.0, 0.0)
+        return Realism(wind_ms=zero, gust_sigma_ms=0.0, gust_tau_s=0.0, rtk_sigma_m=zero, rtk_bias_sigma_m=zero,
+                       rtk_bias_m=zero, rtk_drift_m_per_sqrt_min=0.0, trigger_delay_s=0.0, image_noise_sigma=0.0, exposure_jitter=0.0,
+                       vignetting=0.0, light_gradient=0.0)

@@ -55,7 +55,9 @@ class SfMConfig:
                        choices=("spatial", "footprint", "plan"))
     footprint_axis_deg: float = opt(60.0, "plan pairing: largest angle between the optical axes of footprint partners, deg")
     min_registered_fraction: float = opt(0.5, "aerial triangulation fails below this share of registered images")
-    prior_sigma_m: tuple[float, float, float] = opt((0.02, 0.02, 0.03), "1-sigma of the position priors, m")
+    prior_sigma_m: tuple[float, float, float] = opt((0.02, 0.02, 0.03), "1-sigma of the position priors, m: what "
+                                                    "the user declares for the aircraft's RTK (not the simulator's "
+                                                    "truth, which adds a per-sortie bias and drift: sim.georef)")
     seed: int = opt(0, "mapper's random seed")
     mapper: str = opt("incremental", "incremental (COLMAP's mapper with the reported positions as priors) or global "
                       "(GLOMAP's rotation averaging and global positioning, pycolmap.global_mapping)",
