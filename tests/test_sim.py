@@ -157,7 +157,7 @@ def test_pose_at_shutter_within_settle_thresholds(mini_scene, tmp_path):
         assert abs(c["roll_deg"]) < 0.5
         assert (run / "flight" / c["image"]).is_file()
         R = np.array(c["cam_from_world"])[:, :3]
-        np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-6)
+        np.testing.assert_allclose(R @ R.T, np.eye(3), atol=3e-6)    # captures.json keeps six decimals: 2 x 3 x 5e-7
         # reported positions carry RTK noise; actual ones do not
         assert np.linalg.norm(np.array(c["position_reported"]) - c["position_actual"]) < 0.2
     assert s.energy_ratio_sim_to_plan is not None and s.energy_ratio_sim_to_plan > 0   # reported, not asserted equal
