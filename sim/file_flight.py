@@ -209,9 +209,13 @@ def fly_run_file(run: Path, file: Path, out: Path | None = None, config: FlightC
     paths = RunPaths(run)
     if not paths.plan_json.is_file():
         raise InputError(f"{run} has no plan.json: plan it first (sgpg plan --out {run})")
+    from sgpg.geometry.raycast import Raycaster
+    from sgpg.site.proxy import load_proxy
+
     plan = PlanRecord.from_json(paths.plan_json)
     scene = SceneRecord.from_folder(paths.scene)
-    heights = resolve_heights("takeoff", scene, takeoff_height(plan, scene), MissionConfig().geoid_grid)
+    proxy = Raycaster(load_proxy(scene.proxy_path(paths.scene, plan.proxy)))      # the take-off height the export used
+    heights = resolve_heights("takeoff", scene, takeoff_height(plan, scene, proxy), MissionConfig().geoid_grid)
     uav = plan.config.get("uav") or {}
     mission = read_mission(Path(file), heights, scene.origin, float(uav.get("cruise_speed_ms", 5.0)))
     index = paths.mission / "index.json"

@@ -75,3 +75,25 @@ def test_every_file_sets_its_return_and_check_finds_one_that_does_not(tmp_path, 
     text = capsys.readouterr().out
     line = next(l for l in text.splitlines() if "qgc_px4_s01.plan: return at" in l)
     assert "return at 2 m" in line and "the way home passes" in line and "lost link does not return: NAV_DLL_ACT" in line
+
+
+def test_the_take_off_height_is_the_ground_under_the_hover_point():
+    """A take-off point on a 3 m terrace: heights above take-off start on the terrace, not at the scene's ground."""
+    import trimesh
+    from shapely.geometry import box as sbox
+
+    from scenes import geometry as geo
+    from sgpg.geometry.raycast import Raycaster
+    from sgpg.mission import takeoff_ground_z
+
+    mesh = trimesh.util.concatenate([geo.cap(sbox(-50, -50, 50, 50).difference(sbox(0, 0, 20, 20)), 0.0),
+                                     geo.prism(sbox(0, 0, 20, 20), 0.0, 3.0, bottom=False)])
+
+    class Plan:
+        home = [10.0, 10.0, 6.0]
+
+    class Scene:
+        ground_z = 0.0
+
+    assert takeoff_ground_z(Plan(), Scene(), Raycaster(mesh)) == pytest.approx(3.0)
+    assert takeoff_ground_z(Plan(), Scene()) == 0.0                          # without the proxy: the scene's ground

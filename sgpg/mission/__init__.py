@@ -52,6 +52,7 @@ class ExportContext:
     mission: MissionConfig
     heights: Heights
     margin_m: float
+    takeoff_z: float             # the ground under the hover point, ENU (heights above take-off start there)
 
     @property
     def speed(self) -> float:
@@ -67,10 +68,23 @@ def plan_sorties(plan) -> tuple:
                          budget_j=float("inf")),)
 
 
-def takeoff_height(plan, scene) -> float:
+def takeoff_ground_z(plan, scene, raycaster=None) -> float:
+    """The ground's height (ENU) under the hover point: the proxy's surface straight below it when a raycaster of
+    the proxy is given (a take-off point on a slope or a terrace is not at the scene's ground height), else the
+    scene's ground height."""
+    home = np.asarray(plan.home, float)
+    if raycaster is not None:
+        t, _ = raycaster.cast(home.reshape(1, 3), np.array([[0.0, 0.0, -1.0]]))
+        if np.isfinite(t[0]):
+            return float(home[2] - t[0])
+    return float(scene.ground_z)
+
+
+def takeoff_height(plan, scene, raycaster=None) -> float:
     """The take-off spot's height in the origin's datum (the ground under the hover point)."""
     home = np.asarray(plan.home, float)
-    return float(enu_to_geodetic(np.array([[home[0], home[1], scene.ground_z]]), scene.origin)[0, 2])
+    z = takeoff_ground_z(plan, scene, raycaster)
+    return float(enu_to_geodetic(np.array([[home[0], home[1], z]]), scene.origin)[0, 2])
 
 
 def _file_name(client: str, tag: str, fp: FilePart, ext: str) -> str:
@@ -97,7 +111,7 @@ def _write_client(ctx: ExportContext, client: str, limit: int, out: Path) -> lis
         wps = waypoints(fp.flight, ctx.scene.origin, heights, ctx.planner.uav)
         note = {"sortie": fp.sortie, "part": fp.part, "parts": fp.parts, "heights": HEIGHT_WORDS[heights.ref],
                 "photos": wps.photos}
-        rtl = return_altitude(fp.flight.points, home, ctx.site.sdsm, ctx.site.ground_z)
+        rtl = return_altitude(fp.flight.points, home, ctx.site.sdsm, ctx.takeoff_z)
         if client == "qgc":
             for fw in ("px4", "ardupilot"):
                 name = _file_name(client, f"_{fw}", fp, ext)
@@ -158,7 +172,7 @@ def _check_file(ctx: ExportContext, path: Path, row: dict) -> dict:
                             f"{ctx.margin_m:g} m margin")
     out = {"min_clearance_to_proxy_m": round(d, 3)}
     if "return_altitude_m" in row:
-        r, where = file_return_clearance(lines, home, ctx.site.ground_z + row["return_altitude_m"], ctx.site.raycaster)
+        r, where = file_return_clearance(lines, home, ctx.takeoff_z + row["return_altitude_m"], ctx.site.raycaster)
         if r < ctx.margin_m - 0.05:
             raise PlanningError(f"{path.name}: the way home at its {row['return_altitude_m']:g} m return altitude "
                                 f"passes {r:.2f} m from the proxy at {where}, inside the {ctx.margin_m:g} m margin")
@@ -175,7 +189,8 @@ def mission_checks(folder: Path, plan, scene, raycaster, geoid_grid: str = Missi
     from sgpg.mission.returns import written_return
 
     index = read_json_file(Path(folder) / "index.json")
-    heights = resolve_heights("takeoff", scene, takeoff_height(plan, scene), geoid_grid)
+    heights = resolve_heights("takeoff", scene, takeoff_height(plan, scene, raycaster), geoid_grid)
+    ground = takeoff_ground_z(plan, scene, raycaster)
     home = np.asarray(plan.home, float)
     out = []
     for row in index.get("files", []):
@@ -185,7 +200,7 @@ def mission_checks(folder: Path, plan, scene, raycaster, geoid_grid: str = Missi
         check = {"file": row["file"], "clearance_m": d, "at": at}
         if "return_altitude_m" in row:
             alt, lost_link = written_return(path, row)
-            r, where = (file_return_clearance(lines, home, scene.ground_z + alt, raycaster) if alt is not None
+            r, where = (file_return_clearance(lines, home, ground + alt, raycaster) if alt is not None
                         else (float("-inf"), []))
             check["return"] = {"altitude_m": alt, "clearance_m": r, "at": where, "lost_link_problem": lost_link,
                                "set_in_app": row.get("return_altitude_in")}
@@ -207,8 +222,10 @@ def _stop_row(uav) -> dict:
 def export_plan(plan, scene, site, planner_cfg, mission_cfg: MissionConfig, out: Path) -> dict:
     """Write every client's files for `plan` (a PlanRecord) into folder `out`; returns the index."""
     out = Path(out)
-    heights = resolve_heights(mission_cfg.altitude_ref, scene, takeoff_height(plan, scene), mission_cfg.geoid_grid)
-    ctx = ExportContext(plan, scene, site, planner_cfg, mission_cfg, heights, float(site.sdsm.margin_m))
+    heights = resolve_heights(mission_cfg.altitude_ref, scene, takeoff_height(plan, scene, site.raycaster),
+                              mission_cfg.geoid_grid)
+    ctx = ExportContext(plan, scene, site, planner_cfg, mission_cfg, heights, float(site.sdsm.margin_m),
+                        takeoff_ground_z(plan, scene, site.raycaster))
     limits = {"qgc": mission_cfg.qgc_max_items, "dji": mission_cfg.wpml_max_waypoints,
               "litchi": mission_cfg.litchi_max_waypoints}
     rows = []
