@@ -71,6 +71,22 @@ def run_spec(spec_name: str, root: Path, workers: int = 2, extra_vary=()) -> lis
     return [(name, Path(root) / name, r) for (name, _), r in zip(runs, rows)]
 
 
+def spec_main(doc: str, spec_name: str, extra=None):
+    """The command line of a benchmark that runs one spec: --out (resumable; default a temporary folder), --workers,
+    and what `extra(parser)` adds; (parsed args, runs as run_spec gives them)."""
+    import argparse
+    import tempfile
+
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=None, help="keep the runs here (resumable; default: a temporary folder)")
+    ap.add_argument("--workers", type=int, default=2)
+    if extra is not None:
+        extra(ap)
+    args = ap.parse_args()
+    root = args.out or Path(tempfile.mkdtemp(prefix=f"bench_{spec_name}_"))
+    return args, run_spec(spec_name, root, args.workers)
+
+
 def run_row(root: Path, name: str, args: list[str]) -> dict:
     """`sgpg run` into root/name with args; a row of images, registered and P/R/F at 0.1 m (printed)."""
     from eval.cli import main as sgpg

@@ -14,14 +14,12 @@ bench/results/energy.json.
 
 from __future__ import annotations
 
-import argparse
 import json
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from bench.common import machine, run_spec, write
+from bench.common import machine, spec_main, write
 from sgpg.contract.status import Outcome
 
 
@@ -42,13 +40,9 @@ def _flight(scene: str, run: Path) -> dict:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=None, help="keep the runs here (default: a temporary folder)")
-    ap.add_argument("--workers", type=int, default=2)
-    args = ap.parse_args()
-    root = args.out or Path(tempfile.mkdtemp(prefix="bench_energy_"))
+    _, runs = spec_main(__doc__, "energy")
     flights = []
-    for name, folder, row in run_spec("energy", root, args.workers):
+    for name, folder, row in runs:
         if not Outcome.of(row["status"]).ok:
             raise SystemExit(f"run {name} failed: {row['status']}")
         flights.append(_flight(Path(str(row["scene"])).name, folder))

@@ -9,11 +9,8 @@ Writes bench/results/georef_bias.json.
 
 from __future__ import annotations
 
-import argparse
-import tempfile
-from pathlib import Path
 
-from bench.common import run_spec, write
+from bench.common import spec_main, write
 
 
 def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
@@ -25,13 +22,9 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=None, help="keep the runs here (resumable; default: a temporary folder)")
-    ap.add_argument("--workers", type=int, default=2)
-    args = ap.parse_args()
-    root = args.out or Path(tempfile.mkdtemp(prefix="bench_georef_bias_"))
+    _, runs = spec_main(__doc__, "georef_bias")
     rows = []
-    for name, _, r in run_spec("georef_bias", root, args.workers):
+    for name, _, r in runs:
         bias = r.get("flight.realism.rtk_bias_m") or [0, 0, 0]
         rows.append({"run": name, "bias_up_m": float(bias[2]), "status": r["status"], "n_registered": r["n_registered"],
                      "n_images": r["n_images"], "fscore_0.1": r["fscore_0.1"], "precision_0.1": r["precision_0.1"],

@@ -12,14 +12,12 @@ the share of stops that a given wait would have shot unsettled. Writes bench/res
 
 from __future__ import annotations
 
-import argparse
 import json
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from bench.common import run_spec, write
+from bench.common import spec_main, write
 from sgpg.contract.status import Outcome
 
 WAITS = (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 4.5, 5.0, 6.0)
@@ -57,13 +55,9 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=None, help="keep the runs here (default: a temporary folder)")
-    ap.add_argument("--workers", type=int, default=2)
-    args = ap.parse_args()
-    root = args.out or Path(tempfile.mkdtemp(prefix="bench_stops_"))
+    _, runs = spec_main(__doc__, "stops")
     rows, pooled, never_all = [], [], 0
-    for name, folder, row in run_spec("stops", root, args.workers):
+    for name, folder, row in runs:
         if not Outcome.of(row["status"]).ok:
             raise SystemExit(f"run {name} failed: {row['status']}")
         t, never = _after_gimbal(folder)
