@@ -79,7 +79,7 @@ def origin_entry(lat: float, lon: float, h: float, import_info: dict) -> dict:
 
 def scene_json(spec: SceneSpec, textured, proxies: dict, deficits: dict | None = None,
                gt_z: tuple[float, float] | None = None) -> dict:
-    """scene.json; its bounds are the site's area and the GT's true heights (gt_z: lowest and highest GT
+    """scene.json; its bounds are the site's area (a cut site's targets) and the GT's true heights (gt_z: lowest and highest GT
     vertex, so that ground below z = 0, as in a city model whose feet stand lower than its median ground,
     is within them)."""
     lat, lon, h = spec.origin if spec.origin is not None else (None, None, None)
@@ -88,6 +88,8 @@ def scene_json(spec: SceneSpec, textured, proxies: dict, deficits: dict | None =
     if gt_z is not None:
         zmin, zmax = min(zmin, gt_z[0]), max(zmax, gt_z[1])
     xmin, ymin, xmax, ymax = spec.bounds
+    if spec.area:                          # a cut site: the site is its targets, the obstacles around it are not
+        (xmin, ymin), (xmax, ymax) = spec.area["targets"]["min"], spec.area["targets"]["max"]
     return {
         "format": SCENE_FORMAT,
         "name": spec.name,
@@ -104,4 +106,5 @@ def scene_json(spec: SceneSpec, textured, proxies: dict, deficits: dict | None =
                     | ({"deficit": deficits[k]} if deficits and k in deficits else {}) for k, m in proxies.items()},
         "objects": [o.describe() for o in spec.objects],
         **({"import": spec.import_info} if spec.import_info else {}),
+        **({"area": spec.area} if spec.area else {}),
     }

@@ -6,8 +6,10 @@ v1.0/v1.1 to v2.0, applies the `transform` and triangulates each polygon with it
 through cjio). A bounding box is cut here, not by cjio (whose rule keeps the objects whose centroid lies
 inside: a building reaching into the box was left out, a land-use polygon centred in it stretched the site
 far beyond): every object whose extent reaches into the box is kept with its parents and their children (a
-Building with all its BuildingParts), and the surfaces of objects that are not structures (terrain, land
-use, roads, water, vegetation covers) are clipped to the box grown by CLIP_MARGIN_M.
+Building with all its BuildingParts) as a target; every other object reaching into the box grown by `reach`
+is kept, with its family, as an obstacle (Part.target False: flown around, never planned for or scored);
+the surfaces of objects that are not structures (terrain, land use, roads, water, vegetation covers) are
+clipped to the grown box.
 Walking the geometry (MultiSurface, CompositeSurface, Solid, MultiSolid, CompositeSolid and
 GeometryInstance templates) with its semantics is done here: cjio 0.10 offers no object model for it.
 
@@ -130,8 +132,13 @@ def _crs(cm) -> str | None:
     return str(ref) if ref else None
 
 
-CLIP_MARGIN_M = 20.0          # ground-like surfaces are kept this far around a --bbox
+CLIP_MARGIN_M = 20.0          # ground-like surfaces are kept at least this far around a --bbox (and to its reach)
 CLIPPED = {"terrain", "road", "water", "vegetation"}      # OBJECT_CLASS values of objects that are not structures
+
+
+def grow(box, by: float) -> tuple[float, float, float, float]:
+    """(x0, y0, x1, y1) grown by `by` on every side."""
+    return (box[0] - by, box[1] - by, box[2] + by, box[3] + by)
 
 
 def _indices(boundaries) -> list[int]:
@@ -156,11 +163,28 @@ def _reaches(obj: dict, xy: np.ndarray, box) -> bool:
     return bool(lo[0] <= box[2] and hi[0] >= box[0] and lo[1] <= box[3] and hi[1] >= box[1])
 
 
+GROUP = "CityObjectGroup"       # a thematic collection (a block, a campus): not a structure, never a family
+
+
+def _parents(objects: dict, oid: str) -> list[str]:
+    return [p for p in objects[oid].get("parents", []) if p in objects and objects[p].get("type") != GROUP]
+
+
+def _root(objects: dict, oid: str) -> str:
+    """The structure an object belongs to: its top parent that is not a group (a Building of a BuildingPart)."""
+    seen = {oid}
+    while (up := _parents(objects, oid)) and up[0] not in seen:
+        oid = up[0]
+        seen.add(oid)
+    return oid
+
+
 def _family(objects: dict, chosen: set[str]) -> set[str]:
-    """The chosen objects with their parents, and every descendant of those (ids present in the file)."""
-    out = set(chosen)
-    for oid in chosen:
-        out.update(p for p in objects[oid].get("parents", []) if p in objects)
+    """The chosen objects with their parents, and every descendant of those (ids present in the file); groups'
+    members are not family: a group reaching in does not bring the whole group."""
+    out = {oid for oid in chosen if objects[oid].get("type") != GROUP}
+    for oid in list(out):
+        out.add(_root(objects, oid))
     todo = list(out)
     while todo:
         for c in objects[todo.pop()].get("children", []):
@@ -170,8 +194,9 @@ def _family(objects: dict, chosen: set[str]) -> set[str]:
     return out
 
 
-def _subset(cm, bbox, path: Path):
-    """The objects of `cm` that reach into bbox, with their families (cjio's model, changed in place)."""
+def _subset(cm, bbox, reach: float, path: Path):
+    """The objects of `cm` that reach into bbox (targets) or into bbox grown by reach (obstacles), with their
+    families (cjio's model, changed in place), and the ids kept as obstacles."""
     xyz = np.array(cm.j["vertices"], float).reshape(-1, 3)
     if "transform" in cm.j:
         t = cm.j["transform"]
@@ -183,18 +208,21 @@ def _subset(cm, bbox, path: Path):
         raise InputError(f"{path}: no city objects in --bbox {','.join(f'{v:g}' for v in bbox)} (the data spans "
                          f"{lo[0]:.0f},{lo[1]:.0f},{hi[0]:.0f},{hi[1]:.0f} in the file's CRS)")
     keep = _family(objects, chosen)
-    log.info("--bbox: %d of %d city objects reach into it (%d with their parents and parts)", len(chosen),
-             len(objects), len(keep))
-    cm.j["CityObjects"] = {oid: objects[oid] for oid in objects if oid in keep}
-    return cm
+    grown = grow(bbox, reach)
+    near = {oid for oid, o in objects.items() if oid not in keep and _reaches(o, xyz[:, :2], grown)}
+    obstacles = _family(objects, near) - keep if near else set()
+    log.info("--bbox: %d of %d city objects reach into it (%d with their parents and parts), %d more within %g m "
+             "kept as obstacles", len(chosen), len(objects), len(keep), len(obstacles), reach)
+    cm.j["CityObjects"] = {oid: objects[oid] for oid in objects if oid in keep or oid in obstacles}
+    return cm, obstacles
 
 
-def _clip(part: Part, box, margin: float) -> Part | None:
-    """A ground-like part cut to the box grown by margin (None when nothing is left)."""
+def _clip(part: Part, box) -> Part | None:
+    """A ground-like part cut to the box (None when nothing is left)."""
     import trimesh
 
     m = trimesh.Trimesh(part.vertices, part.faces, process=False)
-    x0, y0, x1, y1 = box[0] - margin, box[1] - margin, box[2] + margin, box[3] + margin
+    x0, y0, x1, y1 = box
     for normal, origin in (([1, 0, 0], [x0, 0, 0]), ([-1, 0, 0], [x1, 0, 0]), ([0, 1, 0], [0, y0, 0]),
                            ([0, -1, 0], [0, y1, 0])):
         if len(m.faces) == 0:
@@ -202,7 +230,7 @@ def _clip(part: Part, box, margin: float) -> Part | None:
         m = trimesh.intersections.slice_mesh_plane(m, normal, origin)
     if len(m.faces) == 0:
         return None
-    return Part(np.asarray(m.vertices), np.asarray(m.faces), part.semantic, part.obj)
+    return Part(np.asarray(m.vertices), np.asarray(m.faces), part.semantic, part.obj, target=part.target)
 
 
 def _lod_of(g) -> float:
@@ -276,7 +304,8 @@ def _triangles(cm, g: dict, vnp: np.ndarray, default_class: str) -> dict[str, li
     return out, vnp
 
 
-def _parts(cm, lod: str | None, bbox=None) -> list[Part]:
+def _parts(cm, lod: str | None, box=None, obstacles: frozenset = frozenset()) -> list[Part]:
+    """Every surface group of every object; with a box, ground-like ones clipped to it."""
     vnp = np.array(cm.j["vertices"], float).reshape(-1, 3)
     parts = []
     for oid, obj in cm.j["CityObjects"].items():
@@ -286,23 +315,26 @@ def _parts(cm, lod: str | None, bbox=None) -> list[Part]:
             for cls, tris in by_class.items():
                 f = np.concatenate(tris)
                 used, inv = np.unique(f, return_inverse=True)
-                part = Part(verts[used], inv.reshape(-1, 3), cls, str(obj.get("parents", [oid])[0]))
-                if bbox is not None and default in CLIPPED:
-                    part = _clip(part, bbox, CLIP_MARGIN_M)
+                part = Part(verts[used], inv.reshape(-1, 3), cls, _root(cm.j["CityObjects"], oid),
+                            target=oid not in obstacles)
+                if box is not None and default in CLIPPED:
+                    part = _clip(part, box)
                 if part is not None:
                     parts.append(part)
     return parts
 
 
-def read_cityjson(path: Path, bbox=None, lod: str | None = None) -> Source:
+def read_cityjson(path: Path, bbox=None, lod: str | None = None, reach: float = 0.0) -> Source:
     """A CityJSON file as a Source (source CRS, metres), optionally cut to `bbox` (XMIN, YMIN, XMAX, YMAX
-    in the file's CRS) and restricted to one LoD."""
+    in the file's CRS; objects within `reach` of it kept as obstacles) and restricted to one LoD."""
     path = Path(path)
     cm, version = _load(path)
+    obstacles: set[str] = set()
     if bbox is not None:
-        cm = _subset(cm, bbox, path)
+        cm, obstacles = _subset(cm, bbox, reach, path)
     cm.decompress()
-    parts = _parts(cm, lod, bbox)
+    grown = None if bbox is None else grow(bbox, max(reach, CLIP_MARGIN_M))
+    parts = _parts(cm, lod, grown, frozenset(obstacles))
     if not parts:
         what = f"at LoD {lod}" if lod is not None else "with surfaces"
         raise InputError(f"{path}: no city objects {what} (LoDs present: {sorted(_lods(cm)) or 'none'})")

@@ -35,12 +35,19 @@ class SceneConfig:
     bbox: tuple[float, float, float, float] | None = opt(None, "cut XMIN,YMIN,XMAX,YMAX (the file's coordinates) out "
                                                          "of a large file", flag="bbox", parse=parse_bbox,
                                                          metavar="XMIN,YMIN,XMAX,YMAX")
+    reach_m: float = opt(100.0, "with --bbox: city objects within this distance of the box are imported as "
+                         "obstacles (flown around, not planned for or scored); the flight must stay inside the box "
+                         "grown by it, m", flag="reach", metavar="M")
     lod: str | None = opt(None, "CityJSON level of detail to import (default: each object's highest)", flag="lod")
     ground_z: float | None = opt(None, "the ground height in the file's coordinates (default: found from the terrain, "
                                  "ground surfaces or building bases)", flag="ground-z", metavar="H")
     terrain_margin_m: float = opt(30.0, "a site without terrain gets one reaching this far beyond its buildings, m")
     retexture: bool = opt(False, "texture an imported mesh procedurally even where it has its own textures",
                           flag="retexture")
+
+    def __post_init__(self):
+        if not 0.0 <= self.reach_m <= 5000.0:
+            raise InputError(f"--reach takes 0..5000 m, got {self.reach_m:g}")
 
 
 def scene_kind(source: str) -> str:

@@ -95,7 +95,7 @@ def detect_objects(mesh: trimesh.Trimesh, cell: float = 0.5, min_height: float =
     return objects
 
 
-def read_source(path: Path, units: str, bbox, lod) -> Source:
+def read_source(path: Path, units: str, bbox, lod, reach: float = 0.0) -> Source:
     from scenes.cityjson import read_cityjson
     from scenes.meshfile import read_mesh_source
 
@@ -103,10 +103,10 @@ def read_source(path: Path, units: str, bbox, lod) -> Source:
     if path.suffix.lower() in (".json", ".jsonl"):                # CityJSON, or CityJSONSeq (.city.jsonl)
         if units != "m":
             raise InputError("--units applies to mesh files; CityJSON coordinates are in their CRS's units")
-        return read_cityjson(path, bbox, lod)
+        return read_cityjson(path, bbox, lod, reach)
     if lod is not None:
         raise InputError("--lod applies to CityJSON files only")
-    return read_mesh_source(path, units, bbox)
+    return read_mesh_source(path, units, bbox, reach)
 
 
 def _check_size(parts: list[Part], path: Path, size_check: bool) -> None:
@@ -157,14 +157,14 @@ def spec_from_file(path: Path, cfg, name: str | None = None) -> SceneSpec:
     """The SceneSpec of a site file; cfg: scenes.config.SceneConfig."""
     path = Path(path)
     scale = UNIT_SCALE[cfg.units]
-    src = read_source(path, cfg.units, cfg.bbox, cfg.lod)
+    src = read_source(path, cfg.units, cfg.bbox, cfg.lod, cfg.reach_m)
     _check_size(src.parts, path, cfg.size_check)
     ground = find_ground(src, None if cfg.ground_z is None else cfg.ground_z * scale, path)
     crs = cfg.crs or src.crs
     v = src.vertices()
     centre = (v[:, :2].min(axis=0) + v[:, :2].max(axis=0)) / 2
     geo = make_georef(crs, cfg.origin, centre, ground.z, cfg.origin_height)
-    parts = [Part(geo.to_enu(p.vertices), p.faces, p.semantic, p.obj, p.uv, p.image) for p in src.parts]
+    parts = [Part(geo.to_enu(p.vertices), p.faces, p.semantic, p.obj, p.uv, p.image, p.target) for p in src.parts]
     info = {"source": path.name, "source_format": "CityJSON" if src.semantics else path.suffix.lower().lstrip("."),
             "units": cfg.units, "ground": ground.describe(), "notes": list(src.notes)} | geo.describe()
     if not src.has_terrain and not (not src.semantics and ground.method.startswith("the mesh's terrain")):
@@ -173,7 +173,29 @@ def spec_from_file(path: Path, cfg, name: str | None = None) -> SceneSpec:
                            "how": "triangulated through the buildings' lowest points and a border beyond them"}
     else:
         info["terrain"] = {"added": False}
-    return _spec(parts, geo, cfg, info, name or src.name)
+    spec = _spec(parts, geo, cfg, info, name or src.name)
+    if cfg.bbox is not None:
+        spec.area = cut_area(parts, geo, [b * scale for b in cfg.bbox], cfg.reach_m, ground.z)
+        info["bbox"] = {"given": list(cfg.bbox), "reach_m": cfg.reach_m,
+                        "objects": len({p.obj for p in src.parts if p.target}),
+                        "obstacles": len({p.obj for p in src.parts if not p.target})}
+    return spec
+
+
+def cut_area(parts: list[Part], geo, bbox, reach: float, ground_z: float) -> dict:
+    """scene.json "area" of a --bbox cut (ENU): `targets`, the rectangle of the box and every target structure
+    (what is planned for and scored), and `imported`, the box grown by the reach as a polygon (inside it every
+    obstacle is known; the flight must stay in it)."""
+    def corners(b):
+        xy = np.array([[b[0], b[1]], [b[2], b[1]], [b[2], b[3]], [b[0], b[3]]], float)
+        return geo.to_enu(np.c_[xy, np.full(4, ground_z)])[:, :2]
+
+    box_enu = corners(bbox)
+    held = [p.vertices[:, :2] for p in parts if p.target and p.semantic not in TERRAIN_CLASSES]
+    pts = np.vstack([box_enu] + held)
+    grown = (bbox[0] - reach, bbox[1] - reach, bbox[2] + reach, bbox[3] + reach)
+    return {"targets": {"min": pts.min(axis=0).tolist(), "max": pts.max(axis=0).tolist()},
+            "imported": corners(grown).tolist(), "reach_m": float(reach)}
 
 
 def _spec(parts: list[Part], geo, cfg, info: dict, name: str) -> SceneSpec:

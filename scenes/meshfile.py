@@ -55,7 +55,9 @@ def _geometries(path: Path) -> list[trimesh.Trimesh]:
     raise InputError(f"mesh file {path} holds no triangle mesh")
 
 
-def read_mesh_source(path: Path, units: str = "m", bbox=None) -> Source:
+def read_mesh_source(path: Path, units: str = "m", bbox=None, reach: float = 0.0) -> Source:
+    """A mesh file as a Source (metres); with bbox, the faces over it as targets and those within `reach` of
+    it (metres) as obstacles."""
     path = check_mesh_path(path)
     scale = UNIT_SCALE[units]
     parts, notes = [], []
@@ -66,7 +68,7 @@ def read_mesh_source(path: Path, units: str = "m", bbox=None) -> Source:
         uv, image = _texture(g)
         parts.append(Part(v, np.asarray(g.faces, np.int64), "generic", f"geometry_{k:03d}", uv, image))
     if bbox is not None:
-        parts = _crop(parts, [b * scale for b in bbox], path)
+        parts = _crop(parts, [b * scale for b in bbox], reach, path)
     if _float32_file(path):
         big = max(float(np.abs(p.vertices).max()) for p in parts) / scale       # in the file's units
         step = 2.0 ** (np.floor(np.log2(max(big, 1e-30))) - 23) * scale           # float32 spacing there, metres
@@ -77,20 +79,27 @@ def read_mesh_source(path: Path, units: str = "m", bbox=None) -> Source:
     return Source(path.stem, parts, notes=notes)
 
 
-def _crop(parts: list[Part], bbox, path: Path) -> list[Part]:
+def _sub(p: Part, keep: np.ndarray, target: bool) -> Part:
+    """The faces `keep` of a part, its vertices renumbered."""
+    faces = p.faces[keep]
+    used = np.unique(faces)
+    remap = np.full(len(p.vertices), -1)
+    remap[used] = np.arange(len(used))
+    return Part(p.vertices[used], remap[faces], p.semantic, p.obj, None if p.uv is None else p.uv[used], p.image,
+                target=target)
+
+
+def _crop(parts: list[Part], bbox, reach: float, path: Path) -> list[Part]:
+    """Faces whose centre lies over bbox (targets) or within reach of it (obstacles)."""
     x0, y0, x1, y1 = bbox
     out = []
     for p in parts:
         c = p.vertices[p.faces].mean(axis=1)
-        keep = (c[:, 0] >= x0) & (c[:, 0] <= x1) & (c[:, 1] >= y0) & (c[:, 1] <= y1)
-        if keep.any():
-            m = trimesh.Trimesh(p.vertices, p.faces[keep], process=False)
-            used = np.unique(m.faces)
-            remap = np.full(len(p.vertices), -1)
-            remap[used] = np.arange(len(used))
-            out.append(Part(p.vertices[used], remap[m.faces], p.semantic, p.obj,
-                            None if p.uv is None else p.uv[used], p.image))
-    if not out:
+        inside = (c[:, 0] >= x0) & (c[:, 0] <= x1) & (c[:, 1] >= y0) & (c[:, 1] <= y1)
+        near = ((c[:, 0] >= x0 - reach) & (c[:, 0] <= x1 + reach) & (c[:, 1] >= y0 - reach)
+                & (c[:, 1] <= y1 + reach) & ~inside)
+        out += [_sub(p, keep, target) for keep, target in ((inside, True), (near, False)) if keep.any()]
+    if not any(p.target for p in out):
         v = np.concatenate([p.vertices for p in parts])
         raise InputError(f"{path}: nothing inside --bbox {','.join(f'{b:g}' for b in bbox)} (the mesh spans "
                          f"{v[:, 0].min():.0f},{v[:, 1].min():.0f},{v[:, 0].max():.0f},{v[:, 1].max():.0f})")

@@ -45,6 +45,7 @@ class SceneSpec:
     has_ground: bool = True                 # False for imported meshes, which carry their own ground
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)   # added to imported coordinates to get these
     import_info: dict = field(default_factory=dict)        # how an imported site was read (scene.json "import")
+    area: dict | None = None                # a --bbox cut's target and imported areas (scene.json "area")
 
     @property
     def ground_polygon(self) -> Polygon:

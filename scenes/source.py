@@ -23,6 +23,7 @@ class Part:
     obj: str = ""                 # the object it belongs to (CityJSON id, or mesh component)
     uv: np.ndarray | None = None  # (n, 2) texture coordinates, when the source has its own texture
     image: np.ndarray | None = None   # (h, w, 3) uint8 RGB texture of this part
+    target: bool = True           # False: an obstacle near a --bbox cut, flown around but not planned for or scored
 
     def mesh(self) -> trimesh.Trimesh:
         return trimesh.Trimesh(self.vertices, self.faces, process=False)

@@ -84,3 +84,11 @@ def lone_building_mm(path: Path) -> Path:
     box.update_faces(keep)
     box.export(path)
     return Path(path)
+
+
+def city_grid(n: int = 5, pitch: float = 28.0, size: float = 16.0) -> list[dict]:
+    """n x n flat-roofed blocks `size` m wide on a `pitch` m street grid, 8 to 30 m tall (seeded): a city where
+    the buildings around a --bbox stand within a view's distance of its targets."""
+    rng = np.random.default_rng(7)
+    return [{"id": f"b-{i}-{j}", "footprint": rect(i * pitch, j * pitch, i * pitch + size, j * pitch + size),
+             "height": float(rng.uniform(8.0, 30.0))} for i in range(n) for j in range(n)]

@@ -112,8 +112,16 @@ def test_cityjson_v10_with_urn_crs(tmp_path):
 
 def test_bbox_and_lod(tmp_path, capsys):
     path = _three_blocks(tmp_path)
-    spec = spec_from_file(path, _cfg(path, bbox=(LV95[0] - 1, LV95[1] - 1, LV95[0] + 15, LV95[1] + 12)))
-    assert [round(o.z_max) for o in spec.objects[1:]] == [9]
+    box = (LV95[0] - 1, LV95[1] - 1, LV95[0] + 15, LV95[1] + 12)
+    alone = spec_from_file(path, _cfg(path, bbox=box, reach_m=0.0))
+    assert [round(o.z_max) for o in alone.objects[1:]] == [9]
+    spec = spec_from_file(path, _cfg(path, bbox=box))              # the other two blocks are near: obstacles
+    assert [round(o.z_max) for o in spec.objects[1:]] == [9, 15, 27]
+    assert spec.import_info["bbox"]["obstacles"] == 2
+    lo, hi = np.array(spec.area["targets"]["min"]), np.array(spec.area["targets"]["max"])
+    assert np.allclose(hi - lo, [16, 13], atol=0.05)                  # the box (the block lies inside it)
+    ring = np.array(spec.area["imported"])
+    assert np.allclose(ring.max(axis=0) - ring.min(axis=0), [216, 213], atol=0.5)
     assert main(["-q", "scene", "--from-mesh", str(path), "--bbox", "0,0,10,10", "--out", str(tmp_path / "s")]) == 2
     line = _err(capsys)
     assert "no city objects in --bbox" in line and "spans 2600000" in line
@@ -453,3 +461,22 @@ def test_bbox_keeps_what_reaches_in_with_its_parts_and_clips_the_ground(tmp_path
     whole = read_cityjson(path)
     assert np.concatenate([p.vertices for p in whole.parts if p.obj == "meadow"])[:, 0].min() == pytest.approx(
         LV95[0] - 150, abs=0.01)
+
+
+def test_a_group_reaching_into_the_box_does_not_bring_its_members_as_targets(tmp_path):
+    """A CityObjectGroup (a district) lists every building: reaching into the box, it must not make the whole
+    district a target, nor become the owner of its members' surfaces."""
+    from scenes.cityjson import read_cityjson
+
+    path = _three_blocks(tmp_path)
+    doc = json.loads(path.read_text())
+    objs = doc["CityObjects"]
+    for k in ("a", "b", "c"):
+        objs[k]["parents"] = ["district"]
+    objs["district"] = {"type": "CityObjectGroup", "children": ["a", "b", "c"]}
+    path.write_text(json.dumps(doc))
+    box = (LV95[0] - 1, LV95[1] - 1, LV95[0] + 15, LV95[1] + 12)
+    src = read_cityjson(path, box, reach=0.0)
+    assert {p.obj for p in src.parts} == {"a"}
+    near = read_cityjson(path, box, reach=50.0)
+    assert {p.obj for p in near.parts if p.target} == {"a"} and {p.obj for p in near.parts if not p.target} == {"b", "c"}

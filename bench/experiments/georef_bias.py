@@ -9,7 +9,6 @@ Writes bench/results/georef_bias.json.
 
 from __future__ import annotations
 
-
 from bench.common import spec_main, write
 
 

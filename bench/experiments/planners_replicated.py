@@ -9,7 +9,6 @@ Writes bench/results/planners_replicated.json.
 
 from __future__ import annotations
 
-
 from bench.common import spec_main, write
 
 

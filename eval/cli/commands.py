@@ -407,8 +407,12 @@ def cmd_overlap(args) -> int:
     return 0
 
 
+CHECK_PAD_M = 50.0            # --against FILE: surfaces this far beyond the flight's extent (and the margin) are read
+
+
 def cmd_check(args) -> int:
-    """The plan's 3D clearance to its proxy (or to the GT): exit 1 when the margin is broken."""
+    """The plan's 3D clearance to its proxy (or to the GT, or the source file): exit 1 when the margin is broken."""
+    import numpy as np
     import trimesh
 
     from sgpg.contract.records import PlanRecord, SceneRecord
@@ -420,18 +424,37 @@ def cmd_check(args) -> int:
     paths = RunPaths(args.run)
     plan = PlanRecord.from_json(paths.plan_json)
     scene = SceneRecord.from_folder(paths.scene)
+    margin = args.margin if args.margin is not None else float(plan.config.get("sdsm", {}).get("margin_m", 2.0))
+    flight = FlightPath.from_plan(plan)
     if args.against == "gt":
         mesh = trimesh.load(scene.gt_path(paths.scene), force="mesh", process=False)
-    else:
+    elif args.against == "proxy":
         mesh = load_proxy(scene.proxy_path(paths.scene, plan.proxy))
-    margin = args.margin if args.margin is not None else float(plan.config.get("sdsm", {}).get("margin_m", 2.0))
+    else:
+        from scenes.recheck import source_near
+
+        reach = np.array([flight.points[:, :2].min(axis=0), flight.points[:, :2].max(axis=0)])
+        mesh = source_near(Path(args.against), scene, reach, margin + CHECK_PAD_M)
     rc = Raycaster(mesh)
-    c = check_flight(rc, FlightPath.from_plan(plan), [v.id for v in plan.viewpoints], margin)
+    c = check_flight(rc, flight, [v.id for v in plan.viewpoints], margin)
     print(f"{args.against}: plan " + c.summary())
     ok = c.ok
+    if scene.area is not None:
+        ok &= _check_imported(flight, scene.area, margin)
     if (paths.mission / "index.json").is_file():
         ok &= _check_files(paths, plan, scene, rc, margin, args.against)
     return 0 if ok else 1
+
+
+def _check_imported(flight, area, margin: float) -> bool:
+    """Whether the flight stays inside the area a --bbox cut imported every obstacle of."""
+    from sgpg.site.area import containment
+
+    c = containment(flight.points, area.imported)
+    x, y = flight.points[c.worst, :2]
+    print(f"imported area (--bbox grown by {area.reach_m:g} m): the flight stays at least {c.inside_m:.2f} m inside "
+          f"it" + ("" if c.ok(margin) else f"; at ({x:.1f}, {y:.1f}) that is inside the {margin:g} m margin"))
+    return c.ok(margin)
 
 
 def _check_files(paths: RunPaths, plan, scene, rc, margin: float, against: str) -> bool:

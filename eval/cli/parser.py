@@ -136,9 +136,12 @@ def _tools(sub, common) -> None:
     pa.set_defaults(func=c.cmd_pareto)
     ck = sub.add_parser("check", parents=[common], help="check the plan's 3D clearance (exit 1 on a violation)",
                         description="Every viewpoint and every leg of RUN/plan.json, sampled every 0.5 m, must keep "
-                                    "the margin to the proxy the plan was made on (or to the GT with --against gt).")
+                                    "the margin to the proxy the plan was made on (or to the GT with --against gt, or to "
+                                    "the whole source file with --against FILE).")
     ck.add_argument("--run", required=True, type=folder, help="run folder with plan.json and scene/")
-    ck.add_argument("--against", default="proxy", choices=["proxy", "gt"], help="the mesh to measure against")
+    ck.add_argument("--against", default="proxy", metavar="proxy|gt|FILE",
+                    help="the mesh to measure against: the plan's proxy, the scene's GT, or the whole source file an "
+                         "imported scene was cut from (a CityJSON or mesh file, read in the scene's frame)")
     ck.add_argument("--margin", type=float, help="the margin, m (default: the plan's own)")
     ck.set_defaults(func=c.cmd_check)
     ov = sub.add_parser("overlap", parents=[common], help="optimal forward/side overlap of a camera (Eq. 4)",

@@ -140,6 +140,11 @@ def evaluated_gt_mesh(scene_dir, scene) -> trimesh.Trimesh:
         keep = visible_faces(mesh, scene.ground_z, 0.2)
         mesh.update_faces(keep)
         mesh.remove_unreferenced_vertices()
+    if scene.area is not None:                 # a cut site: the obstacles around it are not scored
+        from sgpg.site.area import in_targets
+
+        mesh.update_faces(in_targets(mesh.triangles_center, scene.area.targets, SITE_PAD_M))
+        mesh.remove_unreferenced_vertices()
     return mesh
 
 

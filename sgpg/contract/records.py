@@ -368,6 +368,31 @@ def _is_float(s: str) -> bool:
 
 # -- scene.json --------------------------------------------------------------------------------
 @dataclass(frozen=True)
+class CutArea:
+    """scene.json "area" of a site cut out of a larger model: `targets` (2, 2) xy min and max of what is planned for
+    and scored; `imported` (k, 2) the convex polygon inside which every obstacle was imported (ENU metres)."""
+    targets: np.ndarray
+    imported: np.ndarray
+    reach_m: float
+
+    @staticmethod
+    def from_doc(d: "Doc | None") -> "CutArea | None":
+        if d is None:
+            return None
+        t = d.sub("targets")
+        targets = np.array([t.vec("min", 2), t.vec("max", 2)])
+        try:
+            imported = np.asarray(d.list("imported"), float)
+        except (TypeError, ValueError):
+            imported = np.zeros((0, 2))
+        if imported.ndim != 2 or imported.shape[1] != 2 or len(imported) < 3 or not np.isfinite(imported).all():
+            raise InputError(f"{d.where}.imported: a polygon of at least 3 finite [x, y] points")
+        if (targets[1] < targets[0]).any():
+            raise InputError(f"{d.where}.targets: max below min")
+        return CutArea(targets, imported, d.num("reach_m", 0.0))
+
+
+@dataclass(frozen=True)
 class SceneRecord:
     name: str
     origin: tuple[float, float, float] | None   # lat, lon (deg), height (m) of ENU (0, 0, 0); None: unknown
@@ -376,6 +401,7 @@ class SceneRecord:
     gt_parts: tuple[str, ...]     # one textured OBJ per texture (the simulator's bodies)
     proxies: dict                 # kind -> relative mesh path
     raw: dict                     # the whole document (descriptive keys included)
+    area: "CutArea | None" = None  # a --bbox cut: what is planned for, and where obstacles are known
 
     @staticmethod
     def from_dict(obj, where: str, folder: Path) -> "SceneRecord":
@@ -398,7 +424,8 @@ class SceneRecord:
             rel = Doc(entry, f"{where}.proxies.{kind}").str("mesh")
             inside(folder, rel, f"{where}.proxies.{kind}.mesh")
             proxies[kind] = rel
-        return SceneRecord(d.str("name", optional=True) or Path(folder).name, origin, d.num("ground_z", optional=True) or 0.0, mesh, parts, proxies, obj)
+        return SceneRecord(d.str("name", optional=True) or Path(folder).name, origin, d.num("ground_z", optional=True) or 0.0, mesh, parts, proxies, obj,
+                           CutArea.from_doc(d.sub("area", optional=True)))
 
     @staticmethod
     def from_folder(folder: Path) -> "SceneRecord":

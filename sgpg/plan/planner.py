@@ -42,6 +42,7 @@ from sgpg.route.energy import UAVParams, path_cost
 from sgpg.route.flightpath import FlightPath
 from sgpg.route.solver import Route, RouteConfig, solve_route
 from sgpg.route.sorties import BatteryConfig, Piece, Tour, cut_sorties, joined_legs
+from sgpg.site.area import containment, containment_each, in_targets
 from sgpg.site.build import Site, build_site
 from sgpg.site.proxy import load_proxy
 from sgpg.site.sdsm import SDSM
@@ -111,22 +112,31 @@ def evaluate_views(points: np.ndarray, normals: np.ndarray, vp: Viewpoints, came
     return h_values(table, dmax, hcfg)
 
 
-def choose_home(sdsm: SDSM, xy: tuple[float, float] | None = None) -> np.ndarray:
-    """Take-off hover point: over a free ground cell (no obstacle within the safety reach, inside the
-    proxy's extent; nearest the south-west corner unless given), at the safety margin plus 1 m; the
-    climb from the ground is vertical."""
+def choose_home(sdsm: SDSM, xy: tuple[float, float] | None = None, area=None) -> np.ndarray:
+    """Take-off hover point: over a free ground cell (no obstacle within the safety reach), inside the proxy's
+    extent and nearest its south-west corner, or for a cut site (`area`, a CutArea) inside the imported area
+    by the margin and nearest the targets; unless given. At the safety margin plus 1 m; the climb from the
+    ground is vertical."""
     if xy is None:
         ok = sdsm.safe <= sdsm.ground_z + sdsm.margin_m + 0.05
-        if sdsm.extent is not None:
-            ny, nx = sdsm.shape
-            cx = sdsm.origin[0] + (np.arange(nx) + 0.5) * sdsm.cell_m
-            cy = sdsm.origin[1] + (np.arange(ny) + 0.5) * sdsm.cell_m
+        ny, nx = sdsm.shape
+        cx = sdsm.origin[0] + (np.arange(nx) + 0.5) * sdsm.cell_m
+        cy = sdsm.origin[1] + (np.arange(ny) + 0.5) * sdsm.cell_m
+        if area is None and sdsm.extent is not None:
             ok &= ((cy[:, None] >= sdsm.extent[0, 1]) & (cy[:, None] <= sdsm.extent[1, 1])
                    & (cx[None, :] >= sdsm.extent[0, 0]) & (cx[None, :] <= sdsm.extent[1, 0]))
         free = np.argwhere(ok)
+        if area is not None and len(free):
+            centres = np.c_[cx[free[:, 1]], cy[free[:, 0]]]
+            inside = containment_each(centres, area.imported) >= sdsm.margin_m
+            free, centres = free[inside], centres[inside]
+            gap = np.linalg.norm(np.maximum(np.maximum(area.targets[0] - centres, centres - area.targets[1]), 0), axis=1)
+            free = free[np.lexsort((free[:, 1], free[:, 0], np.round(gap, 3)))]
         if len(free) == 0:
-            raise PlanningError("no free ground cell for take-off; give a take-off point")
-        r, c = free[np.lexsort((free[:, 1], free[:, 0]))][0]
+            where = "" if area is None else f" inside the imported area (the --bbox grown by {area.reach_m:g} m)"
+            raise PlanningError(f"no free ground cell for take-off{where}; give a take-off point"
+                                + ("" if area is None else " or import the site again with a larger --reach"))
+        r, c = free[0] if area is not None else free[np.lexsort((free[:, 1], free[:, 0]))][0]
         xy = (sdsm.origin[0] + (c + 0.5) * sdsm.cell_m, sdsm.origin[1] + (r + 0.5) * sdsm.cell_m)
     z = float(sdsm.surface(np.array([xy]))[0]) + 1.0
     return np.array([xy[0], xy[1], z])
@@ -173,7 +183,7 @@ def _viewpoints(site: Site, camera: Camera, cfg: PlanConfig, diag: dict, seconds
 
 
 def _route(site: Site, vp: Viewpoints, cfg: PlanConfig, diag: dict, seconds: dict) -> tuple[np.ndarray, Route]:
-    home = choose_home(site.sdsm)
+    home = choose_home(site.sdsm, area=site.area)
     nodes = np.vstack([home, vp.position])
     yaw_d, pitch_d = np.r_[0.0, np.degrees(vp.yaw)], np.r_[0.0, np.degrees(vp.pitch)]
     rcfg = effective_route_config(cfg)
@@ -215,6 +225,23 @@ def _safe_route(site: Site, vp: Viewpoints, cfg: PlanConfig, diag: dict, seconds
     return vp.subset(keep), home, route, flight, pieces
 
 
+def check_inside_imported(flight: FlightPath, area, margin: float) -> float:
+    """How far inside the imported area (a --bbox cut grown by its reach) the whole flight stays, take-off
+    included; PlanningError naming the point when it comes closer to the edge than the margin."""
+    c = containment(flight.points, area.imported)
+    if c.ok(margin):
+        return c.inside_m
+    vid = int(flight.viewpoint_id[c.worst])
+    what = ("the take-off point" if c.worst == 0 else f"viewpoint {vid}" if vid >= 0
+            else "a leg, transit or return point")
+    x, y = flight.points[c.worst, :2]
+    side = (f"{-c.inside_m:.1f} m outside it" if c.inside_m < 0
+            else f"{c.inside_m:.1f} m from its edge, inside the {margin:g} m margin")
+    raise PlanningError(f"the flight leaves the imported area (the --bbox grown by --reach {area.reach_m:g} m, where "
+                        f"every obstacle is known): {what} at ({x:.1f}, {y:.1f}) is {side}; import the site again "
+                        f"with a larger --reach")
+
+
 def ablate(vp: Viewpoints, cfg: PlanConfig, diag: dict) -> Viewpoints:
     """The views less a random share `cfg.ablate_views` of them (seeded), for sensitivity studies."""
     if cfg.ablate_views <= 0.0:
@@ -254,6 +281,9 @@ def _reconstructable(site: Site, vp: Viewpoints, camera: Camera, cfg: PlanConfig
     """Share of uniform samples of the visible proxy surface with H >= HT for the plan's views."""
     surface = geo.segmentation.mesh if geo is not None else visible_mesh(site.mesh, site.ground_z, cfg.geometry.segment)
     upts, unor = sample_visible_surface(surface, cfg.uniform_per_m2, cfg.max_uniform, cfg.seed)
+    if site.area is not None:                  # the site's own surface, not the obstacles around it
+        mine = in_targets(upts, site.area.targets)
+        upts, unor = upts[mine], unor[mine]
     d_ref = camera.distance_for_gsd(cfg.geometry.gsd_m)
     if not get_planner(cfg.planner).primitives:
         # a baseline may have had to fly higher than the GSD asks (obstacles): judge it at its own distance
@@ -275,7 +305,7 @@ def plan(scene_dir: Path, cfg: PlanConfig, progress=None) -> PlanResult:
     diag: dict = {}
     cfg = resolve_margin(cfg, scene, diag)
     seconds: dict = {}
-    site = build_site(mesh, cfg.geometry.sdsm, scene.ground_z)
+    site = build_site(mesh, cfg.geometry.sdsm, scene.ground_z, scene.area)
     vp, geo = _viewpoints(site, camera, cfg, diag, seconds, progress)
     if len(vp) == 0:
         raise PlanningError("no viewpoint could be placed: every target is blocked or out of reach")
@@ -284,6 +314,8 @@ def plan(scene_dir: Path, cfg: PlanConfig, progress=None) -> PlanResult:
         progress(6, 8, "route")
     t0 = time.perf_counter()
     vp, home, route, flight, pieces = _safe_route(site, vp, cfg, diag, seconds)
+    if site.area is not None:
+        diag["inside_imported_m"] = check_inside_imported(flight, site.area, cfg.geometry.sdsm.margin_m)
     seconds["route_s"] = time.perf_counter() - t0
     if progress:
         progress(7, 8, "metrics")

@@ -48,7 +48,8 @@ def grid_viewpoints(kind: str, site: Site, camera: Camera, cfg: GeometryConfig) 
         raise InputError(f"baseline altitude {alt:.0f} m exceeds the altitude limit {cfg.max_altitude_m:.0f} m")
     fw, fh = camera.footprint(alt)
     sx, sy = camera.spacing_at(alt, cfg.forward, cfg.side)
-    lo, hi = site.mesh.bounds[0, :2] - [fw / 2, fh / 2], site.mesh.bounds[1, :2] + [fw / 2, fh / 2]
+    covered = site.mesh.bounds[:, :2] if site.area is None else site.area.targets
+    lo, hi = covered[0] - [fw / 2, fh / 2], covered[1] + [fw / 2, fh / 2]
     xs = np.arange(lo[0], hi[0] + 1e-9, sx)
     ys = np.arange(lo[1], hi[1] + 1e-9, sy)
     gx, gy = np.meshgrid(xs, ys)

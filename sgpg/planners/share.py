@@ -26,6 +26,7 @@ from sgpg.planners.selection import (
 )
 from sgpg.primitives.sampling import LINE, POINT, POLYGON, Samples
 from sgpg.primitives.viewpoints import place_viewpoints
+from sgpg.site.area import in_targets
 
 
 def share_viewpoints(ctx: PlannerContext, cfg: ShareSettings) -> Planned:
@@ -36,7 +37,8 @@ def share_viewpoints(ctx: PlannerContext, cfg: ShareSettings) -> Planned:
     geo, camera, step, diag = ctx.geometry, ctx.camera, ctx.step, {}
     poly, is_target, groups = shared_polygon_samples(geo.primitives, camera, cfg.geometry.sampling(), cfg.share)
     hidden = geo.raycaster.inside_solid(poly.position + poly.normal * 1e-3, poly.normal)
-    poly, is_target = poly.subset(~hidden), is_target[~hidden]
+    keep = ~hidden if ctx.site.area is None else ~hidden & in_targets(poly.position, ctx.site.area.targets)
+    poly, is_target = poly.subset(keep), is_target[keep]
     rest = geo.samples.subset(geo.samples.kind != POLYGON)
     s = Samples(*(np.concatenate([getattr(poly, f), getattr(rest, f)]) for f in Samples.__dataclass_fields__))
     target = np.r_[is_target, np.zeros(len(rest), bool)]

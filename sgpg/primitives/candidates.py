@@ -27,6 +27,7 @@ from sgpg.primitives.sampling import (
 )
 from sgpg.primitives.segment import Segmentation, SegmentConfig, segment
 from sgpg.primitives.viewpoints import ViewpointConfig, Viewpoints, place_viewpoints
+from sgpg.site.area import in_targets
 from sgpg.site.build import Site, build_site
 from sgpg.site.sdsm import SDSM, SDSMConfig
 
@@ -74,11 +75,13 @@ class Geometry:
     viewpoints: Viewpoints
     n_hidden_samples: int
     seconds: dict = field(default_factory=dict)
+    n_outside_area: int = 0           # samples on obstacles outside a cut site's targets
 
     def counts(self) -> dict:
         vp = self.viewpoints
         return {"regions": self.segmentation.n_regions, **self.primitives.counts(),
                 "targets": len(self.samples), "hidden_targets": self.n_hidden_samples,
+                **({"obstacle_samples": self.n_outside_area} if self.n_outside_area else {}),
                 "viewpoints": len(vp), "adjusted": int(vp.adjusted.sum()), "unplaceable": int(len(vp.unplaceable)),
                 "below_min_height": int(len(vp.too_low)), "lost_to_min_height": int(len(vp.lost_to_height))}
 
@@ -107,10 +110,14 @@ def run_geometry(mesh: trimesh.Trimesh, camera: Camera, config: GeometryConfig, 
     tick("primitives", t0)
     t0 = time.perf_counter()
     samples, n_hidden = drop_hidden(sample_primitives(prims, camera, config.sampling()), site.raycaster)
+    n_outside = 0
+    if site.area is not None:                     # obstacles around a cut site are flown around, not targets
+        mine = in_targets(samples.position, site.area.targets)
+        samples, n_outside = samples.subset(mine), int((~mine).sum())
     tick("sampling", t0)
     t0 = time.perf_counter()
     vps = place_viewpoints(samples, camera, site.sdsm, site.raycaster, config.viewpoints())
     tick("viewpoints", t0)
-    geo = Geometry(site.mesh, site.raycaster, site.sdsm, seg, prims, samples, vps, n_hidden, t)
+    geo = Geometry(site.mesh, site.raycaster, site.sdsm, seg, prims, samples, vps, n_hidden, t, n_outside)
     log.info("geometry: %s", geo.counts())
     return geo

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import trimesh
 
-from sgpg.contract.records import SceneRecord
+from sgpg.contract.records import CutArea, SceneRecord
 from sgpg.geometry.raycast import Raycaster
 from sgpg.site.proxy import load_proxy
 from sgpg.site.sdsm import SDSM, SDSMConfig, build_sdsm
@@ -26,13 +26,14 @@ class Site:
     sdsm: SDSM
     ground_z: float
     seconds: dict = field(default_factory=dict)
+    area: CutArea | None = None    # a site cut out of a larger model: targets only inside area.targets
 
 
-def build_site(mesh: trimesh.Trimesh, sdsm_cfg: SDSMConfig, ground_z: float = 0.0) -> Site:
+def build_site(mesh: trimesh.Trimesh, sdsm_cfg: SDSMConfig, ground_z: float = 0.0, area: CutArea | None = None) -> Site:
     t0 = time.perf_counter()
     rc = Raycaster(mesh)
     sdsm = build_sdsm(mesh, sdsm_cfg, ground_z=ground_z, raycaster=rc)
-    return Site(mesh, rc, sdsm, float(ground_z), {"sdsm_s": time.perf_counter() - t0})
+    return Site(mesh, rc, sdsm, float(ground_z), {"sdsm_s": time.perf_counter() - t0}, area)
 
 
 def load_scene_proxy(scene_dir: Path, proxy: str) -> tuple[trimesh.Trimesh, float]:
