@@ -40,11 +40,19 @@ def _material(name: str, scale: float) -> Material | None:
     return m if scale == 1.0 else replace(m, texel_m=m.texel_m * scale)
 
 
+BUILT_IN_KINDS = {"building": "building", "tree": "vegetation", "bridge": "bridge"}   # SceneObject.kind -> Part.kind
+
+
 def gt_meshes(spec: SceneSpec) -> list[tuple[trimesh.Trimesh, Material]]:
     """Every GT mesh of the scene (objects and ground) with its material."""
     meshes = [(m, _material(mat, spec.texture_scale)) for o in spec.objects for m, mat in o.parts]
-    meshes += [(m, _material(mat, spec.texture_scale)) for m, mat in ground_pieces(spec)]
-    return meshes
+    for o in spec.objects:                      # an imported site's parts carry their own kinds
+        for m, _ in o.parts:
+            m.metadata.setdefault("kind", BUILT_IN_KINDS.get(o.kind, "other"))
+    ground = ground_pieces(spec)
+    for m, _ in ground:
+        m.metadata["kind"] = "ground"
+    return meshes + [(m, _material(mat, spec.texture_scale)) for m, mat in ground]
 
 
 def write_scene(spec: SceneSpec, out: Path, overwrite: bool = False, progress=None,

@@ -42,6 +42,20 @@ OBJECT_CLASS = {"TINRelief": "terrain", "LandUse": "terrain", "Road": "road", "R
                 "SolitaryVegetationObject": "vegetation"}
 
 
+GROUND_TYPES = {"TINRelief", "LandUse", "Road", "Railway", "TransportSquare", "Waterway", "WaterBody"}
+
+
+def object_kind(city_type: str) -> str:
+    """The obstacle class of a CityJSON object type (Part.kind)."""
+    if city_type.startswith("Building"):
+        return "building"
+    if city_type.startswith("Bridge"):
+        return "bridge"
+    if city_type in ("PlantCover", "SolitaryVegetationObject"):
+        return "vegetation"
+    return "ground" if city_type in GROUND_TYPES else "other"
+
+
 def _cjio():
     """cjio.cityjson, imported without leaving its json-encoder patch behind."""
     import json.encoder as enc
@@ -230,7 +244,7 @@ def _clip(part: Part, box) -> Part | None:
         m = trimesh.intersections.slice_mesh_plane(m, normal, origin)
     if len(m.faces) == 0:
         return None
-    return Part(np.asarray(m.vertices), np.asarray(m.faces), part.semantic, part.obj, target=part.target)
+    return Part(np.asarray(m.vertices), np.asarray(m.faces), part.semantic, part.obj, target=part.target, kind=part.kind)
 
 
 def _lod_of(g) -> float:
@@ -316,7 +330,7 @@ def _parts(cm, lod: str | None, box=None, obstacles: frozenset = frozenset()) ->
                 f = np.concatenate(tris)
                 used, inv = np.unique(f, return_inverse=True)
                 part = Part(verts[used], inv.reshape(-1, 3), cls, _root(cm.j["CityObjects"], oid),
-                            target=oid not in obstacles)
+                            target=oid not in obstacles, kind=object_kind(obj.get("type", "")))
                 if box is not None and default in CLIPPED:
                     part = _clip(part, box)
                 if part is not None:

@@ -36,5 +36,28 @@ def proxy_deficit(gt: list[trimesh.Trimesh], proxy: trimesh.Trimesh, ground_z: f
             "footprint_m2": float(foot.sum() * CELL_M ** 2), "cell_m": CELL_M}
 
 
+def deficit_by_kind(gt: list[trimesh.Trimesh], proxy: trimesh.Trimesh, ground_z: float = 0.0) -> dict:
+    """proxy_deficit of the whole GT, with `by_kind` {kind: deficit} for each kind of obstacle (mesh.metadata
+    "kind": building, bridge, vegetation, other, structure; the ground is no obstacle) and `worst_kind`."""
+    out = proxy_deficit(gt, proxy, ground_z)
+    kinds: dict[str, list] = {}
+    for m in gt:
+        kinds.setdefault(m.metadata.get("kind", "structure"), []).append(m)
+    kinds.pop("ground", None)
+    out["by_kind"] = {k: proxy_deficit(ms, proxy, ground_z) for k, ms in sorted(kinds.items())
+                      if any(len(m.faces) for m in ms)}
+    worst = max(out["by_kind"].items(), key=lambda kv: kv[1]["max_m"], default=(None, None))[0]
+    out["worst_kind"] = worst if worst is not None and out["by_kind"][worst]["max_m"] > 0 else None
+    return out
+
+
+def cause(d: dict) -> str:
+    """What a deficit is made of, in words: '(vegetation 15.78 m, building 0.20 m)'."""
+    parts = [f"{k} {v['max_m']:.2f} m" for k, v in sorted((d.get("by_kind") or {}).items(),
+                                                             key=lambda kv: -kv[1]["max_m"]) if v["max_m"] > 0.005]
+    return f" ({', '.join(parts)})" if parts else ""
+
+
 def describe(kind: str, d: dict) -> str:
-    return f"{kind} up to {d['max_m']:.2f} m below the GT ({100 * d['share_above_1m']:.1f}% of the footprint by > 1 m)"
+    return (f"{kind} up to {d['max_m']:.2f} m below the GT{cause(d)} ({100 * d['share_above_1m']:.1f}% of the "
+            f"footprint by > 1 m)")

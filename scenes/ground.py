@@ -133,4 +133,4 @@ def add_terrain(parts: list[Part], ground_z: float, margin: float, step: float =
     a, b, c = pts[tri[:, 0]], pts[tri[:, 1]], pts[tri[:, 2]]
     flip = np.cross(b - a, c - a)[:, 2] < 0
     tri[flip] = tri[flip][:, ::-1]
-    return Part(pts, tri, "terrain", "terrain")
+    return Part(pts, tri, "terrain", "terrain", kind="ground")

@@ -138,19 +138,26 @@ def _materials(part: Part) -> list[tuple[trimesh.Trimesh, str]]:
 
 
 def _gt_parts(parts: list[Part], retexture: bool) -> list[tuple[trimesh.Trimesh, str]]:
+    """(mesh, material) of every part; each mesh's metadata["kind"] is its part's (for the deficits by kind)."""
     out = []
     for p in parts:
-        if p.image is not None and not retexture:
-            from PIL import Image
-            from trimesh.visual import TextureVisuals
-            from trimesh.visual.material import SimpleMaterial
-
-            m = p.mesh()
-            m.visual = TextureVisuals(uv=p.uv, material=SimpleMaterial(image=Image.fromarray(p.image)))
-            out.append((m, "own"))
-        else:
-            out += _materials(p)
+        n = len(out)
+        out += _gt_pieces(p, retexture)
+        for m, _ in out[n:]:
+            m.metadata["kind"] = p.kind
     return out
+
+
+def _gt_pieces(p: Part, retexture: bool) -> list[tuple[trimesh.Trimesh, str]]:
+    if p.image is None or retexture:
+        return _materials(p)
+    from PIL import Image
+    from trimesh.visual import TextureVisuals
+    from trimesh.visual.material import SimpleMaterial
+
+    m = p.mesh()
+    m.visual = TextureVisuals(uv=p.uv, material=SimpleMaterial(image=Image.fromarray(p.image)))
+    return [(m, "own")]
 
 
 def spec_from_file(path: Path, cfg, name: str | None = None) -> SceneSpec:
@@ -164,7 +171,8 @@ def spec_from_file(path: Path, cfg, name: str | None = None) -> SceneSpec:
     v = src.vertices()
     centre = (v[:, :2].min(axis=0) + v[:, :2].max(axis=0)) / 2
     geo = make_georef(crs, cfg.origin, centre, ground.z, cfg.origin_height)
-    parts = [Part(geo.to_enu(p.vertices), p.faces, p.semantic, p.obj, p.uv, p.image, p.target) for p in src.parts]
+    parts = [Part(geo.to_enu(p.vertices), p.faces, p.semantic, p.obj, p.uv, p.image, p.target, p.kind)
+             for p in src.parts]
     info = {"source": path.name, "source_format": "CityJSON" if src.semantics else path.suffix.lower().lstrip("."),
             "units": cfg.units, "ground": ground.describe(), "notes": list(src.notes)} | geo.describe()
     if not src.has_terrain and not (not src.semantics and ground.method.startswith("the mesh's terrain")):

@@ -86,7 +86,7 @@ def _sub(p: Part, keep: np.ndarray, target: bool) -> Part:
     remap = np.full(len(p.vertices), -1)
     remap[used] = np.arange(len(used))
     return Part(p.vertices[used], remap[faces], p.semantic, p.obj, None if p.uv is None else p.uv[used], p.image,
-                target=target)
+                target=target, kind=p.kind)
 
 
 def _crop(parts: list[Part], bbox, reach: float, path: Path) -> list[Part]:

@@ -105,7 +105,7 @@ def checked_inter(spec: SceneSpec, gt: list[trimesh.Trimesh]) -> tuple[trimesh.T
 
 def build_proxies(spec: SceneSpec, gt: list[trimesh.Trimesh] | None = None) -> tuple[dict, dict]:
     """The three proxies and their deficits against the GT meshes `gt` (scenes.deficit)."""
-    from scenes.deficit import proxy_deficit
+    from scenes.deficit import deficit_by_kind
 
     imported = any(o.kind == "imported" for o in spec.objects)
     proxies = {"box": box_proxy(spec.bounds, spec.objects), "coarse": coarse_proxy(spec.bounds, spec.objects)}
@@ -115,7 +115,8 @@ def build_proxies(spec: SceneSpec, gt: list[trimesh.Trimesh] | None = None) -> t
     else:
         proxies["inter"] = inter_proxy(spec)
     for k, m in proxies.items():
-        if gt and k not in deficits:
-            deficits[k] = proxy_deficit(gt, m)
+        if gt:
+            deficits[k] = deficit_by_kind(gt, m) | {kk: v for kk, v in deficits.get(k, {}).items()
+                                                    if kk == "decimation_ratio"}
         log.info("proxy %s: %d faces", k, len(m.faces))
     return proxies, deficits

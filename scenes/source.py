@@ -24,6 +24,8 @@ class Part:
     uv: np.ndarray | None = None  # (n, 2) texture coordinates, when the source has its own texture
     image: np.ndarray | None = None   # (h, w, 3) uint8 RGB texture of this part
     target: bool = True           # False: an obstacle near a --bbox cut, flown around but not planned for or scored
+    kind: str = "structure"       # what it is part of: building, bridge, vegetation, other, ground, or structure
+                                  # (a mesh file's surfaces); each proxy's deficit is reported per kind
 
     def mesh(self) -> trimesh.Trimesh:
         return trimesh.Trimesh(self.vertices, self.faces, process=False)

@@ -480,3 +480,26 @@ def test_a_group_reaching_into_the_box_does_not_bring_its_members_as_targets(tmp
     assert {p.obj for p in src.parts} == {"a"}
     near = read_cityjson(path, box, reach=50.0)
     assert {p.obj for p in near.parts if p.target} == {"a"} and {p.obj for p in near.parts if not p.target} == {"b", "c"}
+
+
+def test_a_tree_the_box_proxy_misses_is_named_in_its_deficit_and_in_the_refusal(tmp_path, capsys):
+    """A 35 m tree of 2 x 2 m is below the 2.5D proxies' smallest object: their deficit says it is vegetation,
+    and a plan refused under the margin raised for it (no leg clears it below a 45 m ceiling) says why."""
+    blocks = [{"id": "a", "footprint": rect(0, 0, 12, 10), "base": 431.0, "height": 9.0},
+              {"id": "tree", "footprint": rect(20, 3, 22, 5), "base": 431.0, "height": 35.0}]
+    path = write_cityjson(tmp_path / "t.city.json", blocks, origin=LV95)
+    doc = json.loads(path.read_text())
+    doc["CityObjects"]["tree"]["type"] = "SolitaryVegetationObject"
+    path.write_text(json.dumps(doc))
+    assert main(["-q", "scene", "--from-mesh", str(path), "--out", str(tmp_path / "s")]) == 0
+    scene = json.loads((tmp_path / "s" / "scene.json").read_text())
+    box = scene["proxies"]["box"]["deficit"]
+    assert box["worst_kind"] == "vegetation" and box["by_kind"]["vegetation"]["max_m"] == pytest.approx(35.0, abs=0.1)
+    assert box["by_kind"]["building"]["max_m"] < 0.1
+    capsys.readouterr()
+    code = main(["-q", "plan", "--scene", str(tmp_path / "s"), "--proxy", "box", "--gsd", "0.05", "--max-altitude",
+                 "45", "--out", str(tmp_path / "r")])
+    err = capsys.readouterr().err
+    assert "(its vegetation 35.00 m)" in err                      # the warning that raises the margin names it
+    assert code == 2 and "the safety margin was raised to 37.0 m" in err.splitlines()[-1]
+    assert "its vegetation" in err.splitlines()[-1]

@@ -27,12 +27,12 @@ from eval.cli import main as sgpg
 
 def _latlon_error(scene: Path, source: Path, crs: str | None, bbox) -> float | None:
     """Metres between the exported lat/lon of the farthest GT vertex and pyproj's transform of its source point."""
-    import trimesh
     from pyproj import Transformer
 
     from scenes.importer import read_source
     from sgpg.contract.records import SceneRecord
     from sgpg.mission.geodesy import enu_to_geodetic
+    from sgpg.site.proxy import read_mesh
 
     rec = SceneRecord.from_folder(scene)
     info = rec.raw.get("import", {})
@@ -44,7 +44,7 @@ def _latlon_error(scene: Path, source: Path, crs: str | None, bbox) -> float | N
     from scenes.georef import make_georef
 
     src = read_source(source, "m", bbox, None).vertices()
-    gt = trimesh.load(rec.gt_path(scene), force="mesh", process=False).vertices
+    gt = read_mesh(rec.gt_path(scene)).vertices
     c = (src[:, :2].min(axis=0) + src[:, :2].max(axis=0)) / 2
     geo = make_georef(crs, None, c, float(info["ground"]["z_source"]))
     k = int(np.argmax(np.hypot(*(src[:, :2] - c).T)))           # the source vertex farthest from the centre
@@ -56,16 +56,15 @@ def _latlon_error(scene: Path, source: Path, crs: str | None, bbox) -> float | N
 
 
 def _clearance(run: Path, margin: float = 1.5) -> dict:
-    import trimesh
-
     from sgpg.contract.records import PlanRecord, SceneRecord
     from sgpg.geometry.raycast import Raycaster
     from sgpg.route.clearance import leg_samples
     from sgpg.route.flightpath import FlightPath
+    from sgpg.site.proxy import read_mesh
 
     plan = PlanRecord.from_json(run / "plan.json")
     rec = SceneRecord.from_folder(run / "scene")
-    gt = trimesh.load(rec.gt_path(run / "scene"), force="mesh", process=False)
+    gt = read_mesh(rec.gt_path(run / "scene"))
     rc = Raycaster(gt)
     path = FlightPath.from_plan(plan)
     vp = path.points[path.photo]

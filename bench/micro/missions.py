@@ -25,15 +25,14 @@ from eval.cli import main as sgpg
 
 
 def _gt_clearance(run: Path) -> dict:
-    import trimesh
-
     from sgpg.contract.records import PlanRecord, SceneRecord
     from sgpg.geometry.raycast import Raycaster
     from sgpg.mission import mission_checks
+    from sgpg.site.proxy import read_mesh
 
     plan = PlanRecord.from_json(run / "plan.json")
     scene = SceneRecord.from_folder(run / "scene")
-    gt = Raycaster(trimesh.load(scene.gt_path(run / "scene"), force="mesh", process=False))
+    gt = Raycaster(read_mesh(scene.gt_path(run / "scene")))
     return {c["file"]: round(c["clearance_m"], 3) for c in mission_checks(run / "mission", plan, scene, gt)}
 
 

@@ -413,13 +413,12 @@ CHECK_PAD_M = 50.0            # --against FILE: surfaces this far beyond the fli
 def cmd_check(args) -> int:
     """The plan's 3D clearance to its proxy (or to the GT, or the source file): exit 1 when the margin is broken."""
     import numpy as np
-    import trimesh
 
     from sgpg.contract.records import PlanRecord, SceneRecord
     from sgpg.geometry.raycast import Raycaster
     from sgpg.route.clearance import check_flight
     from sgpg.route.flightpath import FlightPath
-    from sgpg.site.proxy import load_proxy
+    from sgpg.site.proxy import load_proxy, read_mesh
 
     paths = RunPaths(args.run)
     plan = PlanRecord.from_json(paths.plan_json)
@@ -427,7 +426,7 @@ def cmd_check(args) -> int:
     margin = args.margin if args.margin is not None else float(plan.config.get("sdsm", {}).get("margin_m", 2.0))
     flight = FlightPath.from_plan(plan)
     if args.against == "gt":
-        mesh = trimesh.load(scene.gt_path(paths.scene), force="mesh", process=False)
+        mesh = read_mesh(scene.gt_path(paths.scene))           # geometry only: textures cost gigabytes
     elif args.against == "proxy":
         mesh = load_proxy(scene.proxy_path(paths.scene, plan.proxy))
     else:

@@ -131,8 +131,9 @@ def compare(recon: np.ndarray, gt: GroundTruth, cfg: MetricsConfig = MetricsConf
 def evaluated_gt_mesh(scene_dir, scene) -> trimesh.Trimesh:
     """The GT mesh of a scene (a SceneRecord) restricted to surfaces that exist to be seen."""
     from sgpg.primitives.segment import visible_faces
+    from sgpg.site.proxy import read_mesh
 
-    mesh = trimesh.load(scene.gt_path(scene_dir), force="mesh", process=False)
+    mesh = read_mesh(scene.gt_path(scene_dir))          # geometry only: loading the textures costs gigabytes
     mesh = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
     mesh.merge_vertices()
     meta = scene.raw

@@ -142,6 +142,13 @@ def choose_home(sdsm: SDSM, xy: tuple[float, float] | None = None, area=None) ->
     return np.array([xy[0], xy[1], z])
 
 
+def deficit_cause(d: dict) -> str:
+    """' (its vegetation 15.78 m, building 0.20 m)': what a recorded proxy deficit is made of."""
+    kinds = sorted(((k, v.get("max_m", 0.0)) for k, v in (d.get("by_kind") or {}).items()), key=lambda kv: -kv[1])
+    shown = [f"{k} {m:.2f} m" for k, m in kinds if m > 0.005]
+    return f" (its {', '.join(shown)})" if shown else ""
+
+
 def resolve_margin(cfg: PlanConfig, scene: SceneRecord, diag: dict) -> PlanConfig:
     """The config with the margin it will use: as given, or the default raised to cover the proxy's
     recorded deficit (how far the GT rises above it) when that exceeds half the default."""
@@ -150,8 +157,8 @@ def resolve_margin(cfg: PlanConfig, scene: SceneRecord, diag: dict) -> PlanConfi
     worst = float(deficit.get("max_m", 0.0))
     margin = DEFAULT_MARGIN_M if asked is None else float(asked)
     if worst > 0.5 * margin:
-        text = (f"the {cfg.proxy} proxy is up to {worst:.2f} m below the GT ({100 * deficit.get('share_above_1m', 0):.1f}% "
-                f"of its footprint by more than 1 m)")
+        text = (f"the {cfg.proxy} proxy is up to {worst:.2f} m below the GT{deficit_cause(deficit)} "
+                f"({100 * deficit.get('share_above_1m', 0):.1f}% of its footprint by more than 1 m)")
         if asked is None:
             margin = DEFAULT_MARGIN_M + worst
             log.warning("%s: safety margin raised from %.1f to %.1f m (give --margin to keep your own)", text,
@@ -159,6 +166,8 @@ def resolve_margin(cfg: PlanConfig, scene: SceneRecord, diag: dict) -> PlanConfi
         else:
             log.warning("%s, more than half the %.1f m margin you gave", text, margin)
     diag["margin"] = {"asked_m": asked, "used_m": margin, "proxy_deficit": deficit or None}
+    if asked is None and margin > DEFAULT_MARGIN_M:
+        diag["margin"]["raised_for"] = text
     return replace(cfg, geometry=replace(cfg.geometry, sdsm=replace(cfg.geometry.sdsm, margin_m=margin)))
 
 
@@ -296,13 +305,25 @@ def _reconstructable(site: Site, vp: Viewpoints, camera: Camera, cfg: PlanConfig
 
 
 def plan(scene_dir: Path, cfg: PlanConfig, progress=None) -> PlanResult:
-    """Plan a mission on the scene's proxy (no files written)."""
+    """Plan a mission on the scene's proxy (no files written). A plan refused under a margin raised for the
+    proxy's deficit says so, naming what the proxy misses."""
+    diag: dict = {}
+    try:
+        return _plan(scene_dir, cfg, diag, progress)
+    except PlanningError as exc:
+        raised = (diag.get("margin") or {}).get("raised_for")
+        if raised:
+            raise PlanningError(f"{exc} (the safety margin was raised to {diag['margin']['used_m']:.1f} m because "
+                                f"{raised}: give --margin, or plan on a proxy that holds it)") from None
+        raise
+
+
+def _plan(scene_dir: Path, cfg: PlanConfig, diag: dict, progress) -> PlanResult:
     t_start = time.perf_counter()
     camera = get_camera(cfg.camera)
     scene = SceneRecord.from_folder(scene_dir)
     mesh = load_proxy(scene.proxy_path(Path(scene_dir), cfg.proxy))
     check_plan_request(mesh, camera, cfg.geometry, cfg.force)
-    diag: dict = {}
     cfg = resolve_margin(cfg, scene, diag)
     seconds: dict = {}
     site = build_site(mesh, cfg.geometry.sdsm, scene.ground_z, scene.area)
