@@ -147,7 +147,8 @@ def rig(plan: PlanRecord, scene_dir: Path, flight_dir: Path, config: FlightConfi
     world = World(Path(scene_dir), timestep=config.timestep_s, surroundings=config.surroundings,
                   flight_extent=flight_extent(plan))
     try:
-        ground_z = float(world.meta.get("ground_z", 0.0))
+        home = np.asarray(plan.home, float)          # the take-off point's own ground, not the scene's height
+        ground_z = world.ground_below(home[0], home[1], home[2], float(world.meta.get("ground_z", 0.0)))
         start = start_position(plan, ground_z)
         vehicle = Vehicle(world, config.vehicle, start, np.radians(90.0))
         inertia = np.array(world.p.getDynamicsInfo(vehicle.body, -1, physicsClientId=world.cid)[2])
@@ -156,6 +157,7 @@ def rig(plan: PlanRecord, scene_dir: Path, flight_dir: Path, config: FlightConfi
                           Gust(config.effective_realism(), rng), config.timestep_s, motion(config, plan), start,
                           rec.on_step)
         physics.heading = np.radians(90.0)
+        physics.ground_z = ground_z
         return Rig(world, vehicle, physics, rec, Shutter(world, vehicle, camera, config, rng, rec), ground_z)
     except BaseException:
         world.close()

@@ -83,6 +83,12 @@ class World:
             raise SimError("the EGL renderer could not load: install Mesa's EGL (apt-get install libegl1 "
                            "libgl1-mesa-dri) or run with a GPU driver")
 
+    def ground_below(self, x: float, y: float, top_z: float, default: float) -> float:
+        """The height (mm) of the first surface of the world straight below (x, y, top_z), or default when
+        nothing is there."""
+        hit = self.p.rayTest([x, y, top_z], [x, y, top_z - 2000.0], physicsClientId=self.cid)[0]
+        return round(float(hit[3][2]), 3) if hit[0] >= 0 else default
+
     def step(self) -> None:
         self.p.stepSimulation(physicsClientId=self.cid)
 

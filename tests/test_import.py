@@ -503,3 +503,38 @@ def test_a_tree_the_box_proxy_misses_is_named_in_its_deficit_and_in_the_refusal(
     assert "(its vegetation 35.00 m)" in err                      # the warning that raises the margin names it
     assert code == 2 and "the safety margin was raised to 37.0 m" in err.splitlines()[-1]
     assert "its vegetation" in err.splitlines()[-1]
+
+
+def test_geometry_instances_are_placed_at_their_reference_points(tmp_path):
+    """Three trees of one template (a 2 x 2 x 10 m block, scaled 1.5 x up on the third): each where its
+    reference point says, and the ones outside a --bbox near it kept as obstacles."""
+    from scenes.cityjson import read_cityjson
+
+    path = _three_blocks(tmp_path)
+    doc = json.loads(path.read_text())
+    t = doc["transform"]
+    n = len(doc["vertices"])
+    spots = [(40.0, 0.0), (60.0, 0.0), (80.0, 0.0)]
+    doc["vertices"] += [[round((LV95[0] + x - t["translate"][0]) / t["scale"][0]),
+                         round((LV95[1] + y - t["translate"][1]) / t["scale"][1]),
+                         round((431.0 - t["translate"][2]) / t["scale"][2])] for x, y in spots]
+    cube = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0], [-1, -1, 10], [1, -1, 10], [1, 1, 10], [-1, 1, 10]]
+    faces = [[[4, 5, 6, 7]], [[0, 1, 5, 4]], [[1, 2, 6, 5]], [[2, 3, 7, 6]], [[3, 0, 4, 7]]]
+    doc["geometry-templates"] = {"templates": [{"type": "MultiSurface", "lod": "2", "boundaries": faces}],
+                                 "vertices-templates": cube}
+    for k, s in enumerate((1.0, 1.0, 1.5)):
+        m = [s, 0, 0, 0, 0, s, 0, 0, 0, 0, s, 0, 0, 0, 0, 1]
+        doc["CityObjects"][f"tree-{k}"] = {"type": "SolitaryVegetationObject", "geometry": [
+            {"type": "GeometryInstance", "template": 0, "boundaries": [n + k], "transformationMatrix": m}]}
+    path.write_text(json.dumps(doc))
+    src = read_cityjson(path)
+    trees = {p.obj: p for p in src.parts if p.obj.startswith("tree")}
+    for k, (x, y) in enumerate(spots):
+        v = trees[f"tree-{k}"].vertices
+        assert v[:, :2].mean(axis=0) == pytest.approx([LV95[0] + x, LV95[1] + y], abs=0.01)
+        assert v[:, 2].max() - 431.0 == pytest.approx(10.0 * (1.5 if k == 2 else 1.0), abs=0.01)
+        assert trees[f"tree-{k}"].kind == "vegetation"
+    box = (LV95[0] + 58, LV95[1] - 2, LV95[0] + 62, LV95[1] + 2)
+    cut = read_cityjson(path, box, reach=25.0)
+    assert {p.obj for p in cut.parts if p.target} == {"tree-1"}
+    assert {p.obj for p in cut.parts if not p.target} == {"tree-0", "tree-2"}

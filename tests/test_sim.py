@@ -233,3 +233,16 @@ def test_a_simulated_sortie_lands_above_the_reserve(mini_scene, tmp_path):
     (use,) = s.sorties
     assert use["sortie"] == 2 and use["energy_j"] <= planned.budget_j
     assert use["left_share"] > rec.config["battery"]["reserve"]
+
+
+def test_the_take_off_ground_is_the_world_under_the_hover_point(mini_scene):
+    """The simulator starts a flight on the surface below the take-off point (a terrace, a slope), not at the
+    scene's ground height; on open ground that is the scene's ground to the millimetre."""
+    world = World(mini_scene, egl=False)
+    try:
+        assert world.ground_below(-20.0, -20.0, 30.0, -99.0) == 0.0
+        roof = world.ground_below(-5.0, 3.0, 30.0, -99.0)              # over the block (9.2 m)
+        assert 7.5 < roof <= 9.25
+        assert world.ground_below(5000.0, 5000.0, 30.0, -99.0) == -99.0   # beyond the world
+    finally:
+        world.close()
