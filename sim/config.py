@@ -38,6 +38,10 @@ class FlightConfig:
     gains: ControlGains = opt(factory=ControlGains, help="flight controller")
     sortie: int | None = opt(None, "fly only sortie N of the plan (1-based); default: all of them, the battery "
                              "swapped at home between them", flag="sortie", metavar="N")
+    lens: str = opt("none", "the lens of the photographs: none (the renderer's exact pinhole, the plan's camera: an "
+                    "idealisation) or p4rtk_2018 (one Phantom 4 RTK unit's published calibration: distortion, focal "
+                    "length and principal point that SfM is not told; sim.lens)", flag="lens",
+                    choices=("none", "p4rtk_2018"))
     write_depth: bool = opt(False, "also save GT depth per photograph (debugging only)", flag="debug-depth")
     poses_only: bool = opt(False, "record each photograph's pose without rendering it (flight, energy and pose "
                            "studies: nothing to reconstruct; the gusts then differ from a rendered flight of the same seed, whose "

@@ -21,6 +21,7 @@ from sim.camera import degrade, render
 from sim.config import FlightConfig
 from sim.control import Controller
 from sim.georef import RtkError
+from sim.lens import apply, distortion_maps, get_lens
 from sim.mission import mission_script, start_position
 from sim.physics import Crash, Gust, Motion, Physics
 from sim.recorder import Recorder
@@ -46,6 +47,8 @@ class Shutter:
         self.realism = cfg.effective_realism()
         self.rtk = RtkError(self.realism, rng)
         self.seconds = 0.0
+        self.lens = get_lens(cfg.lens)
+        self.maps = None if self.lens is None or cfg.poses_only else distortion_maps(camera, self.lens)
 
     def __call__(self, vp, physics: Physics, settled: bool, timing: dict) -> None:
         import time
@@ -58,9 +61,13 @@ class Shutter:
             return
         cfw = np.concatenate([R_wc.T, (-R_wc.T @ centre)[:, None]], axis=1)
         t0 = time.perf_counter()
-        out = render(self.world, self.camera, cfw, self.cfg.near_m, self.cfg.far_m, depth=self.cfg.write_depth)
-        self.seconds += time.perf_counter() - t0
+        canvas = self.camera if self.maps is None else self.maps[2]
+        out = render(self.world, canvas, cfw, self.cfg.near_m, self.cfg.far_m, depth=self.cfg.write_depth)
         rgb, depth = (out[0], out[1]) if self.cfg.write_depth else (out, None)
+        if self.maps is not None:                 # the pinhole canvas seen through the lens
+            rgb = apply(rgb, self.maps)
+            depth = None if depth is None else apply(depth, self.maps, "nearest")
+        self.seconds += time.perf_counter() - t0
         rgb = degrade(rgb, self.realism, self.rng)
         noise = self.rtk.reported(centre, velocity, physics.t) - centre     # drawn after the image's effects
         self.rec.photo(rgb, depth, vp, centre, R_wc, noise, physics.t, physics.energy, settled, timing)
@@ -213,7 +220,8 @@ def _summary(plan: PlanRecord, physics: Physics, rec: Recorder, shutter: Shutter
         real_time_factor=physics.sim_s / max(physics.wall, 1e-9), render_fps=n / max(shutter.seconds, 1e-9),
         crash_location=crash_at, not_settled=not_settled, planned_flight_time_s=pt, planned_energy_j=pe,
         time_ratio_sim_to_plan=physics.t / pt if pt else None,
-        energy_ratio_sim_to_plan=physics.energy / pe if pe else None, sorties=_sortie_use(plan, used))
+        energy_ratio_sim_to_plan=physics.energy / pe if pe else None, sorties=_sortie_use(plan, used),
+        lens=None if shutter.lens is None else shutter.lens.to_dict(shutter.camera))
 
 
 def with_realism(cfg: FlightConfig, **changes) -> FlightConfig:

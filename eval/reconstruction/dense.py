@@ -325,9 +325,11 @@ def scaled_K(K: np.ndarray, s: float) -> np.ndarray:
 
 
 def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseConfig = DenseConfig(),
-              progress=None, sparse_dir: Path | None = None, gsd_m: float | None = None) -> DenseResult:
+              progress=None, sparse_dir: Path | None = None, gsd_m: float | None = None,
+              undistort=None) -> DenseResult:
     """Fused dense cloud of a registered sparse model `rec` (pycolmap.Reconstruction), written to out_path;
-    gsd_m: the model's ground sampling distance (sizes the fusion voxel)."""
+    gsd_m: the model's ground sampling distance (sizes the fusion voxel); undistort: image -> image at the
+    pinhole K, for a model that solved for lens distortion."""
     t0 = time.perf_counter()
     if cfg.method == "patchmatch":
         # guarded: pycolmap-cuda12 aborts the whole process in patch-match when no GPU is present
@@ -335,6 +337,8 @@ def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseCon
             raise RuntimeError("PatchMatch stereo needs CUDA (pycolmap-cuda12 on a GPU machine); use method sgbm")
         if sparse_dir is None:
             raise RuntimeError("PatchMatch stereo needs the sparse model folder")
+        if undistort is not None:
+            raise RuntimeError("PatchMatch stereo here reads the images as they are: use a PINHOLE SfM camera")
         return run_patchmatch(Path(sparse_dir), Path(image_dir), Path(out_path), cfg)
     cv2.setNumThreads(cfg.threads)
     pairs = _pairs(rec, cfg)
@@ -351,6 +355,8 @@ def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseCon
             img = cv2.imread(str(Path(image_dir) / rec.images[k].name), cv2.IMREAD_COLOR)
             if img is None:
                 raise InputError(f"cannot read image {Path(image_dir) / rec.images[k].name}")
+            if undistort is not None:
+                img = undistort(img)
             if scale != 1.0:
                 h, w = img.shape[:2]
                 img = cv2.resize(img, (round(w * scale), round(h * scale)), interpolation=cv2.INTER_AREA)

@@ -6,8 +6,9 @@ as pose priors), `match` (spatial matching in 3D, `ignore_z=False`, between imag
 `max_pair_distance_m`, with the images whose footprints overlap on the plan's targets added
 (eval.reconstruction.pairs), or exhaustive for small sets), `map_images` (incremental mapping that uses
 the position priors) and `align` (a Sim3 alignment of the model to the reported positions,
-"positions imported" as in the paper). The camera is the plan's pinhole camera, held fixed (a
-calibrated camera, as for a mapping drone).
+"positions imported" as in the paper). The camera is the plan's pinhole held fixed (`camera_model`
+PINHOLE: exact only when the photographs have no lens of their own), or self-calibrated from it
+(eval.reconstruction.calibration).
 
 When mapping fails or registers fewer than `min_registered_fraction` of the images, the result's
 status is "aerial triangulation failed" with the counts; nothing raises.
@@ -22,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from eval.reconstruction.calibration import estimated, initial_params
 from sgpg.contract.files import redirect_fd
 from sgpg.contract.paths import ReconFiles
 from sgpg.contract.records import CaptureRecord
@@ -58,6 +60,11 @@ class SfMConfig:
     prior_sigma_m: tuple[float, float, float] = opt((0.02, 0.02, 0.03), "1-sigma of the position priors, m: what "
                                                     "the user declares for the aircraft's RTK (not the simulator's "
                                                     "truth, which adds a per-sortie bias and drift: sim.georef)")
+    camera_model: str = opt("PINHOLE", "the camera SfM solves for: PINHOLE holds the plan's camera fixed (exact only "
+                            "for the simulator's --lens none); OPENCV starts from the plan's nominal camera without "
+                            "distortion and refines focal length, principal point and k1, k2, p1, p2 in every bundle "
+                            "adjustment (eval.reconstruction.calibration; FULL_OPENCV, with k3-k6 free too, registered "
+                            "4 of mini's 63 images: not offered)", choices=("PINHOLE", "OPENCV"), flag="sfm-camera")
     seed: int = opt(0, "mapper's random seed")
     mapper: str = opt("incremental", "incremental (COLMAP's mapper with the reported positions as priors) or global "
                       "(GLOMAP's rotation averaging and global positioning, pycolmap.global_mapping)",
@@ -86,6 +93,7 @@ class SfMResult:
     n_points: int = 0
     reprojection_error_px: float | None = None
     mean_gsd_m: float | None = None
+    camera: dict | None = None                   # the camera the model solved for (calibration.estimated)
     alignment_error_m: float | None = None       # mean distance of aligned centres to the reported positions
     seconds: dict = field(default_factory=dict)
     reconstruction: object = None                # pycolmap.Reconstruction when ok
@@ -104,8 +112,8 @@ def extract(db: Path, image_dir: Path, names: list[str], camera: Camera, cfg: Sf
     import pycolmap
 
     reader = pycolmap.ImageReaderOptions()
-    reader.camera_model = "PINHOLE"
-    reader.camera_params = f"{camera.fx},{camera.fy},{camera.cx},{camera.cy}"
+    reader.camera_model = cfg.camera_model
+    reader.camera_params = initial_params(camera, cfg.camera_model)
     ext = pycolmap.FeatureExtractionOptions()
     ext.num_threads = cfg.num_threads
     ext.max_image_size = cfg.max_image_size
@@ -175,13 +183,15 @@ def _plan_pairs(path: Path, caps: list[CaptureRecord], camera: Camera, cfg: SfMC
     return path
 
 
+def _calibrating(cfg: SfMConfig) -> bool:
+    return cfg.camera_model != "PINHOLE"
+
+
 def _incremental(pycolmap, cfg: SfMConfig):
     popt = pycolmap.IncrementalPipelineOptions()
     popt.num_threads = cfg.num_threads
     popt.use_prior_position = True
-    popt.ba_refine_focal_length = False
-    popt.ba_refine_principal_point = False
-    popt.ba_refine_extra_params = False
+    popt.ba_refine_focal_length = popt.ba_refine_principal_point = popt.ba_refine_extra_params = _calibrating(cfg)
     popt.random_seed = cfg.seed
     popt.multiple_models = False
     popt.ba_global_frames_ratio = cfg.ba_global_ratio
@@ -195,7 +205,7 @@ def _global(pycolmap, cfg: SfMConfig):
     popt.random_seed = popt.mapper.random_seed = cfg.seed
     popt.multiple_models = False
     ba = popt.mapper.bundle_adjustment
-    ba.refine_focal_length = ba.refine_principal_point = ba.refine_extra_params = False
+    ba.refine_focal_length = ba.refine_principal_point = ba.refine_extra_params = _calibrating(cfg)
     ba.ceres.use_gpu = popt.mapper.global_positioning.use_gpu = False
     if cfg.global_tracks_per_view:
         popt.mapper.track_required_tracks_per_view = cfg.global_tracks_per_view
@@ -273,6 +283,7 @@ def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir:
         log.warning("%s: alignment to the capture positions failed", FAILED)
         return res
     res.reprojection_error_px = float(rec.compute_mean_reprojection_error())
+    res.camera = estimated(rec)
     res.mean_gsd_m = mean_gsd(rec, camera)
     for sub in sparse.iterdir():
         import shutil

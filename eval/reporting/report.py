@@ -111,10 +111,21 @@ def markdown(paths: RunPaths, plan: PlanRecord, m: MetricsRecord) -> str:
     for d in m.precision:
         lines.append(f"| {d} | {_fmt(m.precision[d], True)} | {_fmt(m.recall[d], True)} | {_fmt(m.fscore[d], True)} |")
     lines += ["", f"90% distances: precision {_fmt(m.precision_90_m)} m, recall {_fmt(m.recall_90_m)} m.", ""]
+    lines += _calibration(e.get("calibration"))
     lines += _class_table(m.extra)
     lines += [
               "![route, viewpoints and GT coverage](report.png)", ""]
     return "\n".join(lines)
+
+
+def _calibration(c: dict | None) -> list[str]:
+    """The camera SfM solved for, against the photographs' true lens."""
+    if not c or "focal_error_pct" not in c:
+        return [f"Camera: `{c['model']}` against {c['truth']}.", ""] if c else []
+    return [f"Camera: `{c['model']}` against the true lens `{c['truth']}`: focal length {c['focal_error_pct']:+.2f}%, "
+            f"principal point {c['principal_point_error_px']:.1f} px off; a pixel's ray lands "
+            f"{c['reprojection_rms_px']:.2f} px (RMS), at most {c['reprojection_max_px']:.2f} px, from where the lens "
+            f"puts it.", ""]
 
 
 def _class_table(extra: dict) -> list[str]:

@@ -43,7 +43,17 @@ def _decodes(path: Path) -> bool:
     return cv2.imread(str(path), cv2.IMREAD_UNCHANGED) is not None
 
 
+def _true_lens(src: RunPaths) -> dict | None:
+    """The lens the photographs were taken with (flight/summary.json), None when they are the plan's pinhole."""
+    from sgpg.contract.summaries import FlightSummary
+
+    return FlightSummary.read(src.flight_summary).lens if src.flight_summary.is_file() else None
+
+
 def run(src: RunPaths, out: RunPaths, cfg, progress) -> None:
+    import numpy as np
+
+    from eval.reconstruction.calibration import calibration_error, undistorter
     from eval.reconstruction.dense import run_dense
     from eval.reconstruction.sfm import run_sfm
 
@@ -53,8 +63,11 @@ def run(src: RunPaths, out: RunPaths, cfg, progress) -> None:
     sfm = run_sfm(caps, src.images, camera, out.recon, rc.sfm, progress=progress, targets=targets)
     summary = ReconSummary(status=sfm.status, sfm=sfm.to_dict())
     if Outcome.of(sfm.status) is Outcome.OK:
-        dense = run_dense(sfm.reconstruction, src.images, camera.K, out.dense_ply, rc.dense, progress=progress,
-                          sparse_dir=out.sparse, gsd_m=sfm.mean_gsd_m)
+        est = sfm.camera
+        summary.sfm["calibration"] = calibration_error(est, _true_lens(src))
+        K = np.array([[est["fx"], 0.0, est["cx"]], [0.0, est["fy"], est["cy"]], [0.0, 0.0, 1.0]])
+        dense = run_dense(sfm.reconstruction, src.images, K, out.dense_ply, rc.dense, progress=progress,
+                          sparse_dir=out.sparse, gsd_m=sfm.mean_gsd_m, undistort=undistorter(est))
         summary.dense = dense.__dict__ | {"path": out.recon_files.rel(out.dense_ply) if dense.path else None}
         if Outcome.of(dense.status) is not Outcome.OK:
             summary.status = dense.status

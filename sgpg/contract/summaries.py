@@ -33,6 +33,7 @@ class FlightSummary:
     energy_ratio_sim_to_plan: float | None = None
     captures_format: int = 1
     sorties: list = field(default_factory=list)    # per battery: energy and time drawn, planned, share left
+    lens: dict | None = None                       # the photographs' true lens (sim.lens), None: the plan's pinhole
 
     @property
     def outcome(self) -> Outcome:

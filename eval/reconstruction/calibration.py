@@ -1,0 +1,70 @@
+"""The camera SfM solves for, and how far it is from the lens the photographs were taken with.
+
+`sfm.camera_model` PINHOLE holds the plan's camera fixed (an idealisation that holds only when the
+photographs have exactly those intrinsics: the simulator's `--lens none`). OPENCV (k1, k2, p1, p2) starts
+from the plan's nominal camera, the one a user has from the EXIF focal length, with no distortion, and refines
+focal length, principal point and distortion in the mapper's bundle adjustments. Dense stereo then works on
+images undistorted to the refined pinhole.
+
+The calibration error compares the refined camera with the true lens (flight/summary.json "lens"): every
+pixel of a 33 x 25 grid is turned into its ray by the true lens and projected back by the refined camera;
+the displacement's RMS and maximum (px) say how wrong the model is, where it matters, in pixels.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+EXTRA = {"PINHOLE": 0, "OPENCV": 4, "FULL_OPENCV": 8}    # distortion parameters after fx, fy, cx, cy
+
+
+def initial_params(camera, model: str) -> str:
+    """COLMAP camera parameters of the nominal camera in `model`, with no distortion."""
+    return ",".join(str(v) for v in [camera.fx, camera.fy, camera.cx, camera.cy] + [0.0] * EXTRA[model])
+
+
+def estimated(rec) -> dict:
+    """The model's (single) camera: {model, fx, fy, cx, cy, k} (COLMAP's pixel convention, OpenCV's k order)."""
+    cam = next(iter(rec.cameras.values()))
+    p = np.asarray(cam.params, float)
+    model = cam.model.name if hasattr(cam.model, "name") else str(cam.model).split(".")[-1]
+    if model == "SIMPLE_PINHOLE":
+        p = np.r_[p[0], p]
+    return {"model": model, "fx": float(p[0]), "fy": float(p[1]), "cx": float(p[2]), "cy": float(p[3]),
+            "k": [float(v) for v in p[4:]], "width": int(cam.width), "height": int(cam.height)}
+
+
+def _K(c: dict) -> np.ndarray:
+    return np.array([[c["fx"], 0.0, c["cx"] - 0.5], [0.0, c["fy"], c["cy"] - 0.5], [0.0, 0.0, 1.0]])
+
+
+def undistorter(est: dict):
+    """image -> the image undistorted to the refined pinhole (same size and intrinsics), or None for a pinhole."""
+    import cv2
+
+    if not any(est["k"]):
+        return None
+    size = (est["width"], est["height"])
+    mx, my = cv2.initUndistortRectifyMap(_K(est), np.asarray(est["k"], float), None, _K(est), size, cv2.CV_32FC1)
+    return lambda img: cv2.remap(img, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+
+
+def calibration_error(est: dict, truth: dict | None) -> dict:
+    """How far the refined camera is from the true lens; truth None: the plan's pinhole was exact."""
+    import cv2
+
+    if truth is None:
+        return {"truth": "the plan's pinhole (no lens)", "model": est["model"]}
+    w, h = truth["width"], truth["height"]
+    u, v = np.meshgrid(np.linspace(0.5, w - 0.5, 33), np.linspace(0.5, h - 0.5, 25))
+    uv = np.c_[u.ravel(), v.ravel()]
+    crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 200, 1e-12)
+    rays = cv2.undistortPoints((uv - 0.5).reshape(-1, 1, 2), _K(truth), np.asarray(truth["k"], float), R=np.eye(3),
+                               P=np.eye(3), criteria=crit).reshape(-1, 2)
+    pts = np.c_[rays, np.ones(len(rays))].reshape(-1, 1, 3)
+    back, _ = cv2.projectPoints(pts, np.zeros(3), np.zeros(3), _K(est), np.asarray(est["k"], float))
+    d = np.linalg.norm(back.reshape(-1, 2) + 0.5 - uv, axis=1)
+    return {"truth": truth.get("lens"), "model": est["model"],
+            "focal_error_pct": 100.0 * ((est["fx"] + est["fy"]) / (truth["fx"] + truth["fy"]) - 1.0),
+            "principal_point_error_px": float(np.hypot(est["cx"] - truth["cx"], est["cy"] - truth["cy"])),
+            "reprojection_rms_px": float(np.sqrt(np.mean(d ** 2))), "reprojection_max_px": float(d.max())}

@@ -1,0 +1,67 @@
+"""The simulated lens (sim.lens) and the calibration error of what SfM solves for (eval.reconstruction.calibration)."""
+
+import numpy as np
+import pytest
+
+from eval.reconstruction.calibration import calibration_error, undistorter
+from sgpg.errors import InputError
+from sgpg.geometry.camera import get_camera
+from sim.lens import Lens, distort, distortion_maps, get_lens, undistorted_rays
+
+CAM = get_camera("p4rtk_sim")
+P4 = get_lens("p4rtk_2018")
+
+
+def test_the_maps_send_every_pixel_to_its_undistorted_ray_on_the_canvas():
+    mx, my, canvas = distortion_maps(CAM, P4)
+    true = P4.true_camera(CAM)
+    assert (canvas.width, canvas.height) > (CAM.width, CAM.height)      # barrel: the frame sees wider than a pinhole
+    for u, v in ((0.5, 0.5), (511.5, 383.5), (1023.5, 767.5), (100.5, 700.5)):
+        ray = undistorted_rays(true, P4.k, np.array([[u, v]]))[0]
+        on_canvas = ray * [canvas.fx, canvas.fy] + [canvas.cx, canvas.cy] - 0.5
+        assert [mx[int(v), int(u)], my[int(v), int(u)]] == pytest.approx(on_canvas, abs=1e-3)
+        assert distort(true, P4.k, ray[None])[0] == pytest.approx([u, v], abs=1e-4)
+    # the corners move by tens of pixels: this lens is not a pinhole
+    corner = distort(true, P4.k, np.array([[(0.5 - true.cx) / true.fx, (0.5 - true.cy) / true.fy]]))[0]
+    assert np.hypot(*(corner - 0.5)) > 20
+
+
+def test_a_lens_that_folds_the_image_is_refused():
+    folding = Lens("folding", (-0.9, 0.0, 0.0, 0.0, 0.0), (1.0, 1.0), (0.0, 0.0))
+    with pytest.raises(InputError, match="folds the image"):
+        distortion_maps(CAM, folding)
+    with pytest.raises(InputError, match="unknown lens"):
+        get_lens("fisheye")
+
+
+def test_calibration_error_is_zero_for_the_truth_and_large_for_the_nominal_pinhole():
+    truth = P4.to_dict(CAM)
+    exact = {"model": "FULL_OPENCV", **{k: truth[k] for k in ("fx", "fy", "cx", "cy", "width", "height")},
+             "k": truth["k"] + [0.0, 0.0, 0.0]}
+    e = calibration_error(exact, truth)
+    assert e["reprojection_max_px"] < 1e-3 and abs(e["focal_error_pct"]) < 1e-9
+    nominal = {"model": "PINHOLE", "fx": CAM.fx, "fy": CAM.fy, "cx": CAM.cx, "cy": CAM.cy, "k": [],
+               "width": CAM.width, "height": CAM.height}
+    e = calibration_error(nominal, truth)
+    assert e["reprojection_max_px"] > 20 and e["principal_point_error_px"] > 5 and e["focal_error_pct"] < -0.1
+    assert calibration_error(nominal, None)["truth"].startswith("the plan's pinhole")
+
+
+def test_undistorting_with_the_true_lens_undoes_the_simulated_one():
+    """A checkerboard rendered through the lens and undistorted with the truth is the pinhole image again."""
+    import cv2
+
+    mx, my, canvas = distortion_maps(CAM, P4)
+    true = P4.true_camera(CAM)
+    # the pinhole image of the true camera: a board of 32 px squares, drawn on the canvas in the true camera's frame
+    u, v = np.meshgrid(np.arange(canvas.width) + 0.5, np.arange(canvas.height) + 0.5)
+    xu, yv = (u - canvas.cx) / canvas.fx * true.fx + true.cx, (v - canvas.cy) / canvas.fy * true.fy + true.cy
+    board = ((np.floor(xu / 32) + np.floor(yv / 32)) % 2 * 255).astype(np.uint8)
+    photo = cv2.remap(board, mx, my, cv2.INTER_LINEAR)
+    est = {"model": "OPENCV5", **{k: getattr(true, k) for k in ("fx", "fy", "cx", "cy", "width", "height")},
+           "k": list(P4.k)}
+    flat = undistorter(est)(photo).astype(float)
+    uu, vv = np.meshgrid(np.arange(CAM.width) + 0.5, np.arange(CAM.height) + 0.5)
+    expect = ((np.floor(uu / 32) + np.floor(vv / 32)) % 2 * 255)
+    inner = (slice(80, 688), slice(100, 924))                       # away from the black border undistortion leaves
+    assert np.mean(np.abs(flat[inner] - expect[inner]) > 128) < 0.02
