@@ -54,9 +54,9 @@ class Shutter:
         import time
 
         centre, R_wc = self.vehicle.camera_pose()
-        velocity = self.vehicle.state()[1]
+        _, velocity, body, _ = self.vehicle.state()
         if self.cfg.poses_only:
-            noise = self.rtk.reported(centre, velocity, physics.t) - centre
+            noise = self.rtk.reported(centre, velocity, physics.t, body) - centre
             self.rec.photo(None, None, vp, centre, R_wc, noise, physics.t, physics.energy, settled, timing)
             return
         cfw = np.concatenate([R_wc.T, (-R_wc.T @ centre)[:, None]], axis=1)
@@ -69,7 +69,7 @@ class Shutter:
             depth = None if depth is None else apply(depth, self.maps, "nearest")
         self.seconds += time.perf_counter() - t0
         rgb = degrade(rgb, self.realism, self.rng)
-        noise = self.rtk.reported(centre, velocity, physics.t) - centre     # drawn after the image's effects
+        noise = self.rtk.reported(centre, velocity, physics.t, body) - centre     # drawn after the image's effects
         self.rec.photo(rgb, depth, vp, centre, R_wc, noise, physics.t, physics.energy, settled, timing)
 
 

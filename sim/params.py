@@ -95,6 +95,12 @@ class Realism:
     rtk_drift_m_per_sqrt_min: float = opt(0.003, "RTK drift within a sortie, m per sqrt(minute) (random walk; assumption)")
     trigger_delay_s: float = opt(0.05, "from the camera trigger (when the position is stamped) to the exposure, s "
                                  "(assumption for a mechanical shutter)")
+    lever_arm_m: tuple[float, float, float] = opt((0.0, 0.0, 0.0), "the camera's offset from the RTK antenna that the "
+                                                  "reported positions are NOT corrected for, body frame (forward, left, "
+                                                  "up), m; 0: corrected, as the Phantom 4 RTK reports its camera's "
+                                                  "(CMOS) position. A camera under a top antenna that is not "
+                                                  "corrected: about 0,0,-0.2 (assumption)", flag="lever-arm",
+                                                  parse=parse_vector3, metavar="F,L,U")
     image_noise_sigma: float = opt(2.0, "sensor noise, DN (0..255)")
     exposure_jitter: float = opt(0.06, "relative exposure gain jitter (1 sigma)")
     vignetting: float = opt(0.25, "corner darkening fraction")

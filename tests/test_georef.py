@@ -38,3 +38,16 @@ def test_drift_grows_with_time_and_the_delay_reports_where_the_vehicle_was():
     fixed = RtkError(replace(Realism.clean(), rtk_bias_m=(0, 0, 0.05)), np.random.default_rng(0))
     fixed.new_fix()
     assert fixed.reported(np.zeros(3), np.zeros(3), 0.0) == pytest.approx([0, 0, 0.05])
+
+
+def test_an_uncorrected_lever_arm_reports_the_antenna_turned_with_the_aircraft():
+    """The camera 20 cm below and 10 cm ahead of the antenna, not corrected for: the reported position is the
+    antenna's, which moves with the heading; corrected (the default), it is the camera's."""
+    arm = replace(Realism.clean(), lever_arm_m=(0.1, 0.0, -0.2))
+    e = RtkError(arm, np.random.default_rng(0))
+    c = np.array([10.0, 20.0, 30.0])
+    north = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])      # body x (forward) pointing north
+    assert e.reported(c, np.zeros(3), 0.0, np.eye(3)) == pytest.approx(c - [0.1, 0.0, -0.2])
+    assert e.reported(c, np.zeros(3), 1.0, north) == pytest.approx(c - [0.0, 0.1, -0.2])
+    plain = RtkError(Realism.clean(), np.random.default_rng(0))
+    assert plain.reported(c, np.zeros(3), 0.0, north) == pytest.approx(c)
