@@ -11,9 +11,12 @@ illumination gradient (uneven light, clouds), vignetting and Gaussian sensor noi
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 
 from sgpg.contract.files import redirect_fd
+from sgpg.errors import InputError
 from sgpg.geometry.camera import Camera
 from sim.params import Realism
 
@@ -42,9 +45,45 @@ def _flat(M: np.ndarray) -> list[float]:
     return np.asarray(M, float).T.ravel().tolist()      # column-major, as pybullet wants
 
 
+TILE_PX = 4096            # frames wider or taller than this are rendered in tiles: pybullet hands each frame back
+                          # as Python lists (an 8192 x 5460 frame peaked at 2.7 GB in one call), and GL's
+                          # viewport limit (16,384 px on Mesa's llvmpipe) is never reached
+FRAME_MEMORY_SHARE = 0.25  # a frame (the image, its float work copies) may take at most this share of the RAM
+
+
+def check_frame_memory(camera: Camera) -> None:
+    """Refuse a camera whose frames alone would take more than FRAME_MEMORY_SHARE of this machine's memory."""
+    import os
+
+    need = camera.width * camera.height * (3 + 3 * 4 + 4)      # the image, a float copy for the effects, depth
+    total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    if need > FRAME_MEMORY_SHARE * total:
+        raise InputError(f"camera {camera.name}: a {camera.width} x {camera.height} frame needs about "
+                         f"{need / 2**30:.1f} GB, more than {FRAME_MEMORY_SHARE:.0%} of this machine's "
+                         f"{total / 2**30:.0f} GB")
+
+
 def render(world, camera: Camera, cam_from_world: np.ndarray, near: float = 0.5, far: float = 300.0,
-           depth: bool = False):
-    """RGB (h, w, 3) uint8 image (and metric depth (h, w) float if asked) of the world."""
+           depth: bool = False, tile_px: int = TILE_PX):
+    """RGB (h, w, 3) uint8 image (and metric depth (h, w) float if asked) of the world; a frame larger than
+    tile_px is rendered in tiles, each an off-centre pinhole of the same focal length."""
+    if camera.width <= tile_px and camera.height <= tile_px:
+        return _render_one(world, camera, cam_from_world, near, far, depth)
+    rgb = np.zeros((camera.height, camera.width, 3), np.uint8)
+    z = np.zeros((camera.height, camera.width), np.float32) if depth else None
+    for y0 in range(0, camera.height, tile_px):
+        for x0 in range(0, camera.width, tile_px):
+            tw, th = min(tile_px, camera.width - x0), min(tile_px, camera.height - y0)
+            # an off-centre frustum: its principal point may lie outside the tile, which Camera refuses
+            tile = SimpleNamespace(width=tw, height=th, fx=camera.fx, fy=camera.fy, cx=camera.cx - x0, cy=camera.cy - y0)
+            out = _render_one(world, tile, cam_from_world, near, far, depth)
+            rgb[y0:y0 + th, x0:x0 + tw] = out[0] if depth else out
+            if depth:
+                z[y0:y0 + th, x0:x0 + tw] = out[1]
+    return (rgb, z) if depth else rgb
+
+
+def _render_one(world, camera: Camera, cam_from_world: np.ndarray, near: float, far: float, depth: bool):
     p = world.p
     args = (camera.width, camera.height, _flat(gl_view_matrix(cam_from_world)), _flat(gl_projection(camera, near, far)))
     kw = dict(renderer=p.ER_BULLET_HARDWARE_OPENGL, flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=world.cid)

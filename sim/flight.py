@@ -17,7 +17,7 @@ import numpy as np
 from sgpg.contract.records import PlanRecord
 from sgpg.contract.summaries import FlightSummary
 from sgpg.geometry.camera import Camera
-from sim.camera import degrade, render
+from sim.camera import check_frame_memory, degrade, render
 from sim.config import FlightConfig
 from sim.control import Controller
 from sim.georef import RtkError
@@ -47,6 +47,8 @@ class Shutter:
         self.realism = cfg.effective_realism()
         self.rtk = RtkError(self.realism, rng)
         self.seconds = 0.0
+        if not cfg.poses_only:
+            check_frame_memory(camera)
         self.lens = get_lens(cfg.lens)
         self.maps = None if self.lens is None or cfg.poses_only else distortion_maps(camera, self.lens)
 

@@ -246,3 +246,30 @@ def test_the_take_off_ground_is_the_world_under_the_hover_point(mini_scene):
         assert world.ground_below(5000.0, 5000.0, 30.0, -99.0) == -99.0   # beyond the world
     finally:
         world.close()
+
+
+@pytest.mark.slow
+def test_a_frame_rendered_in_tiles_is_the_frame_rendered_whole(mini_scene):
+    """Tiles are off-centre frusta of the same camera: stitched, they give the same picture (and depth)."""
+    from sim.camera import render
+
+    world = World(mini_scene)
+    try:
+        cam = get_camera("p4rtk_sim")
+        cfw = cam_from_world(np.array([14.0, -16.0, 12.0]), np.radians(30.0), np.radians(-40.0))
+        whole, zw = render(world, cam, cfw, depth=True)
+        tiled, zt = render(world, cam, cfw, depth=True, tile_px=300)          # 4 x 3 tiles, uneven at the edges
+        diff = np.abs(whole.astype(int) - tiled.astype(int)).max(axis=2)
+        assert (diff <= 2).mean() > 0.999 and whole.mean() > 20
+        assert (np.abs(zw - zt) < 1e-3 * zw).mean() > 0.999          # a silhouette pixel may fall either way
+    finally:
+        world.close()
+
+
+def test_a_camera_whose_frames_exceed_memory_is_refused():
+    from sgpg.geometry.camera import Camera
+    from sim.camera import check_frame_memory
+
+    check_frame_memory(get_camera("m300_p1_35"))
+    with pytest.raises(InputError, match="frame needs about"):
+        check_frame_memory(Camera(200_000, 150_000, 1e5, 1e5, 1e5, 7.5e4, "huge"))
