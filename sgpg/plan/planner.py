@@ -348,6 +348,7 @@ def _plan(scene_dir: Path, cfg: PlanConfig, diag: dict, progress) -> PlanResult:
                "energy_j": cost.energy_j,
                "reconstructable_fraction": recon}
     diag["n_by_primitive"] = {KIND_NAMES[k]: int((vp.kind == k).sum()) for k in KIND_NAMES}
+    diag["gsd_on_target_m"] = gsd_on_target(vp, camera)
     if recon < USELESS_BELOW:
         log.warning("this plan is nearly useless: only %.0f%% of the surface is reconstructable (check the GSD, "
                     "the overlap and the proxy's normals)", 100 * recon)
@@ -359,6 +360,13 @@ def _plan(scene_dir: Path, cfg: PlanConfig, diag: dict, progress) -> PlanResult:
     picture = PlanPicture.from_geometry(geo) if geo is not None else PlanPicture.empty()
     timings = {"planning_time_s": time.perf_counter() - t_start, "stage_seconds": seconds}
     return PlanResult(record, vp, route, home, site, geo, flight, picture, metrics, cfg, timings)
+
+
+def gsd_on_target(vp: Viewpoints, camera: Camera) -> dict:
+    """The one GSD definition every planner is held to: a pixel's footprint along the optical axis at the surface
+    the view is aimed at (its target), distance over focal length; its spread over the plan's views."""
+    g = np.linalg.norm(vp.target - vp.position, axis=1) / camera.fx
+    return {"p10": float(np.percentile(g, 10)), "median": float(np.median(g)), "p90": float(np.percentile(g, 90))}
 
 
 def _sortie_records(record: PlanRecord, pieces: list[Piece], cfg: PlanConfig) -> tuple[SortieRecord, ...]:
