@@ -2,9 +2,12 @@
 
 `sfm.camera_model` PINHOLE holds the plan's camera fixed (an idealisation that holds only when the
 photographs have exactly those intrinsics: the simulator's `--lens none`). OPENCV (k1, k2, p1, p2) starts
-from the plan's nominal camera, the one a user has from the EXIF focal length, with no distortion, and refines
-focal length, principal point and distortion in the mapper's bundle adjustments. Dense stereo then works on
-images undistorted to the refined pinhole.
+from the plan's nominal camera, the one a user has from the EXIF focal length, with no distortion, in two
+passes (eval.reconstruction.sfm.self_calibrate): the images are mapped with that camera held fixed, one
+bundle adjustment of that model gives the lens, the matches are verified again under it and the images mapped
+again with focal length, principal point and distortion refined in every bundle adjustment. (Refining from
+the first image pair on, with zero distortion, failed one mini replicate in five at 3 of 62 images and
+left two at 50-51 of 57-63.) Dense stereo then works on images undistorted to the refined pinhole.
 
 The calibration error compares the refined camera with the true lens (flight/summary.json "lens"): every
 pixel of a 33 x 25 grid is turned into its ray by the true lens and projected back by the refined camera;

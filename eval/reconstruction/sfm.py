@@ -62,8 +62,8 @@ class SfMConfig:
                                                     "truth, which adds a per-sortie bias and drift: sim.georef)")
     camera_model: str = opt("PINHOLE", "the camera SfM solves for: PINHOLE holds the plan's camera fixed (exact only "
                             "for the simulator's --lens none); OPENCV starts from the plan's nominal camera without "
-                            "distortion and refines focal length, principal point and k1, k2, p1, p2 in every bundle "
-                            "adjustment (eval.reconstruction.calibration; FULL_OPENCV, with k3-k6 free too, registered "
+                            "distortion and refines focal length, principal point and k1, k2, p1, p2 in a second mapping "
+                            "pass (eval.reconstruction.calibration; FULL_OPENCV, with k3-k6 free too, registered "
                             "4 of mini's 63 images: not offered)", choices=("PINHOLE", "OPENCV"), flag="sfm-camera")
     seed: int = opt(0, "mapper's random seed")
     mapper: str = opt("incremental", "incremental (COLMAP's mapper with the reported positions as priors) or global "
@@ -183,15 +183,36 @@ def _plan_pairs(path: Path, caps: list[CaptureRecord], camera: Camera, cfg: SfMC
     return path
 
 
-def _calibrating(cfg: SfMConfig) -> bool:
-    return cfg.camera_model != "PINHOLE"
+def self_calibrate(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logfile: Path, first):
+    """The second pass of a self-calibration: the model mapped with the nominal camera held fixed (`first`) gives
+    the lens in one bundle adjustment; the database's camera takes it, the matches are verified again under
+    it (the first verification, distortion-blind, dropped the matches of the frame's outer part), and the
+    images are mapped again with the camera refined from there. None when the second mapping fails."""
+    import pycolmap
+
+    cid, cam = next(iter(first.cameras.items()))
+    opts = pycolmap.BundleAdjustmentOptions()
+    opts.refine_focal_length = opts.refine_principal_point = opts.refine_extra_params = True
+    with colmap_log(logfile):
+        pycolmap.bundle_adjustment(first, opts)
+        database = pycolmap.Database.open(db)
+        try:
+            stored = database.read_camera(cid)
+            stored.params = first.cameras[cid].params
+            database.update_camera(stored)
+            database.clear_two_view_geometries()
+        finally:
+            database.close()
+        pycolmap.geometric_verification(db)
+    log.info("self-calibration: lens from the fixed-camera model %s; matches verified again", first.cameras[cid].params.round(4))
+    return map_images(db, image_dir, sparse, cfg, logfile, refine=True)
 
 
-def _incremental(pycolmap, cfg: SfMConfig):
+def _incremental(pycolmap, cfg: SfMConfig, refine: bool):
     popt = pycolmap.IncrementalPipelineOptions()
     popt.num_threads = cfg.num_threads
     popt.use_prior_position = True
-    popt.ba_refine_focal_length = popt.ba_refine_principal_point = popt.ba_refine_extra_params = _calibrating(cfg)
+    popt.ba_refine_focal_length = popt.ba_refine_principal_point = popt.ba_refine_extra_params = refine
     popt.random_seed = cfg.seed
     popt.multiple_models = False
     popt.ba_global_frames_ratio = cfg.ba_global_ratio
@@ -199,13 +220,13 @@ def _incremental(pycolmap, cfg: SfMConfig):
     return pycolmap.incremental_mapping, popt
 
 
-def _global(pycolmap, cfg: SfMConfig):
+def _global(pycolmap, cfg: SfMConfig, refine: bool):
     popt = pycolmap.GlobalPipelineOptions()
     popt.num_threads = popt.mapper.num_threads = cfg.num_threads
     popt.random_seed = popt.mapper.random_seed = cfg.seed
     popt.multiple_models = False
     ba = popt.mapper.bundle_adjustment
-    ba.refine_focal_length = ba.refine_principal_point = ba.refine_extra_params = _calibrating(cfg)
+    ba.refine_focal_length = ba.refine_principal_point = ba.refine_extra_params = refine
     ba.ceres.use_gpu = popt.mapper.global_positioning.use_gpu = False
     if cfg.global_tracks_per_view:
         popt.mapper.track_required_tracks_per_view = cfg.global_tracks_per_view
@@ -215,11 +236,12 @@ def _global(pycolmap, cfg: SfMConfig):
 MAPPERS = {"incremental": _incremental, "global": _global}
 
 
-def map_images(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logfile: Path):
-    """The largest model of the configured mapper (incremental or global), or None."""
+def map_images(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logfile: Path, refine: bool = False):
+    """The largest model of the configured mapper (incremental or global), the camera held fixed unless refine, or
+    None."""
     import pycolmap
 
-    mapping, popt = MAPPERS[cfg.mapper](pycolmap, cfg)
+    mapping, popt = MAPPERS[cfg.mapper](pycolmap, cfg, refine)
     try:
         with colmap_log(logfile):
             models = mapping(db, image_dir, sparse, popt)
@@ -265,12 +287,14 @@ def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir:
             progress(k, len(STEPS), STEPS[k])
         t0 = time.perf_counter()
         out = run()
-        t[f"{STEPS[k]}_s"] = time.perf_counter() - t0
+        t[f"{STEPS[k]}_s"] = t.get(f"{STEPS[k]}_s", 0.0) + time.perf_counter() - t0
         return out
 
     step(0, lambda: (extract(db, image_dir, list(by_name), camera, config, logfile), priors(db, by_name, config)))
     step(1, lambda: match(db, caps, config, logfile, camera, targets))
     rec = step(2, lambda: map_images(db, image_dir, sparse, config, logfile))
+    if rec is not None and config.camera_model != "PINHOLE":
+        rec = step(2, lambda: self_calibrate(db, image_dir, sparse, config, logfile, rec))
     if rec is None:
         log.warning("%s: no model", FAILED)
         return res
