@@ -33,10 +33,26 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
         cal = r["calibration"].get(name) or {}
         rms = cal.get("reprojection_rms_px")
         cell = "-" if f["mean"] is None else f"{100 * f['mean']:.2f}% [{100 * f['ci'][0]:.2f}, {100 * f['ci'][1]:.2f}]"
-        out.append(("lens", f"mini 5 cm, F at 0.1 m, {name} ({f['n']} of {c['replicates']} replicates)", "-",
+        out.append(("lens", f"mini 5 cm, F at 0.1 m, {_short(name)} ({f['n']} of {c['replicates']} replicates)", "-",
                     cell + ("" if rms is None else f"; calibration RMS {rms['mean']:.2f} px, max {cal['reprojection_max_px']['max']:.1f} px"),
                     "-"))
+    base = next(iter(r["configs"]), None)
+    for p in r["pairs"]:
+        f = p["fscore_0.1"]
+        if p["a"] != base or f["mean"] is None:
+            continue
+        out.append(("lens", f"{_short(p['b'])} less {_short(p['a'])}, F at 0.1 m, paired over {f['n']} seeds",
+                    "does the interval exclude 0?", f"{100 * f['mean']:+.2f} pt [{100 * f['ci'][0]:+.2f}, "
+                    f"{100 * f['ci'][1]:+.2f}], p {f['p']:.3f}", "yes" if f["excludes_zero"] else "no (inside the noise)"))
     return out
+
+
+def _short(config: str) -> str:
+    """'mini_gsd0.05_lensp4rtk-2018_camera_modelOPENCV' -> 'lens p4rtk-2018, SfM camera OPENCV'."""
+    import re
+
+    m = re.search(r"lens(.+)_camera_model(.+)$", config)
+    return f"lens {m.group(1)}, SfM camera {m.group(2)}" if m else config
 
 
 def main() -> None:
