@@ -65,3 +65,56 @@ def test_undistorting_with_the_true_lens_undoes_the_simulated_one():
     expect = ((np.floor(uu / 32) + np.floor(vv / 32)) % 2 * 255)
     inner = (slice(80, 688), slice(100, 924))                       # away from the black border undistortion leaves
     assert np.mean(np.abs(flat[inner] - expect[inner]) > 128) < 0.02
+
+
+@pytest.mark.slow
+def test_sfm_self_calibrates_the_lens_from_the_nominal_camera(mini_scene, tmp_path):
+    """24 views around mini's block photographed through the P4RTK lens (four sides, two tilts): OPENCV, started
+    from the nominal camera, registers them all and lands every pixel's ray within 2 px RMS of where the lens
+    puts it."""
+    import cv2
+
+    from eval.reconstruction.calibration import estimated
+    from eval.reconstruction.sfm import SfMConfig, run_sfm
+    from sgpg.contract.records import CaptureRecord
+    from sgpg.geometry.orientation import cam_from_world
+    from sim.camera import render
+    from sim.lens import apply
+    from sim.world import World
+
+    maps = distortion_maps(CAM, P4)
+    folder = tmp_path / "flight" / "images"
+    folder.mkdir(parents=True)
+    rng = np.random.default_rng(0)
+    caps = []
+    world = World(mini_scene, collision=False)
+    try:
+        centre, poses = np.array([-5.0, 3.5]), []
+        for az in range(0, 360, 30):                           # a ring around the block, looking at it
+            for r, h in ((22.0, 14.0), (16.0, 24.0)):
+                a = np.radians(az)
+                C = [centre[0] + r * np.sin(a), centre[1] + r * np.cos(a), h]
+                yaw = (az + 180.0 + 180.0) % 360.0 - 180.0
+                poses.append((C, yaw, -float(np.degrees(np.arctan2(h - 4.0, r)))))
+        for k, (C, yaw, pitch) in enumerate(poses):
+            cfw = cam_from_world(np.array(C), np.radians(yaw), np.radians(pitch))
+            cv2.imwrite(str(folder / f"{k:04d}.png"), apply(render(world, maps[2], cfw), maps)[:, :, ::-1])
+            reported = np.array(C) + rng.normal(0, [0.02, 0.02, 0.03])
+            caps.append(CaptureRecord(f"images/{k:04d}.png", k, np.array(C), np.array(C), reported, cfw, yaw, pitch,
+                                      float(k), 0.0))
+    finally:
+        world.close()
+    res = run_sfm(caps, folder, CAM, tmp_path / "recon", SfMConfig(camera_model="OPENCV", max_num_features=2048))
+    assert res.status == "ok" and res.n_registered == len(caps)
+    err = calibration_error(estimated(res.reconstruction), P4.to_dict(CAM))
+    assert err["reprojection_rms_px"] < 2.0 and abs(err["focal_error_pct"]) < 1.0
+
+
+def test_a_diverged_self_calibration_is_recognised():
+    from eval.reconstruction.sfm import plausible
+
+    nominal = np.array([771.9, 771.9, 512.0, 384.0, 0.0, 0.0, 0.0, 0.0])
+    assert plausible(nominal, np.array([775.2, 773.3, 510.5, 392.4, -0.25, 0.08, 0.0, -0.0006]), 1024)
+    assert not plausible(nominal, np.array([2020.0, 2020.0, 512.0, 384.0, -0.2, 0.1, 0.0, 0.0]), 1024)
+    assert not plausible(nominal, np.array([775.0, 775.0, 512.0, 384.0, -3.0, 0.1, 0.0, 0.0]), 1024)
+    assert not plausible(nominal, np.array([775.0, 775.0, np.nan, 384.0, -0.2, 0.1, 0.0, 0.0]), 1024)

@@ -183,6 +183,19 @@ def _plan_pairs(path: Path, caps: list[CaptureRecord], camera: Camera, cfg: SfMC
     return path
 
 
+PLAUSIBLE_SHIFT = 0.05        # a self-calibrated focal length or principal point this far (share of the width) from
+PLAUSIBLE_K = 1.0             # the nominal one, or a distortion coefficient beyond this, is a diverged adjustment
+
+
+def plausible(nominal: np.ndarray, refined: np.ndarray, width: int) -> bool:
+    """Whether a refined camera (fx, fy, cx, cy, k...) is a lens and not a diverged adjustment."""
+    if not np.isfinite(refined).all():
+        return False
+    focal = np.abs(refined[:2] / nominal[:2] - 1.0).max()
+    centre = np.abs(refined[2:4] - nominal[2:4]).max() / width
+    return bool(focal <= PLAUSIBLE_SHIFT and centre <= PLAUSIBLE_SHIFT and np.abs(refined[4:]).max(initial=0) <= PLAUSIBLE_K)
+
+
 def self_calibrate(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logfile: Path, first):
     """The second pass of a self-calibration: the model mapped with the nominal camera held fixed (`first`) gives
     the lens in one bundle adjustment; the database's camera takes it, the matches are verified again under
@@ -191,10 +204,20 @@ def self_calibrate(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logf
     import pycolmap
 
     cid, cam = next(iter(first.cameras.items()))
+    nominal = np.array(cam.params, float)
     opts = pycolmap.BundleAdjustmentOptions()
     opts.refine_focal_length = opts.refine_principal_point = opts.refine_extra_params = True
     with colmap_log(logfile):
         pycolmap.bundle_adjustment(first, opts)
+    p = np.asarray(first.cameras[cid].params, float)
+    if not plausible(nominal, p, cam.width):
+        log.warning("self-calibration: the lens the first model gives is implausible (%s: focal or centre moved by "
+                    "over %.0f%%, or |k| > %g; views too alike, e.g. all nadir over flat ground); the nominal camera "
+                    "is kept", p.round(4), 100 * PLAUSIBLE_SHIFT, PLAUSIBLE_K)
+        cam.params = nominal
+        first.cameras[cid] = cam
+        return None
+    with colmap_log(logfile):
         database = pycolmap.Database.open(db)
         try:
             stored = database.read_camera(cid)
@@ -294,7 +317,14 @@ def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir:
     step(1, lambda: match(db, caps, config, logfile, camera, targets))
     rec = step(2, lambda: map_images(db, image_dir, sparse, config, logfile))
     if rec is not None and config.camera_model != "PINHOLE":
-        rec = step(2, lambda: self_calibrate(db, image_dir, sparse, config, logfile, rec))
+        first = rec                                  # its camera takes the lens in self_calibrate's adjustment
+        second = step(2, lambda: self_calibrate(db, image_dir, sparse, config, logfile, first))
+        if second is not None and second.num_reg_images() >= first.num_reg_images():
+            rec = second
+        else:
+            log.warning("self-calibration: the second mapping registered %s of the first's %d images; the first is "
+                        "kept, with the lens from its bundle adjustment",
+                        "none" if second is None else second.num_reg_images(), first.num_reg_images())
     if rec is None:
         log.warning("%s: no model", FAILED)
         return res
