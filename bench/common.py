@@ -105,6 +105,14 @@ def collect_row(root: Path, name: str, args: list[str], rc: int | None = None) -
     return row
 
 
+SCORES = ("status", "n_registered", "n_images", "fscore_0.1", "precision_0.1", "recall_0.1", "fscore_buildings_0.1")
+
+
+def sweep_scores(name: str, r: dict, **extra) -> dict:
+    """A benchmark row from a sweep row: the run's name, what it varied (extra), its outcome and scores at 0.1 m."""
+    return {"run": name, **extra, **{k: r.get(k) for k in SCORES}}
+
+
 def image_new_area(camera, gsd: float, overlap: float) -> float:
     """m^2 of new surface one image adds at this GSD and overlap (forward = side): the coverage bound's cell."""
     return camera.width * gsd * camera.height * gsd * (1 - overlap) ** 2

@@ -9,7 +9,7 @@ Writes bench/results/georef_bias.json.
 
 from __future__ import annotations
 
-from bench.common import spec_main, write
+from bench.common import spec_main, sweep_scores, write
 
 
 def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
@@ -25,9 +25,7 @@ def main() -> None:
     rows = []
     for name, _, r in runs:
         bias = r.get("flight.realism.rtk_bias_m") or [0, 0, 0]
-        rows.append({"run": name, "bias_up_m": float(bias[2]), "status": r["status"], "n_registered": r["n_registered"],
-                     "n_images": r["n_images"], "fscore_0.1": r["fscore_0.1"], "precision_0.1": r["precision_0.1"],
-                     "recall_0.1": r["recall_0.1"], "fscore_buildings_0.1": r.get("fscore_buildings_0.1")})
+        rows.append(sweep_scores(name, r, bias_up_m=float(bias[2])))
         print(rows[-1], flush=True)
     write("georef_bias", {"spec": "bench/experiments/specs/georef_bias.toml", "rows": rows})
 

@@ -9,7 +9,7 @@ Writes bench/results/lever_arm.json.
 
 from __future__ import annotations
 
-from bench.common import spec_main, write
+from bench.common import spec_main, sweep_scores, write
 
 
 def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
@@ -26,10 +26,7 @@ def main() -> None:
     rows = []
     for name, _, r in runs:
         arm = r.get("flight.realism.lever_arm_m") or [0, 0, 0]
-        rows.append({"run": name, "lever_arm_m": ",".join(f"{float(v):g}" for v in arm), "status": r["status"],
-                     "n_registered": r["n_registered"], "n_images": r["n_images"], "fscore_0.1": r["fscore_0.1"],
-                     "precision_0.1": r["precision_0.1"], "recall_0.1": r["recall_0.1"],
-                     "fscore_buildings_0.1": r.get("fscore_buildings_0.1")})
+        rows.append(sweep_scores(name, r, lever_arm_m=",".join(f"{float(v):g}" for v in arm)))
     write("lever_arm", {"spec": "bench/experiments/specs/lever_arm.toml"} | {"rows": rows})
 
 
