@@ -51,13 +51,8 @@ def deficit_by_kind(gt: list[trimesh.Trimesh], proxy: trimesh.Trimesh, ground_z:
     return out
 
 
-def cause(d: dict) -> str:
-    """What a deficit is made of, in words: '(vegetation 15.78 m, building 0.20 m)'."""
-    parts = [f"{k} {v['max_m']:.2f} m" for k, v in sorted((d.get("by_kind") or {}).items(),
-                                                             key=lambda kv: -kv[1]["max_m"]) if v["max_m"] > 0.005]
-    return f" ({', '.join(parts)})" if parts else ""
-
-
 def describe(kind: str, d: dict) -> str:
-    return (f"{kind} up to {d['max_m']:.2f} m below the GT{cause(d)} ({100 * d['share_above_1m']:.1f}% of the "
+    from sgpg.site.proxy import deficit_cause
+
+    return (f"{kind} up to {d['max_m']:.2f} m below the GT{deficit_cause(d)} ({100 * d['share_above_1m']:.1f}% of the "
             f"footprint by > 1 m)")

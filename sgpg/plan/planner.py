@@ -44,7 +44,7 @@ from sgpg.route.solver import Route, RouteConfig, solve_route
 from sgpg.route.sorties import BatteryConfig, Piece, Tour, cut_sorties, joined_legs
 from sgpg.site.area import containment, containment_each, in_targets
 from sgpg.site.build import Site, build_site
-from sgpg.site.proxy import load_proxy
+from sgpg.site.proxy import deficit_cause, load_proxy
 from sgpg.site.sdsm import SDSM
 
 log = logging.getLogger(__name__)
@@ -140,13 +140,6 @@ def choose_home(sdsm: SDSM, xy: tuple[float, float] | None = None, area=None) ->
         xy = (sdsm.origin[0] + (c + 0.5) * sdsm.cell_m, sdsm.origin[1] + (r + 0.5) * sdsm.cell_m)
     z = float(sdsm.surface(np.array([xy]))[0]) + 1.0
     return np.array([xy[0], xy[1], z])
-
-
-def deficit_cause(d: dict) -> str:
-    """' (its vegetation 15.78 m, building 0.20 m)': what a recorded proxy deficit is made of."""
-    kinds = sorted(((k, v.get("max_m", 0.0)) for k, v in (d.get("by_kind") or {}).items()), key=lambda kv: -kv[1])
-    shown = [f"{k} {m:.2f} m" for k, m in kinds if m > 0.005]
-    return f" (its {', '.join(shown)})" if shown else ""
 
 
 def resolve_margin(cfg: PlanConfig, scene: SceneRecord, diag: dict) -> PlanConfig:

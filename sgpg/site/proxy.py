@@ -175,3 +175,10 @@ def load_proxy(path: Path, units: str = "m", size_check: bool = True) -> trimesh
         check_units(mesh, name=str(path))
     log.info("loaded %s: %d vertices, %d faces", path, len(mesh.vertices), len(mesh.faces))
     return mesh
+
+
+def deficit_cause(d: dict) -> str:
+    """' (its vegetation 15.78 m, building 0.20 m)': what a proxy's recorded deficit (scene.json) is made of."""
+    kinds = sorted(((k, v.get("max_m", 0.0)) for k, v in (d.get("by_kind") or {}).items()), key=lambda kv: -kv[1])
+    shown = [f"{k} {m:.2f} m" for k, m in kinds if m > 0.005]
+    return f" (its {', '.join(shown)})" if shown else ""
