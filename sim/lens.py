@@ -63,18 +63,13 @@ def get_lens(name: str) -> Lens | None:
         raise InputError(f"unknown lens {name!r}; choose one of {', '.join(LENSES)}") from None
 
 
-def opencv_matrix(cam: Camera) -> np.ndarray:
-    """K in OpenCV's pixel convention (centres at integers) of a COLMAP-convention camera (centres at +0.5)."""
-    return np.array([[cam.fx, 0.0, cam.cx - 0.5], [0.0, cam.fy, cam.cy - 0.5], [0.0, 0.0, 1.0]])
-
-
 def undistorted_rays(cam: Camera, k, uv: np.ndarray) -> np.ndarray:
     """(n, 2) normalised undistorted coordinates of COLMAP-convention pixels uv (n, 2) of a distorting camera."""
     import cv2
 
     crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 200, 1e-12)
     pts = (np.asarray(uv, np.float64) - 0.5).reshape(-1, 1, 2)
-    return cv2.undistortPoints(pts, opencv_matrix(cam), np.asarray(k, float), R=np.eye(3), P=np.eye(3),
+    return cv2.undistortPoints(pts, cam.K_opencv, np.asarray(k, float), R=np.eye(3), P=np.eye(3),
                                criteria=crit).reshape(-1, 2)
 
 
@@ -83,7 +78,7 @@ def distort(cam: Camera, k, xy: np.ndarray) -> np.ndarray:
     import cv2
 
     pts = np.c_[np.asarray(xy, float), np.ones(len(xy))].reshape(-1, 1, 3)
-    uv, _ = cv2.projectPoints(pts, np.zeros(3), np.zeros(3), opencv_matrix(cam), np.asarray(k, float))
+    uv, _ = cv2.projectPoints(pts, np.zeros(3), np.zeros(3), cam.K_opencv, np.asarray(k, float))
     return uv.reshape(-1, 2) + 0.5
 
 

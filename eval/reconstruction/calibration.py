@@ -37,8 +37,11 @@ def estimated(rec) -> dict:
             "k": [float(v) for v in p[4:]], "width": int(cam.width), "height": int(cam.height)}
 
 
-def _K(c: dict) -> np.ndarray:
-    return np.array([[c["fx"], 0.0, c["cx"] - 0.5], [0.0, c["fy"], c["cy"] - 0.5], [0.0, 0.0, 1.0]])
+def camera_of(c: dict):
+    """The pinhole part of a camera dict (estimated() or a lens's to_dict()) as a Camera."""
+    from sgpg.geometry.camera import Camera
+
+    return Camera(c["width"], c["height"], c["fx"], c["fy"], c["cx"], c["cy"], c.get("model", "camera"))
 
 
 def undistorter(est: dict):
@@ -47,26 +50,23 @@ def undistorter(est: dict):
 
     if not any(est["k"]):
         return None
-    size = (est["width"], est["height"])
-    mx, my = cv2.initUndistortRectifyMap(_K(est), np.asarray(est["k"], float), None, _K(est), size, cv2.CV_32FC1)
+    size, K = (est["width"], est["height"]), camera_of(est).K_opencv
+    mx, my = cv2.initUndistortRectifyMap(K, np.asarray(est["k"], float), None, K, size, cv2.CV_32FC1)
     return lambda img: cv2.remap(img, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
 
 
 def calibration_error(est: dict, truth: dict | None) -> dict:
     """How far the refined camera is from the true lens; truth None: the plan's pinhole was exact."""
-    import cv2
+    from sim.lens import distort, undistorted_rays
 
     if truth is None:
         return {"truth": "the plan's pinhole (no lens)", "model": est["model"]}
     w, h = truth["width"], truth["height"]
     u, v = np.meshgrid(np.linspace(0.5, w - 0.5, 33), np.linspace(0.5, h - 0.5, 25))
     uv = np.c_[u.ravel(), v.ravel()]
-    crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 200, 1e-12)
-    rays = cv2.undistortPoints((uv - 0.5).reshape(-1, 1, 2), _K(truth), np.asarray(truth["k"], float), R=np.eye(3),
-                               P=np.eye(3), criteria=crit).reshape(-1, 2)
-    pts = np.c_[rays, np.ones(len(rays))].reshape(-1, 1, 3)
-    back, _ = cv2.projectPoints(pts, np.zeros(3), np.zeros(3), _K(est), np.asarray(est["k"], float))
-    d = np.linalg.norm(back.reshape(-1, 2) + 0.5 - uv, axis=1)
+    rays = undistorted_rays(camera_of(truth), truth["k"], uv)
+    back = distort(camera_of(est), est["k"], rays)
+    d = np.linalg.norm(back - uv, axis=1)
     return {"truth": truth.get("lens"), "model": est["model"],
             "focal_error_pct": 100.0 * ((est["fx"] + est["fy"]) / (truth["fx"] + truth["fy"]) - 1.0),
             "principal_point_error_px": float(np.hypot(est["cx"] - truth["cx"], est["cy"] - truth["cy"])),

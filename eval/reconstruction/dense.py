@@ -34,6 +34,7 @@ from scipy import sparse
 from eval.reconstruction.dense_refs import select_references
 from eval.reconstruction.voxels import VoxelFusion
 from sgpg.errors import InputError
+from sgpg.geometry.camera import opencv_K
 from sgpg.options import opt
 from sgpg.reconstructability.pairs import (
     DENSE_MAX_FORWARD,
@@ -153,14 +154,6 @@ def _pairs(rec, cfg: DenseConfig) -> dict[int, list[int]]:
         if len(cands) >= cfg.min_agree:
             out[i] = [j for _, j in sorted(cands, reverse=True)[:cfg.n_neighbours]]
     return out
-
-
-def opencv_K(K: np.ndarray) -> np.ndarray:
-    """COLMAP intrinsics (pixel centres at +0.5) in OpenCV's convention (pixel centres at integers)."""
-    Kc = np.array(K, float)
-    Kc[0, 2] -= 0.5
-    Kc[1, 2] -= 0.5
-    return Kc
 
 
 def seen_points(rec, i: int) -> np.ndarray:

@@ -51,9 +51,7 @@ def _true_lens(src: RunPaths) -> dict | None:
 
 
 def run(src: RunPaths, out: RunPaths, cfg, progress) -> None:
-    import numpy as np
-
-    from eval.reconstruction.calibration import calibration_error, undistorter
+    from eval.reconstruction.calibration import calibration_error, camera_of, undistorter
     from eval.reconstruction.dense import run_dense
     from eval.reconstruction.sfm import run_sfm
 
@@ -65,8 +63,7 @@ def run(src: RunPaths, out: RunPaths, cfg, progress) -> None:
     if Outcome.of(sfm.status) is Outcome.OK:
         est = sfm.camera
         summary.sfm["calibration"] = calibration_error(est, _true_lens(src))
-        K = np.array([[est["fx"], 0.0, est["cx"]], [0.0, est["fy"], est["cy"]], [0.0, 0.0, 1.0]])
-        dense = run_dense(sfm.reconstruction, src.images, K, out.dense_ply, rc.dense, progress=progress,
+        dense = run_dense(sfm.reconstruction, src.images, camera_of(est).K, out.dense_ply, rc.dense, progress=progress,
                           sparse_dir=out.sparse, gsd_m=sfm.mean_gsd_m, undistort=undistorter(est))
         summary.dense = dense.__dict__ | {"path": out.recon_files.rel(out.dense_ply) if dense.path else None}
         if Outcome.of(dense.status) is not Outcome.OK:

@@ -80,6 +80,11 @@ class Camera:
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
     @property
+    def K_opencv(self) -> np.ndarray:
+        """K in OpenCV's pixel convention (pixel centres at integers; ours, COLMAP's, at +0.5)."""
+        return opencv_K(self.K)
+
+    @property
     def hfov(self) -> float:
         """Horizontal field of view in radians."""
         return 2.0 * math.atan(self.width / (2.0 * self.fx))
@@ -160,3 +165,11 @@ def get_camera(name: str) -> Camera:
         return PRESETS[name]
     except KeyError:
         raise InputError(f"unknown camera preset {name!r}; choose one of: {', '.join(sorted(PRESETS))}") from None
+
+
+def opencv_K(K: np.ndarray) -> np.ndarray:
+    """COLMAP intrinsics (pixel centres at +0.5) in OpenCV's convention (pixel centres at integers)."""
+    Kc = np.array(K, float)
+    Kc[0, 2] -= 0.5
+    Kc[1, 2] -= 0.5
+    return Kc
