@@ -88,6 +88,26 @@ def test_baselines_make_plans(mini_scene, kind):
     assert {v["primitive"] for v in r.plan["viewpoints"]} == {"grid"}
 
 
+def test_the_oblique_grid_covers_the_site_as_a_survey(mini_scene):
+    """Each oblique direction is the nadir grid moved back along its look by altitude x tan 45 deg: its
+    images' axes meet the ground at the nadir stations (inside the site + half a footprint), so the
+    north-looking views are flown south of the area, and the nadir images are the nadir planner's."""
+    cfg = PlanConfig(GeometryConfig(0.03), planner="oblique", proxy="box", route=RouteConfig(iterations=5))
+    vp = plan(mini_scene, cfg).viewpoints
+    nadir = plan(mini_scene, replace(cfg, planner="nadir")).viewpoints
+    key = lambda p: sorted(tuple(np.round(x, 6)) for x in p)
+    down = np.isclose(vp.pitch, -np.pi / 2)
+    assert key(vp.position[down]) == key(nadir.position)
+    ground = float(json.loads((mini_scene / "scene.json").read_text())["ground_z"])
+    alt = float(nadir.position[0, 2] - ground)
+    for yaw_deg in (0, 90, 180, -90):
+        mine = ~down & np.isclose(np.degrees(vp.yaw), yaw_deg)
+        look = np.c_[np.sin(vp.yaw[mine]), np.cos(vp.yaw[mine]), np.zeros(mine.sum())]
+        assert key(vp.position[mine] + alt * look) == key(nadir.position)
+    south = vp.position[~down & np.isclose(vp.yaw, 0.0), 1].min()
+    assert south == pytest.approx(nadir.position[:, 1].min() - alt)
+
+
 def test_sgpg_v1_is_polygon_and_line_views_only(mini_scene, mini_plan):
     """The overlap study's planner (paper Table 2): the V1 views, no submodular or extra line views,
     and fewer views at a lower overlap."""
