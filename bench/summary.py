@@ -20,7 +20,7 @@ SOURCES = ("bench.micro.geometry", "bench.micro.scaling", "bench.micro.heuristic
            "bench.micro.route", "bench.micro.sim", "bench.micro.void_rays", "bench.micro.cut_site", "bench.experiments.stops", "bench.experiments.file_flights", "bench.experiments.recon", "bench.experiments.speed",
            "bench.experiments.sensitivity", "bench.experiments.global_views", "bench.experiments.share",
            "bench.experiments.share_floor", "bench.micro.speed_steps", "bench.experiments.georef_bias",
-           "bench.experiments.lever_arm", "bench.experiments.lens")
+           "bench.experiments.lever_arm", "bench.experiments.lens", "bench.experiments.plan_predictor")
 
 
 def _load(name: str) -> dict | None:
@@ -42,7 +42,7 @@ def spec_rows(load) -> list[tuple[str, str, str, str, str]]:
                     yes(len(rows) == 7 and worker_min / 2 < 90)))
     rep = load("planners_replicated")
     if rep:
-        for pr in rep["pairs"]:
+        for pr in (pr for pr in rep["pairs"] if "sgpg-share" in pr["a"] or "sgpg-share" in pr["b"]):
             f, fb, im = pr["fscore_0.1"], pr["fscore_buildings_0.1"], pr.get("n_images") or {}
             images = (f"; images {im['mean']:+.1f} [{im['ci'][0]:+.1f}, {im['ci'][1]:+.1f}]" if im.get("mean") is not None
                       else "")

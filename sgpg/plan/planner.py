@@ -279,17 +279,30 @@ def _flight_path(home: np.ndarray, vp: Viewpoints, route: Route) -> FlightPath:
                             dict(zip(ids, np.degrees(vp.pitch))), [o - 1 for o in route.order[1:]], route.legs)
 
 
-def _reconstructable(site: Site, vp: Viewpoints, camera: Camera, cfg: PlanConfig, geo: Geometry | None, diag: dict):
-    """Share of uniform samples of the visible proxy surface with H >= HT for the plan's views."""
+def scored_samples(site: Site, cfg: PlanConfig, geo: Geometry | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Uniform samples (points, normals) of the visible proxy surface of the site itself (not the obstacles
+    around it): what the plan-level scores are computed over."""
     surface = geo.segmentation.mesh if geo is not None else visible_mesh(site.mesh, site.ground_z, cfg.geometry.segment)
     upts, unor = sample_visible_surface(surface, cfg.uniform_per_m2, cfg.max_uniform, cfg.seed)
-    if site.area is not None:                  # the site's own surface, not the obstacles around it
+    if site.area is not None:
         mine = in_targets(upts, site.area.targets)
         upts, unor = upts[mine], unor[mine]
+    return upts, unor
+
+
+def judged_distance(cfg: PlanConfig, camera: Camera, positions: np.ndarray, targets: np.ndarray) -> float:
+    """The view distance a plan's views are judged at: the GSD's, or a baseline's own when it had to fly
+    higher than the GSD asks (obstacles)."""
     d_ref = camera.distance_for_gsd(cfg.geometry.gsd_m)
     if not get_planner(cfg.planner).primitives:
-        # a baseline may have had to fly higher than the GSD asks (obstacles): judge it at its own distance
-        d_ref = max(d_ref, float(np.median(np.linalg.norm(vp.target - vp.position, axis=1))))
+        d_ref = max(d_ref, float(np.median(np.linalg.norm(targets - positions, axis=1))))
+    return d_ref
+
+
+def _reconstructable(site: Site, vp: Viewpoints, camera: Camera, cfg: PlanConfig, geo: Geometry | None, diag: dict):
+    """Share of uniform samples of the visible proxy surface with H >= HT for the plan's views."""
+    upts, unor = scored_samples(site, cfg, geo)
+    d_ref = judged_distance(cfg, camera, vp.position, vp.target)
     diag["effective_gsd_m"] = d_ref / camera.fx
     Hu = evaluate_views(upts, unor, vp, camera, cfg.heuristic.dmax_factor * d_ref, cfg.heuristic, site.raycaster)
     diag["uniform_samples"] = int(len(upts))

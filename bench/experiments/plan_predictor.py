@@ -1,0 +1,111 @@
+"""Do plan-level scores predict the model? Rank correlation (Spearman) between plan-level scores and the end-to-end
+F at 0.1 m over every finished run in the given folders (sweeps or single runs: any folder holding plan.json,
+metrics.json and scene/), pooled and per scene.
+
+    python -m bench.experiments.plan_predictor RUNS [RUNS ...]
+
+Scores, all from the plan and its proxy alone (sgpg.plan.predictor): the plan's reconstructable fraction as
+plan.json holds it; the same recomputed here over the site's surface; the share of views in the largest piece
+of the match graph; and the predictor, the reconstructable fraction counting only those views. Writes
+bench/results/plan_predictor.json with one row per run (so the correlations can be recomputed as runs are added).
+Target (issue 29): pooled Spearman >= 0.8.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from bench.common import write, yes
+
+TARGET = 0.8
+SCORES = ("plan_reconstructable", "reconstructable", "registrable_share", "predicted")
+
+
+def run_folders(roots: list[Path]) -> list[Path]:
+    """Every folder under roots (roots included) with a plan, a score and its scene, sorted."""
+    found = set()
+    for root in roots:
+        for plan in [root / "plan.json", *root.rglob("plan.json")]:
+            run = plan.parent
+            if plan.is_file() and (run / "metrics.json").is_file() and (run / "scene" / "scene.json").is_file():
+                found.add(run)
+    return sorted(found)
+
+
+def scores_of(run: Path) -> dict:
+    """The row of one run: what it was, its F at 0.1 m and the plan-level scores."""
+    from sgpg.contract.records import PlanRecord, SceneRecord
+    from sgpg.geometry.camera import Camera
+    from sgpg.plan.planner import PlanConfig, judged_distance, scored_samples
+    from sgpg.plan.predictor import predict
+    from sgpg.primitives.candidates import GeometryConfig
+    from sgpg.site.build import build_site
+    from sgpg.site.proxy import load_proxy
+
+    rec = PlanRecord.from_dict(json.loads((run / "plan.json").read_text()))
+    m = json.loads((run / "metrics.json").read_text())
+    scene = SceneRecord.from_folder(run / "scene")
+    cfg = PlanConfig(GeometryConfig(rec.gsd_m), planner=rec.planner, proxy=rec.proxy, seed=rec.seed)
+    site = build_site(load_proxy(scene.proxy_path(run / "scene", rec.proxy)), cfg.geometry.sdsm, scene.ground_z,
+                      scene.area)
+    cam = Camera.from_dict(rec.camera)
+    vps = rec.viewpoints
+    pos = np.array([v.position for v in vps], float)
+    target = np.array([v.target for v in vps], float)
+    yaw, pitch = np.radians([v.yaw_deg for v in vps]), np.radians([v.pitch_deg for v in vps])
+    pts, nor = scored_samples(site, cfg)
+    dmax = cfg.heuristic.dmax_factor * judged_distance(cfg, cam, pos, target)
+    terms = predict(pts, nor, pos, yaw, pitch, cam, dmax, cfg.heuristic, site.raycaster)
+    row = {"run": run.name, "scene": scene.raw.get("name", rec.scene), "planner": rec.planner,
+           "overlap": list(rec.overlap), "n_images": m.get("n_images"), "n_registered": m.get("n_registered"),
+           "fscore_0.1": (m.get("fscore") or {}).get("0.1"),
+           "plan_reconstructable": rec.metrics.get("reconstructable_fraction"), **terms}
+    print(json.dumps(row), flush=True)
+    return row
+
+
+def correlations(rows: list[dict]) -> dict:
+    """Spearman rho of every score against F, pooled and per scene (None with fewer than 3 runs)."""
+    from scipy.stats import spearmanr
+
+    def rho(rs):
+        rs = [r for r in rs if r.get("fscore_0.1") is not None]
+        if len(rs) < 3:
+            return {"n": len(rs)} | {s: None for s in SCORES}
+        f = [r["fscore_0.1"] for r in rs]
+        return {"n": len(rs)} | {s: float(spearmanr([r[s] for r in rs], f).statistic) for s in SCORES}
+
+    scenes = sorted({r["scene"] for r in rows})
+    return {"pooled": rho(rows), "by_scene": {s: rho([r for r in rows if r["scene"] == s]) for s in scenes}}
+
+
+def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
+    r = load("plan_predictor")
+    if not r:
+        return []
+    c = r["correlations"]["pooled"]
+    scenes = ", ".join(f"{k} {v['n']}" for k, v in r["correlations"]["by_scene"].items())
+    return [("plan_predictor", f"Spearman rho of plan-level scores against F at 0.1 m over {c['n']} runs ({scenes}; "
+             f"planners {', '.join(sorted({x['planner'] for x in r['rows']}))})", f"predicted >= {TARGET}",
+             f"plan's reconstructable {c['plan_reconstructable']:+.2f}, recomputed {c['reconstructable']:+.2f}, "
+             f"registrable share {c['registrable_share']:+.2f}, predicted {c['predicted']:+.2f}",
+             yes(c["predicted"] is not None and c["predicted"] >= TARGET))]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs", type=Path, nargs="+", help="sweep or run folders")
+    args = ap.parse_args()
+    rows = [scores_of(run) for run in run_folders(args.runs)]
+    if not rows:
+        raise SystemExit("no finished runs (plan.json, metrics.json and scene/) under " + " ".join(map(str, args.runs)))
+    write("plan_predictor", {"target": TARGET, "predictor": "sgpg.plan.predictor (PredictorConfig defaults)",
+                             "rows": rows, "correlations": correlations(rows)})
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,54 @@
+"""The plan-level predictor (sgpg.plan.predictor): H counted over the largest piece of the match graph."""
+
+import numpy as np
+
+from sgpg.geometry.camera import get_camera
+from sgpg.plan.predictor import PredictorConfig, predict
+from sgpg.reconstructability.heuristic import HeuristicConfig
+
+
+def _ground(half_w: float = 40.0, n: int = 4000, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    pts = np.c_[rng.uniform(-half_w, half_w, (n, 2)), np.zeros(n)]
+    return pts, np.tile([0.0, 0.0, 1.0], (n, 1))
+
+
+def _nadir_block(x0: float, x1: float, step: float, alt: float):
+    xs, ys = np.meshgrid(np.arange(x0, x1 + 1e-9, step), np.arange(-30.0, 30.0 + 1e-9, step))
+    pos = np.c_[xs.ravel(), ys.ravel(), np.full(xs.size, alt)]
+    return pos, np.zeros(len(pos)), np.full(len(pos), -np.pi / 2)
+
+
+def _terms(blocks, cfg=PredictorConfig()):
+    pos = np.vstack([b[0] for b in blocks])
+    yaw = np.concatenate([b[1] for b in blocks])
+    pitch = np.concatenate([b[2] for b in blocks])
+    pts, nor = _ground()
+    return predict(pts, nor, pos, yaw, pitch, get_camera("p4rtk_sim"), 60.0, HeuristicConfig(), cfg=cfg)
+
+
+def test_one_connected_grid_predicts_its_reconstructable_fraction():
+    t = _terms([_nadir_block(-30.0, 30.0, 6.0, 20.0)])
+    assert t["pieces"] == 1 and t["registrable_share"] == 1.0
+    assert t["predicted"] == t["reconstructable"] > 0.5
+
+
+def test_views_in_pieces_count_only_the_largest_piece():
+    """Two grids over the two halves, 40 m apart with nothing seen in common: SfM registers one of them."""
+    left, right = _nadir_block(-38.0, -20.0, 6.0, 20.0), _nadir_block(20.0, 38.0, 6.0, 20.0)
+    right = (right[0][:-7], right[1][:-7], right[2][:-7])           # the right grid is the smaller one
+    t = _terms([left, right])
+    assert t["pieces"] == 2 and 0.5 < t["registrable_share"] < 0.65
+    assert t["predicted"] < 0.75 * t["reconstructable"]
+    # views whose axes differ by more than the link angle do not link either
+    tilted = _nadir_block(-30.0, 30.0, 6.0, 20.0)
+    steep = (tilted[0] + [0.0, -20.0, 0.0], tilted[1], np.full(len(tilted[0]), np.radians(-42.5)))   # 47.5 deg off nadir
+    both = _terms([tilted, steep], PredictorConfig(link_axis_deg=50.0))
+    apart = _terms([tilted, steep], PredictorConfig(link_axis_deg=45.0))
+    assert both["pieces"] == 1 and apart["pieces"] == 2
+
+
+def test_no_views_predict_nothing():
+    pts, nor = _ground()
+    t = predict(pts, nor, np.zeros((0, 3)), np.zeros(0), np.zeros(0), get_camera("p4rtk_sim"), 60.0, HeuristicConfig())
+    assert t == {"reconstructable": 0.0, "registrable_share": 0.0, "pieces": 0, "predicted": 0.0}
