@@ -71,9 +71,10 @@ def run_spec(spec_name: str, root: Path, workers: int = 2, extra_vary=()) -> lis
     return [(name, Path(root) / name, r) for (name, _), r in zip(runs, rows)]
 
 
-def spec_main(doc: str, spec_name: str, extra=None):
-    """The command line of a benchmark that runs one spec: --out (resumable; default a temporary folder), --workers,
-    and what `extra(parser)` adds; (parsed args, runs as run_spec gives them)."""
+def spec_main(doc: str, spec_name, extra=None):
+    """The command line of a benchmark that runs one spec (its name, or a function of the parsed arguments that
+    gives it): --out (resumable; default a temporary folder), --workers, and what `extra(parser)` adds; (parsed
+    args, runs as run_spec gives them)."""
     import argparse
     import tempfile
 
@@ -83,8 +84,9 @@ def spec_main(doc: str, spec_name: str, extra=None):
     if extra is not None:
         extra(ap)
     args = ap.parse_args()
-    root = args.out or Path(tempfile.mkdtemp(prefix=f"bench_{spec_name}_"))
-    return args, run_spec(spec_name, root, args.workers)
+    name = spec_name(args) if callable(spec_name) else spec_name
+    root = args.out or Path(tempfile.mkdtemp(prefix=f"bench_{name}_"))
+    return args, run_spec(name, root, args.workers)
 
 
 def run_row(root: Path, name: str, args: list[str]) -> dict:

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from sgpg.errors import InputError
 from sgpg.options import opt
 from sim.control import ControlGains
+from sim.gcp import GcpConfig
 from sim.params import Realism, VehicleParams
 from sim.surroundings import SurroundingsConfig
 
@@ -34,6 +35,7 @@ class FlightConfig:
                       flag="clean")
     realism: Realism = opt(factory=Realism, help="wind, noise and image effects")
     surroundings: SurroundingsConfig = opt(factory=SurroundingsConfig, help="the world beyond the site")
+    gcp: GcpConfig = opt(factory=GcpConfig, help="ground control points (sim.gcp)")
     vehicle: VehicleParams = opt(factory=VehicleParams, help="simulated vehicle")
     gains: ControlGains = opt(factory=ControlGains, help="flight controller")
     sortie: int | None = opt(None, "fly only sortie N of the plan (1-based); default: all of them, the battery "

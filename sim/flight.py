@@ -190,9 +190,24 @@ def fly(plan: PlanRecord, scene_dir: Path, flight_dir: Path, config: FlightConfi
         summary = _summary(plan, r.physics, r.recorder, r.shutter, status, crash_at, not_settled,
                            batteries.used(r.physics), sum(ev.kind == "shoot" for ev in script), config.sortie is None)
         r.recorder.write(summary)
+        if config.gcp.count:
+            _ground_control(r, flight_dir, config)
         return summary
     finally:
         r.world.close()
+
+
+def _ground_control(r: Rig, flight_dir: Path, config: FlightConfig) -> None:
+    """Lay, survey and mark the ground control points of the site (sim.gcp) into flight_dir/gcp.json."""
+    from sgpg.contract.paths import FlightFiles
+    from sim.gcp import write_gcps
+
+    scene = r.world.scene
+    b = scene.raw["bounds"]
+    area = np.asarray(scene.area.targets if scene.area is not None else [b["min"][:2], b["max"][:2]], float)
+    write_gcps(FlightFiles(flight_dir).gcp_json, r.world, r.recorder.captures, r.shutter.camera, r.shutter.lens, area,
+               r.ground_z, float(b["max"][2]) + 10.0, config.gcp, config.seed,
+               [o["footprint"] for o in scene.raw.get("objects", []) if o.get("footprint")])
 
 
 def _sortie_use(plan: PlanRecord, used: list[dict]) -> list[dict]:

@@ -416,3 +416,43 @@ def test_consistent_depth_equals_the_median_of_each_members_group():
                 continue
             g = groups[int(np.argmax(sizes))]
             assert z[v, u] == pytest.approx(float(np.median(col[g])), rel=1e-6) and ok[v, u] == (max(sizes) >= 2)
+
+
+@pytest.mark.slow
+@SHARED_MODEL
+def test_ground_control_moves_a_shifted_model_back(small_run):
+    """The shared model moved 30 cm east and 20 cm up (a sortie's RTK bias) is brought back within 6 cm (from
+    36 cm) by five targets laid and marked by sim.gcp from the photographs' true poses."""
+    from types import SimpleNamespace
+
+    import pycolmap
+
+    from eval.reconstruction.gcp import georegister, read_gcps
+    from sim.gcp import GcpConfig, write_gcps
+    from sim.world import World
+
+    rec = pycolmap.Reconstruction(small_run / "recon" / "sparse")
+    rec.transform(pycolmap.Sim3d(1.0, pycolmap.Rotation3d(), np.array([0.3, 0.0, 0.2])))
+    caps = json.loads((small_run / "flight" / "captures.json").read_text())
+    caps = [SimpleNamespace(image=c["image"], position_actual=np.array(c["position_actual"]),
+                            cam_from_world=np.array(c["cam_from_world"])) for c in caps]
+    world = World(small_run / "scene", egl=False)
+    try:
+        fp = [o["footprint"] for o in world.scene.raw["objects"]]
+        write_gcps(small_run / "gcp.json", world, caps, get_camera("p4rtk_sim"), None,
+                   np.array([[-16.0, -6.0], [8.0, 20.0]]), 0.0, 30.0, GcpConfig(5), 0, fp)
+    finally:
+        world.close()
+
+    def off():
+        return np.mean([np.linalg.norm(im.projection_center() - c.position_actual)
+                        for im in rec.images.values() if im.has_pose
+                        for c in caps if c.image.endswith(im.name)])
+
+    before = off()
+    done = georegister(rec, read_gcps(small_run / "gcp.json"))
+    assert before > 0.3 and done["applied"] and done["triangulated"] >= 3
+    after = off()                                       # the 20-view model's own error is a few cm (5 cm mean above)
+    assert after < 0.06 and after < before / 6
+    assert done["residual_after"]["xy_m"] < 0.05 and done["residual_after"]["z_m"] < 0.05
+    assert done["to_true_after"]["z_m"] < done["to_true_before"]["z_m"] / 4

@@ -66,6 +66,8 @@ class SfMConfig:
                             "pass (eval.reconstruction.calibration; FULL_OPENCV, with k3-k6 free too, registered "
                             "4 of mini's 63 images: not offered)", choices=("PINHOLE", "OPENCV"), flag="sfm-camera")
     seed: int = opt(0, "mapper's random seed")
+    use_gcp: bool = opt(True, "move the aligned model onto the ground control points when the flight has them "
+                        "(flight/gcp.json, laid with --gcp N; eval.reconstruction.gcp)")
     mapper: str = opt("incremental", "incremental (COLMAP's mapper with the reported positions as priors) or global "
                       "(GLOMAP's rotation averaging and global positioning, pycolmap.global_mapping)",
                       choices=("incremental", "global"))
@@ -95,6 +97,7 @@ class SfMResult:
     mean_gsd_m: float | None = None
     camera: dict | None = None                   # the camera the model solved for (calibration.estimated)
     alignment_error_m: float | None = None       # mean distance of aligned centres to the reported positions
+    gcp: dict | None = None                      # what ground control did (eval.reconstruction.gcp.georegister)
     seconds: dict = field(default_factory=dict)
     reconstruction: object = None                # pycolmap.Reconstruction when ok
 
@@ -291,9 +294,10 @@ def align(rec, by_name: dict[str, CaptureRecord]) -> float | None:
 
 
 def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir: Path, config: SfMConfig = SfMConfig(),
-            progress=None, targets: dict[int, np.ndarray] | None = None) -> SfMResult:
+            progress=None, targets: dict[int, np.ndarray] | None = None, gcps: dict | None = None) -> SfMResult:
     """Reconstruct the captures; writes out_dir/{database.db, sparse/, colmap.log} (out_dir fresh).
-    targets: the plan's target per viewpoint id (for footprint pairing)."""
+    targets: the plan's target per viewpoint id (for footprint pairing); gcps: ground control
+    (eval.reconstruction.gcp.read_gcps) the aligned model is moved onto."""
     out_dir = Path(out_dir)
     files = ReconFiles(out_dir)
     sparse = files.sparse
@@ -336,6 +340,10 @@ def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir:
     if res.alignment_error_m is None:
         log.warning("%s: alignment to the capture positions failed", FAILED)
         return res
+    if gcps is not None:
+        from eval.reconstruction.gcp import georegister
+
+        res.gcp = step(3, lambda: georegister(rec, gcps))
     res.reprojection_error_px = float(rec.compute_mean_reprojection_error())
     res.camera = estimated(rec)
     res.mean_gsd_m = mean_gsd(rec, camera)

@@ -112,6 +112,7 @@ def markdown(paths: RunPaths, plan: PlanRecord, m: MetricsRecord) -> str:
         lines.append(f"| {d} | {_fmt(m.precision[d], True)} | {_fmt(m.recall[d], True)} | {_fmt(m.fscore[d], True)} |")
     lines += ["", f"90% distances: precision {_fmt(m.precision_90_m)} m, recall {_fmt(m.recall_90_m)} m.", ""]
     lines += _calibration(e.get("calibration"))
+    lines += _ground_control(e.get("ground_control"))
     lines += _class_table(m.extra)
     lines += [
               "![route, viewpoints and GT coverage](report.png)", ""]
@@ -126,6 +127,20 @@ def _calibration(c: dict | None) -> list[str]:
             f"principal point {c['principal_point_error_px']:.1f} px off; a pixel's ray lands "
             f"{c['reprojection_rms_px']:.2f} px (RMS), at most {c['reprojection_max_px']:.2f} px, from where the lens "
             f"puts it.", ""]
+
+
+def _ground_control(g: dict | None) -> list[str]:
+    """What the ground control points did to the model."""
+    if not g:
+        return []
+    if not g.get("applied"):
+        return [f"Ground control: {g['triangulated']} of {g['targets']} targets triangulated from {g['marks']} marks, "
+                "too few: the model stays aligned to the camera positions.", ""]
+    a, t = g["residual_after"], g["to_true_after"]
+    return [f"Ground control: {g['triangulated']} of {g['targets']} targets from {g['marks']} marks moved the model by "
+            f"{', '.join(f'{100 * v:+.1f}' for v in g['shift_m'])} cm (east, north, up); residual at the surveyed "
+            f"targets {100 * a['xy_m']:.1f} cm horizontal, {100 * a['z_m']:.1f} cm vertical (RMS); at their true "
+            f"positions {100 * t['xy_m']:.1f} / {100 * t['z_m']:.1f} cm.", ""]
 
 
 def _class_table(extra: dict) -> list[str]:

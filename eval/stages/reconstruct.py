@@ -18,7 +18,7 @@ from sgpg.geometry.camera import Camera
 def inputs(paths: RunPaths, cfg) -> list[Path]:
     """The plan, the photographs and their poses: not the flight's summary or telemetry, so that a flight
     flown again to the same images (its wall-clock figures differ) does not make the model stale."""
-    return [paths.plan_json, paths.captures_json, paths.images]
+    return [paths.plan_json, paths.captures_json, paths.images, *([paths.gcp_json] if paths.gcp_json.is_file() else [])]
 
 
 def load_flight(src: RunPaths):
@@ -58,7 +58,12 @@ def run(src: RunPaths, out: RunPaths, cfg, progress) -> None:
     camera, caps, targets = load_flight(src)
     rc = cfg.reconstruct
     t0 = time.perf_counter()
-    sfm = run_sfm(caps, src.images, camera, out.recon, rc.sfm, progress=progress, targets=targets)
+    gcps = None
+    if rc.sfm.use_gcp and src.gcp_json.is_file():
+        from eval.reconstruction.gcp import read_gcps
+
+        gcps = read_gcps(src.gcp_json)
+    sfm = run_sfm(caps, src.images, camera, out.recon, rc.sfm, progress=progress, targets=targets, gcps=gcps)
     summary = ReconSummary(status=sfm.status, sfm=sfm.to_dict())
     if Outcome.of(sfm.status) is Outcome.OK:
         est = sfm.camera

@@ -61,6 +61,11 @@ class FlightFiles(_Folder):
         return self.root / "telemetry.csv"
 
     @property
+    def gcp_json(self) -> Path:
+        """Ground control: surveyed targets and their marks in the photographs (only when some were laid)."""
+        return self.root / "gcp.json"
+
+    @property
     def summary(self) -> Path:
         return self.root / "summary.json"
 
@@ -164,6 +169,10 @@ class RunPaths(_Folder):
     @property
     def flight_summary(self) -> Path:
         return self.flight_files.summary
+
+    @property
+    def gcp_json(self) -> Path:
+        return self.flight_files.gcp_json
 
     # -- reconstruction ------------------------------------------------------------------------
     @property
