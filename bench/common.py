@@ -20,6 +20,12 @@ def yes(v) -> str:
     return "-" if v is None else ("yes" if v else "**no**")
 
 
+def single(v) -> str:
+    """The verdict of a rule that compares two configurations on single runs: given, but marked as deciding
+    nothing (the run-to-run spread of F is 0.5-0.9 pt; the replicated comparisons decide)."""
+    return "-" if v is None else f"{'yes' if v else 'no'} (single run: decides nothing)"
+
+
 def machine() -> dict:
     versions = {}
     for pkg in ("numpy", "scipy", "trimesh", "open3d", "shapely", "pybullet", "pycolmap", "ortools"):

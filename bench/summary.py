@@ -13,14 +13,15 @@ import json
 import re
 from pathlib import Path
 
-from bench.common import RESULTS, yes
+from bench.common import RESULTS, ROOT, yes
 
 HERE = Path(__file__).resolve().parent
 SOURCES = ("bench.micro.geometry", "bench.micro.scaling", "bench.micro.heuristic", "bench.experiments.economy",
            "bench.micro.route", "bench.micro.sim", "bench.micro.void_rays", "bench.micro.cut_site", "bench.experiments.stops", "bench.experiments.file_flights", "bench.experiments.recon", "bench.experiments.speed",
            "bench.experiments.sensitivity", "bench.experiments.global_views", "bench.experiments.share",
            "bench.experiments.share_floor", "bench.micro.speed_steps", "bench.experiments.georef_bias",
-           "bench.experiments.lever_arm", "bench.experiments.lens", "bench.experiments.plan_predictor")
+           "bench.experiments.lever_arm", "bench.experiments.lens", "bench.experiments.plan_predictor",
+           "bench.experiments.real_camera")
 
 
 def _load(name: str) -> dict | None:
@@ -51,6 +52,35 @@ def spec_rows(load) -> list[tuple[str, str, str, str, str]]:
                         f"{100 * f['mean']:+.2f} pt [{100 * f['ci'][0]:+.2f}, {100 * f['ci'][1]:+.2f}], p {f['p']:.3f}; "
                         f"buildings only {100 * fb['mean']:+.2f} pt [{100 * fb['ci'][0]:+.2f}, {100 * fb['ci'][1]:+.2f}]"
                         + images, "yes" if f["excludes_zero"] else "no (inside the noise)"))
+        out += _rule_rows(rep)
+    return out
+
+
+def _rule_rows(rep: dict) -> list[tuple[str, str, str, str, str]]:
+    """The default-planner rule judged on the replicated pair, and the false-alarm rate of the single-run smoke
+    gate (baselines/mini.json's F tolerance against the measured seed-to-seed spread of the default planner)."""
+    from statistics import NormalDist
+
+    out = []
+    pair = next((p for p in rep["pairs"] if {p["a"], p["b"]} == {"mini_sgpg_gsd0.05", "mini_sgpg-share_gsd0.05"}), None)
+    if pair:
+        sign = 1 if pair["b"] == "mini_sgpg-share_gsd0.05" else -1
+        f, im = pair["fscore_0.1"], pair["n_images"]
+        lo = min(sign * f["ci"][0], sign * f["ci"][1])
+        fewer = max(sign * im["ci"][0], sign * im["ci"][1]) < 0
+        out.append(("planners_replicated", "the default-planner rule, paired over 5 seeds: sgpg-share flies fewer images "
+                    "than sgpg (the interval below 0) and loses at most 0.5 pt of F (the 95% interval's lower bound)",
+                    ">= -0.5 pt", f"lower bound {100 * lo:+.2f} pt; images {'fewer' if fewer else 'not shown fewer'}",
+                    "yes" if (lo >= -0.005 and fewer) else "**no** (not shown)"))
+    share = rep["configs"].get("mini_sgpg-share_gsd0.05")
+    base = ROOT / "baselines" / "mini.json"
+    if share and base.is_file():
+        tol = json.loads(base.read_text())["metrics"]["fscore.0.1"]["abs"]
+        sd = share["fscore_0.1"]["sd"] * 2 ** 0.5             # a new plan's run against the baseline's, both noisy
+        rate = 1.0 - NormalDist().cdf(tol / sd)
+        out.append(("planners_replicated", f"false-alarm rate of the single-run smoke gate (F may drop {100 * tol:g} pt; "
+                    f"a changed plan re-rolls the seed-to-seed spread, sd {100 * share['fscore_0.1']['sd']:.2f} pt a run)",
+                    "<= 5%", f"{100 * rate:.1f}%", yes(rate <= 0.05)))
     return out
 
 

@@ -15,7 +15,7 @@ import argparse
 import tempfile
 from pathlib import Path
 
-from bench.common import collect_row, run_spec, spec_runs, write, yes
+from bench.common import collect_row, run_spec, single, spec_runs, write
 from bench.common import run_row as _run
 
 
@@ -53,7 +53,7 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
         text = "; ".join(f"{rows[k]['n_images']} images {100 * rows[k]['fscore_0.1']:.1f}% vs {100 * r['fscore_0.1']:.1f}%"
                          for k, r in pairs if r)
         out.append(("global", "mini: sgpg-global vs random ablation to the same image count, F", "beats random", text,
-                    yes(all(rows[k]["fscore_0.1"] > r["fscore_0.1"] for k, r in pairs if r))))
+                    single(all(rows[k]["fscore_0.1"] > r["fscore_0.1"] for k, r in pairs if r))))
     return out
 
 

@@ -39,6 +39,7 @@ from bench.common import (
     polygon_line_ratio,
     run_row,
     run_spec,
+    single,
     write,
     yes,
 )
@@ -269,7 +270,7 @@ def _share_json_rows(sh: dict) -> list[tuple[str, str, str, str, str]]:
         if scene == "town":
             target, met = ("<= 250 images, F >= 89.5%", share["n_images"] <= 250 and share["fscore_0.1"] >= 0.895)
         out.append(("share", f"{scene} at {100 * sh['gsd_m']:g} cm: sgpg-share end to end (an earlier version: share.json "
-                    "of commit 96b7488)", target, text, yes(met)))
+                    "of commit 96b7488)", target, text, yes(met) if scene == "town" else single(met)))
     plan = {(r["scene"], r["planner"]): r for r in sh["planning"]}
     for scene in sorted({s for s, _ in plan}):
         p, s = plan.get((scene, "sgpg")), plan.get((scene, "sgpg-share"))
@@ -314,7 +315,7 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
                         "fewer images than sgpg on mini and town, F within 0.5 pt",
                         f"{r['n_images']} images ({r['n_registered']} registered) F {100 * r['fscore_0.1']:.2f}% vs sgpg "
                         f"{paper['n_images']} F {100 * paper['fscore_0.1']:.2f}%; town {r['town_views']} views vs sgpg's {town}",
-                        yes(met)))
+                        single(met)))
     lean = load("share_lean")
     if lean:
         for r in lean["end_to_end"]:
@@ -335,7 +336,7 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
                              for r in share)
             out.append(("share", f"{scene} at {100 * dflt['gsd_m']:g} cm: sgpg-share (the default planner) end to end",
                         "fewer images than sgpg, F within 0.5 pt",
-                        f"{text} vs sgpg {paper['n_images']} F {100 * paper['fscore_0.1']:.2f}%", yes(dflt["wins"][scene])))
+                        f"{text} vs sgpg {paper['n_images']} F {100 * paper['fscore_0.1']:.2f}%", single(dflt["wins"][scene])))
     return out
 
 if __name__ == "__main__":
