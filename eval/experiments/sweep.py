@@ -43,7 +43,7 @@ SWEPT = ("scene", "proxy", "planner", "gsd", "overlap")
 PATHS = {"scene": "scene.source", "proxy": "plan.planner.proxy", "planner": "plan.planner.planner",
          "gsd": "plan.planner.geometry.gsd_m"}
 COLUMNS = ["name", "scene", "proxy", "planner", "gsd_m", "forward", "side", "status", "n_images", "n_registered",
-           "reconstructable", "precision_0.1", "precision_90_m", "recall_0.1", "recall_90_m", "fscore_0.1",
+           "reconstructable", "predicted", "precision_0.1", "precision_90_m", "recall_0.1", "recall_90_m", "fscore_0.1",
            "fscore_buildings_0.1", "length_m", "time_s", "energy_j", "planning_s", "flown_time_s", "energy_flown_j"]
 
 
@@ -221,7 +221,8 @@ def row(name: str, cfg: RunConfig, m: dict, varied: tuple[str, ...] = ()) -> dic
     return {"name": name, "scene": cfg.scene.source, "proxy": pc.proxy, "planner": pc.planner,
             "gsd_m": pc.geometry.gsd_m, "forward": pc.geometry.forward, "side": pc.geometry.side,
             "status": m.get("status"), "n_images": m.get("n_images"), "n_registered": m.get("n_registered"),
-            "reconstructable": plan.get("reconstructable_fraction"), "precision_0.1": g("precision", "0.1"),
+            "reconstructable": plan.get("reconstructable_fraction"), "predicted": plan.get("predicted_fraction"),
+            "precision_0.1": g("precision", "0.1"),
             "precision_90_m": m.get("precision_90_m"), "recall_0.1": g("recall", "0.1"),
             "recall_90_m": m.get("recall_90_m"), "fscore_0.1": g("fscore", "0.1"),
             "fscore_buildings_0.1": ((m.get("without_ground") or {}).get("fscore") or {}).get("0.1"),
@@ -325,7 +326,7 @@ def write_outputs(out: Path, rows: list[dict], swept: list[str], varied: tuple[s
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    metrics = ["n_images", "reconstructable", "precision_0.1", "recall_0.1", "fscore_0.1", "fscore_buildings_0.1",
+    metrics = ["n_images", "reconstructable", "predicted", "precision_0.1", "recall_0.1", "fscore_0.1", "fscore_buildings_0.1",
                "length_m", "energy_j"]
     for k in swept:
         xs = [str(_key(r, k)) for r in rows]

@@ -21,6 +21,7 @@ from sgpg.geometry.raycast import Raycaster
 from sgpg.options import opt
 from sgpg.plan.geometry_arrays import PlanPicture
 from sgpg.plan.limits import check_plan_request
+from sgpg.plan.predictor import predict
 from sgpg.planners.context import PlannerContext
 from sgpg.planners.facades import ShareConfig
 from sgpg.planners.registry import DEFAULT_PLANNER, NAMES, get_planner, planner_help
@@ -300,13 +301,18 @@ def judged_distance(cfg: PlanConfig, camera: Camera, positions: np.ndarray, targ
 
 
 def _reconstructable(site: Site, vp: Viewpoints, camera: Camera, cfg: PlanConfig, geo: Geometry | None, diag: dict):
-    """Share of uniform samples of the visible proxy surface with H >= HT for the plan's views."""
+    """Share of uniform samples of the visible proxy surface with H >= HT for the plan's views, and the
+    plan-level predictor's terms (sgpg.plan.predictor) into diag["predictor"]."""
     upts, unor = scored_samples(site, cfg, geo)
     d_ref = judged_distance(cfg, camera, vp.position, vp.target)
     diag["effective_gsd_m"] = d_ref / camera.fx
-    Hu = evaluate_views(upts, unor, vp, camera, cfg.heuristic.dmax_factor * d_ref, cfg.heuristic, site.raycaster)
+    H: list = []
+    terms = predict(upts, unor, vp.position, vp.yaw, vp.pitch, camera, cfg.heuristic.dmax_factor * d_ref,
+                    cfg.heuristic, site.raycaster, H_out=H)
+    Hu = H[0] if H else np.zeros(len(upts))
     diag["uniform_samples"] = int(len(upts))
-    diag["h_uniform"] = {"mean": float(Hu.mean()), "median": float(np.median(Hu))}
+    diag["h_uniform"] = {"mean": float(Hu.mean()), "median": float(np.median(Hu))} if len(Hu) else {}
+    diag["predictor"] = {k: terms[k] for k in ("predicted", "registrable_share", "pieces")}
     return reconstructable_fraction(Hu, cfg.heuristic)
 
 
@@ -352,7 +358,7 @@ def _plan(scene_dir: Path, cfg: PlanConfig, diag: dict, progress) -> PlanResult:
     seconds["metrics_s"] = time.perf_counter() - t0
     metrics = {"n_viewpoints": int(len(vp)), "path_length_m": cost.length_m, "flight_time_s": cost.time_s,
                "energy_j": cost.energy_j,
-               "reconstructable_fraction": recon}
+               "reconstructable_fraction": recon, "predicted_fraction": diag["predictor"]["predicted"]}
     diag["n_by_primitive"] = {KIND_NAMES[k]: int((vp.kind == k).sum()) for k in KIND_NAMES}
     diag["gsd_on_target_m"] = gsd_on_target(vp, camera)
     if recon < USELESS_BELOW:

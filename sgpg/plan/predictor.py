@@ -39,17 +39,21 @@ def _h(points, normals, positions, yaw, pitch, camera, dmax, hcfg, raycaster):
 
 def predict(points: np.ndarray, normals: np.ndarray, positions: np.ndarray, yaw: np.ndarray, pitch: np.ndarray,
             camera: Camera, dmax: float, hcfg: HeuristicConfig, raycaster=None,
-            cfg: PredictorConfig = PredictorConfig()) -> dict:
+            cfg: PredictorConfig = PredictorConfig(), H_out: list | None = None) -> dict:
     """The predictor's terms for views (positions (m, 3), yaw and pitch in radians) over surface samples
     (points, normals (n, 3), equal areas): reconstructable (every view), registrable_share (views in the
-    largest piece), pieces, and predicted (reconstructable with the largest piece's views only)."""
+    largest piece), pieces, and predicted (reconstructable with the largest piece's views only). H_out, when
+    given, receives H of every sample over every view."""
     if len(positions) == 0 or len(points) == 0:
         return {"reconstructable": 0.0, "registrable_share": 0.0, "pieces": 0, "predicted": 0.0}
     table, H = _h(points, normals, positions, yaw, pitch, camera, dmax, hcfg, raycaster)
+    if H_out is not None:
+        H_out.append(H)
     areas = np.full(len(points), 1.0 / len(points))
     graph = match_graph(table, areas, direction(yaw, pitch), cfg.link_overlap, cfg.link_axis_deg)
     n_pieces, label = pieces(graph, 1)
     main = label == np.bincount(label).argmax()
-    _, H_main = _h(points, normals, positions[main], yaw[main], pitch[main], camera, dmax, hcfg, raycaster)
+    H_main = H if main.all() else _h(points, normals, positions[main], yaw[main], pitch[main], camera, dmax, hcfg,
+                                     raycaster)[1]
     return {"reconstructable": reconstructable_fraction(H, hcfg), "registrable_share": float(main.mean()),
             "pieces": int(n_pieces), "predicted": reconstructable_fraction(H_main, hcfg)}
