@@ -1,9 +1,10 @@
 """The plan-level predictor (sgpg.plan.predictor): H counted over the largest piece of the match graph."""
 
 import numpy as np
+import pytest
 
 from sgpg.geometry.camera import get_camera
-from sgpg.plan.predictor import PredictorConfig, predict
+from sgpg.plan.predictor import PredictorConfig, predict, triangulation_error
 from sgpg.reconstructability.heuristic import HeuristicConfig
 
 
@@ -51,4 +52,23 @@ def test_views_in_pieces_count_only_the_largest_piece():
 def test_no_views_predict_nothing():
     pts, nor = _ground()
     t = predict(pts, nor, np.zeros((0, 3)), np.zeros(0), np.zeros(0), get_camera("p4rtk_sim"), 60.0, HeuristicConfig())
-    assert t == {"reconstructable": 0.0, "registrable_share": 0.0, "pieces": 0, "predicted": 0.0}
+    assert t == {"reconstructable": 0.0, "registrable_share": 0.0, "pieces": 0, "predicted": 0.0, "accurate": 0.0}
+
+
+def test_the_best_pair_sets_the_triangulation_error():
+    """Two views 20 m from a sample at 30 deg parallax: (20 m / f) x 0.5 px / sin 30; a third view at 60 deg is
+    beyond the 40 deg cap and does not help; one view alone triangulates nothing."""
+    from sgpg.reconstructability.heuristic import ViewTable
+
+    cam = get_camera("p4rtk_sim")
+    ang = np.radians([0.0, 30.0, 90.0])
+    dirs = np.stack([np.sin(ang), np.zeros(3), np.cos(ang)], axis=1)[None]
+    table = ViewTable(np.array([[0, 1, 2]]), dirs, np.full((1, 3), 20.0), np.ones((1, 3)))
+    err = triangulation_error(table, cam, 0.5, 40.0)
+    assert err[0] == pytest.approx(20.0 / (0.5 * (cam.fx + cam.fy)) * 0.5 / np.sin(np.radians(30.0)))
+    alone = ViewTable(np.array([[0, -1, -1]]), dirs, np.full((1, 3), 20.0), np.ones((1, 3)))
+    assert np.isinf(triangulation_error(alone, cam, 0.5, 40.0)[0])
+    # the accurate share falls with a looser stereo matcher (the same as flying 16x farther)
+    near = _terms([_nadir_block(-30.0, 30.0, 6.0, 20.0)])
+    far = _terms([_nadir_block(-30.0, 30.0, 6.0, 20.0)], PredictorConfig(sigma_px=8.0))
+    assert far["accurate"] < near["accurate"] <= near["predicted"]

@@ -6,9 +6,12 @@ into pieces that share little surface, or whose neighbours look from directions 
 matching, registers one piece and loses the rest. The predictor therefore counts H over the views of the
 largest piece of the plan's match graph (sgpg.reconstructability.viewgraph.match_graph: two views match when
 each sees `link_overlap` of the smaller one's footprint and their optical axes are within `link_axis_deg`),
-and gives beside it the share of views in that piece and the number of pieces.
+and gives beside it the share of views in that piece and the number of pieces. `accurate` asks more: that
+the sample's best pair of those views (parallax up to 40 deg, what dense stereo pairs) triangulates it within
+the evaluation's 0.1 m, at a stereo matching error of 0.5 px: F at 0.1 m counts points, not views, and a
+plan flown far (a coarse GSD) or with narrow baselines reconstructs them too loosely to count.
 
-The two settings were fixed before the predictor was measured against end-to-end scores (bench/experiments/
+The settings were fixed before the predictor was measured against end-to-end scores (bench/experiments/
 plan_predictor.py): 30% is sgpg-share's link overlap; 50 deg is the viewpoint change beyond which SIFT's
 matching falls apart on real images (grids' nadir and 45 deg obliques must link, as they do in practice).
 """
@@ -29,6 +32,35 @@ from sgpg.reconstructability.viewgraph import match_graph, pieces
 class PredictorConfig:
     link_overlap: float = 0.3
     link_axis_deg: float = 50.0
+    sigma_px: float = 0.5            # stereo matching error, px (SGBM's sub-pixel accuracy on textured surfaces)
+    tolerance_m: float = 0.1         # the evaluation's F threshold
+    parallax_cap_deg: float = 40.0   # wider pairs are not matched by dense stereo (its axis rule)
+
+
+def triangulation_error(table, camera: Camera, sigma_px: float, cap_deg: float, block: int = 512) -> np.ndarray:
+    """(n,) the smallest depth error a sample's best pair of views gives: the farther view's pixel footprint
+    times sigma_px over the sine of their parallax (capped at cap_deg); inf with fewer than two views."""
+    n = len(table.view)
+    out = np.full(n, np.inf)
+    valid_all = table.valid
+    counts = valid_all.sum(axis=1)
+    f = 0.5 * (camera.fx + camera.fy)
+    cap = np.radians(cap_deg)
+    for b0 in range(0, n, block):
+        rows = np.arange(b0, min(n, b0 + block))
+        k = int(counts[rows].max()) if len(rows) else 0
+        if k < 2:
+            continue
+        ii, jj = np.triu_indices(k, 1)
+        cols = np.argsort(~valid_all[rows], axis=1, kind="stable")[:, :k]
+        r2 = rows[:, None]
+        valid = valid_all[r2, cols]
+        d, dist = table.dirs[r2, cols], table.dist[r2, cols]
+        par = np.arccos(np.clip(np.einsum("npd,npd->np", d[:, ii], d[:, jj]), -1.0, 1.0))
+        err = np.maximum(dist[:, ii], dist[:, jj]) / f * sigma_px / np.maximum(np.sin(np.minimum(par, cap)), 1e-6)
+        err = np.where(valid[:, ii] & valid[:, jj] & (par <= cap), err, np.inf)
+        out[rows] = err.min(axis=1)
+    return out
 
 
 def _h(points, normals, positions, yaw, pitch, camera, dmax, hcfg, raycaster):
@@ -42,10 +74,11 @@ def predict(points: np.ndarray, normals: np.ndarray, positions: np.ndarray, yaw:
             cfg: PredictorConfig = PredictorConfig(), H_out: list | None = None) -> dict:
     """The predictor's terms for views (positions (m, 3), yaw and pitch in radians) over surface samples
     (points, normals (n, 3), equal areas): reconstructable (every view), registrable_share (views in the
-    largest piece), pieces, and predicted (reconstructable with the largest piece's views only). H_out, when
+    largest piece), pieces, predicted (reconstructable with the largest piece's views only) and accurate (of
+    those, the share whose best pair triangulates within tolerance_m: triangulation_error). H_out, when
     given, receives H of every sample over every view."""
     if len(positions) == 0 or len(points) == 0:
-        return {"reconstructable": 0.0, "registrable_share": 0.0, "pieces": 0, "predicted": 0.0}
+        return {"reconstructable": 0.0, "registrable_share": 0.0, "pieces": 0, "predicted": 0.0, "accurate": 0.0}
     table, H = _h(points, normals, positions, yaw, pitch, camera, dmax, hcfg, raycaster)
     if H_out is not None:
         H_out.append(H)
@@ -53,7 +86,9 @@ def predict(points: np.ndarray, normals: np.ndarray, positions: np.ndarray, yaw:
     graph = match_graph(table, areas, direction(yaw, pitch), cfg.link_overlap, cfg.link_axis_deg)
     n_pieces, label = pieces(graph, 1)
     main = label == np.bincount(label).argmax()
-    H_main = H if main.all() else _h(points, normals, positions[main], yaw[main], pitch[main], camera, dmax, hcfg,
-                                     raycaster)[1]
+    t_main, H_main = (table, H) if main.all() else _h(points, normals, positions[main], yaw[main], pitch[main], camera,
+                                                      dmax, hcfg, raycaster)
+    err = triangulation_error(t_main, camera, cfg.sigma_px, cfg.parallax_cap_deg)
     return {"reconstructable": reconstructable_fraction(H, hcfg), "registrable_share": float(main.mean()),
-            "pieces": int(n_pieces), "predicted": reconstructable_fraction(H_main, hcfg)}
+            "pieces": int(n_pieces), "predicted": reconstructable_fraction(H_main, hcfg),
+            "accurate": float(((H_main >= hcfg.ht) & (err <= cfg.tolerance_m)).mean())}
