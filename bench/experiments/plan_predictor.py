@@ -2,7 +2,10 @@
 F at 0.1 m over every finished run in the given folders (sweeps or single runs: any folder holding plan.json,
 metrics.json and scene/), pooled and per scene.
 
-    python -m bench.experiments.plan_predictor RUNS [RUNS ...]
+    python -m bench.experiments.plan_predictor RUNS [RUNS ...] [--held-out RUNS ...]
+
+Runs under --held-out were not looked at while the predictor's form was chosen: their correlation is the
+independent judgement (the others informed the design, so theirs is not).
 
 Scores, all from the plan and its proxy alone (sgpg.plan.predictor): the plan's reconstructable fraction as
 plan.json holds it; the same recomputed here over the site's surface; the share of views in the largest piece
@@ -81,27 +84,37 @@ def correlations(rows: list[dict]) -> dict:
         return {"n": len(rs)} | {s: float(spearmanr([r[s] for r in rs], f).statistic) for s in SCORES}
 
     scenes = sorted({r["scene"] for r in rows})
-    return {"pooled": rho(rows), "by_scene": {s: rho([r for r in rows if r["scene"] == s]) for s in scenes}}
+    return {"pooled": rho(rows), "by_scene": {s: rho([r for r in rows if r["scene"] == s]) for s in scenes},
+            "design": rho([r for r in rows if not r.get("held_out")]),
+            "held_out": rho([r for r in rows if r.get("held_out")])}
 
 
 def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
     r = load("plan_predictor")
     if not r:
         return []
-    c = r["correlations"]["pooled"]
+    out = []
     scenes = ", ".join(f"{k} {v['n']}" for k, v in r["correlations"]["by_scene"].items())
-    return [("plan_predictor", f"Spearman rho of plan-level scores against F at 0.1 m over {c['n']} runs ({scenes}; "
-             f"planners {', '.join(sorted({x['planner'] for x in r['rows']}))})", f"predicted >= {TARGET}",
-             f"plan's reconstructable {c['plan_reconstructable']:+.2f}, recomputed {c['reconstructable']:+.2f}, "
-             f"registrable share {c['registrable_share']:+.2f}, predicted {c['predicted']:+.2f}, accurate "
-             f"{c['accurate']:+.2f}", yes(max(c["predicted"] or -1, c["accurate"] or -1) >= TARGET))]
+    for key, what in (("pooled", f"all runs ({scenes})"), ("design", "the runs seen while designing it"),
+                      ("held_out", "held-out runs")):
+        c = r["correlations"].get(key)
+        if not c or c.get("accurate") is None:
+            continue
+        out.append(("plan_predictor", f"Spearman rho of plan-level scores against F at 0.1 m, {c['n']} {what}",
+                    f"a predictor >= {TARGET}",
+                    f"plan's reconstructable {c['plan_reconstructable']:+.2f}, registrable share "
+                    f"{c['registrable_share']:+.2f}, predicted {c['predicted']:+.2f}, accurate {c['accurate']:+.2f}",
+                    yes(max(c["predicted"], c["accurate"]) >= TARGET)))
+    return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", type=Path, nargs="+", help="sweep or run folders")
+    ap.add_argument("--held-out", type=Path, nargs="*", default=[], help="folders of runs not seen while designing")
     args = ap.parse_args()
     rows = [scores_of(run) for run in run_folders(args.runs)]
+    rows += [scores_of(run) | {"held_out": True} for run in run_folders(args.held_out)]
     if not rows:
         raise SystemExit("no finished runs (plan.json, metrics.json and scene/) under " + " ".join(map(str, args.runs)))
     write("plan_predictor", {"target": TARGET, "predictor": "sgpg.plan.predictor (PredictorConfig defaults)",

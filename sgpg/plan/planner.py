@@ -312,7 +312,7 @@ def _reconstructable(site: Site, vp: Viewpoints, camera: Camera, cfg: PlanConfig
     Hu = H[0] if H else np.zeros(len(upts))
     diag["uniform_samples"] = int(len(upts))
     diag["h_uniform"] = {"mean": float(Hu.mean()), "median": float(np.median(Hu))} if len(Hu) else {}
-    diag["predictor"] = {k: terms[k] for k in ("predicted", "registrable_share", "pieces")}
+    diag["predictor"] = {k: terms[k] for k in ("predicted", "accurate", "registrable_share", "pieces")}
     return reconstructable_fraction(Hu, cfg.heuristic)
 
 

@@ -6,9 +6,10 @@ into pieces that share little surface, or whose neighbours look from directions 
 matching, registers one piece and loses the rest. The predictor therefore counts H over the views of the
 largest piece of the plan's match graph (sgpg.reconstructability.viewgraph.match_graph: two views match when
 each sees `link_overlap` of the smaller one's footprint and their optical axes are within `link_axis_deg`),
-and gives beside it the share of views in that piece and the number of pieces. `accurate` asks more: that
-the sample's best pair of those views (parallax up to 40 deg, what dense stereo pairs) triangulates it within
-the evaluation's 0.1 m, at a stereo matching error of 0.5 px: F at 0.1 m counts points, not views, and a
+and gives beside it the share of views in that piece and the number of pieces. `accurate` asks more: the chance
+that the sample's best pair of those views (parallax up to 40 deg, what dense stereo pairs) triangulates it
+within the evaluation's 0.1 m, its depth error Gaussian at a stereo matching error of 0.5 px (a first form,
+counting a sample when that error was under 0.1 m, moved nothing on the runs it was first measured on): F at 0.1 m counts points, not views, and a
 plan flown far (a coarse GSD) or with narrow baselines reconstructs them too loosely to count.
 
 The settings were fixed before the predictor was measured against end-to-end scores (bench/experiments/
@@ -35,6 +36,14 @@ class PredictorConfig:
     sigma_px: float = 0.5            # stereo matching error, px (SGBM's sub-pixel accuracy on textured surfaces)
     tolerance_m: float = 0.1         # the evaluation's F threshold
     parallax_cap_deg: float = 40.0   # wider pairs are not matched by dense stereo (its axis rule)
+
+
+def within(err: np.ndarray, tolerance_m: float) -> np.ndarray:
+    """Chance that a Gaussian depth error of 1-sigma err lands within the tolerance (0 where err is inf)."""
+    from scipy.special import erf
+
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(np.isfinite(err), erf(tolerance_m / (np.sqrt(2.0) * np.maximum(err, 1e-12))), 0.0)
 
 
 def triangulation_error(table, camera: Camera, sigma_px: float, cap_deg: float, block: int = 512) -> np.ndarray:
@@ -75,7 +84,8 @@ def predict(points: np.ndarray, normals: np.ndarray, positions: np.ndarray, yaw:
     """The predictor's terms for views (positions (m, 3), yaw and pitch in radians) over surface samples
     (points, normals (n, 3), equal areas): reconstructable (every view), registrable_share (views in the
     largest piece), pieces, predicted (reconstructable with the largest piece's views only) and accurate (of
-    those, the share whose best pair triangulates within tolerance_m: triangulation_error). H_out, when
+    those, the expected share whose best pair triangulates within tolerance_m: triangulation_error, within). H_out,
+    when
     given, receives H of every sample over every view."""
     if len(positions) == 0 or len(points) == 0:
         return {"reconstructable": 0.0, "registrable_share": 0.0, "pieces": 0, "predicted": 0.0, "accurate": 0.0}
@@ -91,4 +101,4 @@ def predict(points: np.ndarray, normals: np.ndarray, positions: np.ndarray, yaw:
     err = triangulation_error(t_main, camera, cfg.sigma_px, cfg.parallax_cap_deg)
     return {"reconstructable": reconstructable_fraction(H, hcfg), "registrable_share": float(main.mean()),
             "pieces": int(n_pieces), "predicted": reconstructable_fraction(H_main, hcfg),
-            "accurate": float(((H_main >= hcfg.ht) & (err <= cfg.tolerance_m)).mean())}
+            "accurate": float(((H_main >= hcfg.ht) * within(err, cfg.tolerance_m)).mean())}
