@@ -358,7 +358,7 @@ def _plan(scene_dir: Path, cfg: PlanConfig, diag: dict, progress) -> PlanResult:
     seconds["metrics_s"] = time.perf_counter() - t0
     metrics = {"n_viewpoints": int(len(vp)), "path_length_m": cost.length_m, "flight_time_s": cost.time_s,
                "energy_j": cost.energy_j,
-               "reconstructable_fraction": recon, "predicted_fraction": diag["predictor"]["predicted"]}
+               "reconstructable_fraction": recon, "predicted_fraction": diag["predictor"]["accurate"]}
     diag["n_by_primitive"] = {KIND_NAMES[k]: int((vp.kind == k).sum()) for k in KIND_NAMES}
     diag["gsd_on_target_m"] = gsd_on_target(vp, camera)
     if recon < USELESS_BELOW:
