@@ -61,3 +61,31 @@ def test_a_target_is_marked_where_the_camera_sees_it_and_not_behind_a_building(w
     # out of the frame: nothing
     away = marks(world, [_capture([-5.0, -10.0, 30.0], 0.0, 0.0)], cam, None, target, GcpConfig(3), rng)
     assert away == []
+
+
+def test_a_correction_too_large_for_the_positions_is_refused():
+    """A fitted similarity that rescales by 2%, turns by 2 deg or moves the model 3 m is a marking error, not the
+    RTK's: georegister keeps the aligned model (eval.reconstruction.gcp._implausible says why)."""
+    import pycolmap
+
+    from eval.reconstruction.gcp import _implausible
+
+    model = np.array([[0.0, 0.0, 0.0], [30.0, 0.0, 0.0], [0.0, 30.0, 0.0]])
+    turn = lambda deg: pycolmap.Rotation3d(np.array([0.0, 0.0, np.sin(np.radians(deg) / 2), np.cos(np.radians(deg) / 2)]))  # noqa: E731
+    ok = pycolmap.Sim3d(1.001, turn(0.1), np.array([0.05, -0.02, 0.1]))
+    assert _implausible(ok, model) is None
+    assert "scale" in _implausible(pycolmap.Sim3d(1.02, turn(0.0), np.zeros(3)), model)
+    assert "rotation" in _implausible(pycolmap.Sim3d(1.0, turn(2.0), np.zeros(3)), model)
+    assert "m" in _implausible(pycolmap.Sim3d(1.0, turn(0.0), np.array([3.0, 0.0, 0.0])), model)
+
+
+def test_a_damaged_ground_control_file_is_one_clear_error(tmp_path):
+    from eval.reconstruction.gcp import read_gcps
+
+    p = tmp_path / "gcp.json"
+    p.write_text('{"points": [{"surveyed": [0, 0]}], "marks": []}')
+    with pytest.raises(InputError, match="malformed"):
+        read_gcps(p)
+    p.write_text('{"points": [')
+    with pytest.raises(InputError, match="not a ground-control file"):
+        read_gcps(p)

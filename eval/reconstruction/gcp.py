@@ -21,6 +21,9 @@ from sgpg.errors import InputError
 
 log = logging.getLogger(__name__)
 
+SPREAD_M = 1.0           # the targets must span a plane: the second-largest spread of their positions, m
+PLAUSIBLE = {"scale": 0.01, "rotation_deg": 1.0, "shift_m": 2.0}   # a larger correction is a marking error
+
 
 def read_gcps(path: Path) -> dict:
     """flight/gcp.json, checked enough to be used."""
@@ -63,6 +66,19 @@ def _rms(a: np.ndarray, b: np.ndarray) -> dict:
     return {"xy_m": float(np.sqrt(np.mean(np.sum(d[:, :2] ** 2, axis=1)))), "z_m": float(np.sqrt(np.mean(d[:, 2] ** 2)))}
 
 
+def _implausible(sim3, model: np.ndarray) -> str | None:
+    """What makes a fitted correction too large to be the positions' error, or None."""
+    angle = float(np.degrees(sim3.rotation.angle()))
+    shift = float(np.linalg.norm(np.mean([sim3 * x for x in model], axis=0) - model.mean(axis=0)))
+    if abs(sim3.scale - 1.0) > PLAUSIBLE["scale"]:
+        return f"a scale of {sim3.scale:.4f}"
+    if angle > PLAUSIBLE["rotation_deg"]:
+        return f"a rotation of {angle:.2f} deg"
+    if shift > PLAUSIBLE["shift_m"]:
+        return f"{shift:.2f} m"
+    return None
+
+
 def georegister(rec, doc: dict) -> dict:
     """Move rec onto the surveyed targets in place (three or more triangulated); what was done, as a dict."""
     import pycolmap
@@ -76,10 +92,20 @@ def georegister(rec, doc: dict) -> dict:
     ids = sorted(seen)
     model = np.array([seen[k] for k in ids])
     surveyed = doc["_surveyed"][ids]
+    spread = np.linalg.svd(surveyed - surveyed.mean(axis=0), compute_uv=False)
+    if spread[1] < SPREAD_M:
+        log.warning("ground control: the %d triangulated targets lie on a line (spread %.2f m): the model is left as "
+                    "aligned to the camera positions", len(ids), spread[1])
+        return out | {"refused": "collinear"}
     sim3 = pycolmap.estimate_sim3d(model, surveyed)
     if sim3 is None:
         log.warning("ground control: no similarity could be estimated; the model is left as it was")
         return out
+    why = _implausible(sim3, model)
+    if why:
+        log.warning("ground control: the fit would move the model by %s, more than the positions can be off (a "
+                    "target marked wrongly?): the model is left as aligned to the camera positions", why)
+        return out | {"refused": why}
     rec.transform(sim3)
     moved = np.array([sim3 * x for x in model])
     true = np.array([doc["points"][k].get("true", doc["points"][k]["surveyed"]) for k in ids], float)
