@@ -1,7 +1,9 @@
 """The real camera end to end (issue 30, item 1): mini at 2 cm with the full-resolution Phantom 4 RTK (4864 x 3648)
 photographing through its published lens (sim.lens p4rtk_2018), self-calibrated by SfM (OPENCV), reconstructed at
-two stated sizes: SIFT on images downscaled to 1,280 px with stereo at full size (the defaults), and SIFT at half
-size (2,432 px) with stereo at half size (dense.max_gsd_m 0.04 at this 2 cm GSD). One flight, reconstructed twice.
+two stated sizes: SIFT on images downscaled to 1,280 px with stereo at full size (the defaults before it), and
+SIFT at half size (2,432 px) with stereo at half size (the defaults it led to). One flight, reconstructed twice.
+The first row's peak memory includes the flight (rendering through the lens); the second is reconstruction
+only.
 
     python -m bench.experiments.real_camera [--out DIR]
 
@@ -25,8 +27,8 @@ from bench.common import write
 
 BASE = ["--scene", "mini", "--gsd", "0.02", "--camera", "p4rtk", "--lens", "p4rtk_2018", "--sfm-camera", "OPENCV"]
 CONFIGS = {
-    "sift1280_dense_full": [],
-    "sift2432_dense_half": ["--set", "reconstruct.sfm.max_image_size=2432", "--set", "reconstruct.dense.max_gsd_m=0.04"],
+    "sift1280_dense_full": ["--set", "reconstruct.sfm.max_image_size=1280", "--set", "reconstruct.dense.max_image_px=0"],
+    "sift2432_dense_half": [],          # the defaults since this benchmark (sfm.max_image_size, dense.max_image_px)
 }
 CHILD = ("import resource, sys, time\n"
          "from eval.cli import main\n"

@@ -77,6 +77,9 @@ class DenseConfig:
                            "or below this, m (0: full size, the default; 0.05, the evaluation's voxel: zhlp's 520 "
                            "images at 2 cm run dense in 56 s instead of 269 s, F at 0.1 m 92.7% instead of 95.4%, "
                            "bench/micro/speed_steps.py)")
+    max_image_px: int = opt(2432, "stereo on images halved until their longer side is at most this, px (0: full "
+                            "size): the real P4RTK's 4864 x 3648 at 2 cm on mini ran dense in 597 s at half size "
+                            "instead of 1,243 s at full, bench/results/real_camera.json; the _sim cameras are below it")
     reference_cover: int = opt(0, "reference images: 0 takes every registered image with stereo neighbours; N takes "
                                "a greedy subset in which every cell of the sparse model is seen by N references "
                                "(or by all that see it; eval.reconstruction.dense_refs)")
@@ -93,6 +96,8 @@ class DenseConfig:
     def __post_init__(self):
         if not 0.0 <= self.max_gsd_m <= 1.0:
             raise InputError(f"dense.max_gsd_m must be in [0, 1] m, got {self.max_gsd_m}")
+        if self.max_image_px < 0 or 0 < self.max_image_px < 256:
+            raise InputError(f"dense.max_image_px must be 0 (full size) or at least 256, got {self.max_image_px}")
         if self.reference_cover < 0:
             raise InputError(f"dense.reference_cover must be 0 (all) or more, got {self.reference_cover}")
         if not self.reference_cell_gsd > 0:
@@ -286,28 +291,31 @@ def _known(gsd_m: float | None) -> bool:
     return gsd_m is not None and bool(np.isfinite(gsd_m)) and gsd_m > 0
 
 
-def stereo_scale(cfg: DenseConfig, gsd_m: float | None) -> float:
-    """The factor (1, 1/2, 1/4, ...) images are resized by for stereo: the smallest downscale that keeps
-    the GSD at or below max_gsd_m (1 when the GSD is unknown or already coarser)."""
-    if not cfg.max_gsd_m or not _known(gsd_m):
-        return 1.0
-    k = 0
-    while gsd_m * 2 ** (k + 1) <= cfg.max_gsd_m:
-        k += 1
-    return 0.5 ** k
+def stereo_scale(cfg: DenseConfig, gsd_m: float | None, long_side_px: int | None = None) -> float:
+    """The factor (1, 1/2, 1/4, ...) images are resized by for stereo: the smaller of the downscale that keeps
+    the GSD at or below max_gsd_m (1 when the GSD is unknown or already coarser) and the one that brings the
+    image's longer side to max_image_px."""
+    s = 1.0
+    if cfg.max_gsd_m and _known(gsd_m):
+        while gsd_m / s * 2 <= cfg.max_gsd_m:
+            s /= 2
+    if cfg.max_image_px and long_side_px:
+        while long_side_px * s > cfg.max_image_px:
+            s /= 2
+    return s
 
 
 def _gsd_or(gsd_m: float | None, default: float) -> float:
     return gsd_m if _known(gsd_m) else default
 
 
-def fusion_voxel(cfg: DenseConfig, gsd_m: float | None) -> float:
+def fusion_voxel(cfg: DenseConfig, gsd_m: float | None, long_side_px: int | None = None) -> float:
     """The fusion voxel: as configured, or the GSD of the images stereo runs on, at least 1 cm."""
     if cfg.voxel_m is not None:
         return cfg.voxel_m
     if not _known(gsd_m):
         return 0.01
-    return max(0.01, gsd_m / stereo_scale(cfg, gsd_m))
+    return max(0.01, gsd_m / stereo_scale(cfg, gsd_m, long_side_px))
 
 
 def scaled_K(K: np.ndarray, s: float) -> np.ndarray:
@@ -335,7 +343,9 @@ def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseCon
         return run_patchmatch(Path(sparse_dir), Path(image_dir), Path(out_path), cfg)
     cv2.setNumThreads(cfg.threads)
     pairs = _pairs(rec, cfg)
-    scale = stereo_scale(cfg, gsd_m)
+    cam0 = next(iter(rec.cameras.values()), None)
+    long_side = max(cam0.width, cam0.height) if cam0 is not None else None
+    scale = stereo_scale(cfg, gsd_m, long_side)
     K = scaled_K(K, scale)
     Kcv = opencv_K(K)
     points = {i: seen_points(rec, i) for i in pairs}
@@ -358,7 +368,7 @@ def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseCon
                 cache.pop(next(iter(cache)))
         return cache[k]
 
-    fusion = VoxelFusion(fusion_voxel(cfg, gsd_m))
+    fusion = VoxelFusion(fusion_voxel(cfg, gsd_m, long_side))
     for n, i in enumerate(refs):
         ref = image(i)
         maps = np.stack([_depth_from_pair(rec, i, j, ref, image(j), Kcv, cfg, points[i]) for j in pairs[i]])  # (k, h, w)

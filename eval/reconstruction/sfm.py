@@ -40,7 +40,9 @@ STEPS = ("features", "matching", "mapping", "alignment")
 @dataclass(frozen=True)
 class SfMConfig:
     num_threads: int = opt(2, "threads of feature extraction, matching and mapping")
-    max_image_size: int = opt(1280, "images are downscaled to this size for SIFT, px")
+    max_image_size: int = opt(2432, "images are downscaled to this size (longer side) for SIFT, px: half the real "
+                              "P4RTK's 4864; at 1,280 its 54 photographs of mini at 2 cm registered 38, at 2,432 all "
+                              "54 (bench/results/real_camera.json); the _sim cameras are below it")
     max_num_features: int = opt(4096, "SIFT features per image (2,048 on zhlp's 520 images at 2 cm, about 3,200 an "
                                 "image: SfM 431 s instead of 487 s but the whole stage 768 s instead of 780 s, the same "
                                 "519 registered, F 95.53% against 95.50%; mini and town at 5 cm find fewer in most "
