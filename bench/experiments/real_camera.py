@@ -62,13 +62,14 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
     if not r:
         return []
     out = []
-    for row in r["rows"]:
+    for i, row in enumerate(r["rows"]):
         f = row.get("fscore_0.1")
+        scope = "the whole run" if i == 0 else "reconstruction only"
         out.append(("real_camera", f"mini 2 cm, P4RTK 4864 x 3648 through its lens, self-calibrated: {row['run']}", "-",
                     f"{row['n_registered']}/{row['n_images']} registered, F {100 * f:.1f}% (P "
                     f"{100 * row['precision_0.1']:.1f}, R {100 * row['recall_0.1']:.1f}); calibration "
                     f"{row['calibration_rms_px']:.1f} px RMS; SfM {row['sfm_s']:.0f} s, dense {row['dense_s']:.0f} s, "
-                    f"peak {row['peak_gb']:.1f} GB" if f is not None else f"rc {row['rc']}: no score", "-"))
+                    f"peak {row['peak_gb']:.1f} GB ({scope})" if f is not None else f"rc {row['rc']}: no score", "-"))
     return out
 
 
