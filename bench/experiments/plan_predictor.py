@@ -95,12 +95,12 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
         return []
     out = []
     scenes = ", ".join(f"{k} {v['n']}" for k, v in r["correlations"]["by_scene"].items())
-    for key, what in (("pooled", f"all runs ({scenes})"), ("design", "the runs seen while designing it"),
-                      ("held_out", "held-out runs")):
+    for key, what in (("pooled", f"every run ({scenes})"), ("design", "the runs seen while designing it"),
+                      ("held_out", "the held-out runs")):
         c = r["correlations"].get(key)
         if not c or c.get("accurate") is None:
             continue
-        out.append(("plan_predictor", f"Spearman rho of plan-level scores against F at 0.1 m, {c['n']} {what}",
+        out.append(("plan_predictor", f"Spearman rho of plan-level scores against F at 0.1 m: {what}, {c['n']} runs",
                     f"a predictor >= {TARGET}",
                     f"plan's reconstructable {c['plan_reconstructable']:+.2f}, registrable share "
                     f"{c['registrable_share']:+.2f}, predicted {c['predicted']:+.2f}, accurate {c['accurate']:+.2f}",
