@@ -46,29 +46,33 @@ def within(err: np.ndarray, tolerance_m: float) -> np.ndarray:
         return np.where(np.isfinite(err), erf(tolerance_m / (np.sqrt(2.0) * np.maximum(err, 1e-12))), 0.0)
 
 
-def triangulation_error(table, camera: Camera, sigma_px: float, cap_deg: float, block: int = 512) -> np.ndarray:
+def triangulation_error(table, camera: Camera, sigma_px: float, cap_deg: float, rows: np.ndarray | None = None,
+                        block: int = 512) -> np.ndarray:
     """(n,) the smallest depth error a sample's best pair of views gives: the farther view's pixel footprint
-    times sigma_px over the sine of their parallax (capped at cap_deg); inf with fewer than two views."""
+    times sigma_px over the sine of their parallax (capped at cap_deg); inf with fewer than two views, and for
+    the samples not in `rows` (all when None). Samples are taken in blocks of similar view counts (h_values'
+    scheme), so that each block forms only the pairs of its own largest count."""
     n = len(table.view)
     out = np.full(n, np.inf)
     valid_all = table.valid
     counts = valid_all.sum(axis=1)
+    todo = np.arange(n) if rows is None else np.asarray(rows)
+    todo = todo[np.argsort(counts[todo], kind="stable")]
+    todo = todo[counts[todo] >= 2]
     f = 0.5 * (camera.fx + camera.fy)
     cap = np.radians(cap_deg)
-    for b0 in range(0, n, block):
-        rows = np.arange(b0, min(n, b0 + block))
-        k = int(counts[rows].max()) if len(rows) else 0
-        if k < 2:
-            continue
+    for b0 in range(0, len(todo), block):
+        r = todo[b0:b0 + block]
+        k = int(counts[r].max())
         ii, jj = np.triu_indices(k, 1)
-        cols = np.argsort(~valid_all[rows], axis=1, kind="stable")[:, :k]
-        r2 = rows[:, None]
+        cols = np.argsort(~valid_all[r], axis=1, kind="stable")[:, :k]
+        r2 = r[:, None]
         valid = valid_all[r2, cols]
         d, dist = table.dirs[r2, cols], table.dist[r2, cols]
         par = np.arccos(np.clip(np.einsum("npd,npd->np", d[:, ii], d[:, jj]), -1.0, 1.0))
         err = np.maximum(dist[:, ii], dist[:, jj]) / f * sigma_px / np.maximum(np.sin(np.minimum(par, cap)), 1e-6)
         err = np.where(valid[:, ii] & valid[:, jj] & (par <= cap), err, np.inf)
-        out[rows] = err.min(axis=1)
+        out[r] = err.min(axis=1)
     return out
 
 
@@ -98,7 +102,8 @@ def predict(points: np.ndarray, normals: np.ndarray, positions: np.ndarray, yaw:
     main = label == np.bincount(label).argmax()
     t_main, H_main = (table, H) if main.all() else _h(points, normals, positions[main], yaw[main], pitch[main], camera,
                                                       dmax, hcfg, raycaster)
-    err = triangulation_error(t_main, camera, cfg.sigma_px, cfg.parallax_cap_deg)
+    covered = H_main >= hcfg.ht                  # the error matters only where the sample is reconstructable
+    err = triangulation_error(t_main, camera, cfg.sigma_px, cfg.parallax_cap_deg, np.flatnonzero(covered))
     return {"reconstructable": reconstructable_fraction(H, hcfg), "registrable_share": float(main.mean()),
             "pieces": int(n_pieces), "predicted": reconstructable_fraction(H_main, hcfg),
-            "accurate": float(((H_main >= hcfg.ht) * within(err, cfg.tolerance_m)).mean())}
+            "accurate": float((covered * within(err, cfg.tolerance_m)).mean())}
