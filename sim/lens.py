@@ -63,23 +63,35 @@ def get_lens(name: str) -> Lens | None:
         raise InputError(f"unknown lens {name!r}; choose one of {', '.join(LENSES)}") from None
 
 
+CHUNK = 1 << 19          # points per OpenCV call: projectPoints returns a 15-column Jacobian per point (240 B);
+                         # a whole 4864 x 3648 frame at once took 10 GB
+
+
 def undistorted_rays(cam: Camera, k, uv: np.ndarray) -> np.ndarray:
     """(n, 2) normalised undistorted coordinates of COLMAP-convention pixels uv (n, 2) of a distorting camera."""
     import cv2
 
     crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 200, 1e-12)
-    pts = (np.asarray(uv, np.float64) - 0.5).reshape(-1, 1, 2)
-    return cv2.undistortPoints(pts, cam.K_opencv, np.asarray(k, float), R=np.eye(3), P=np.eye(3),
-                               criteria=crit).reshape(-1, 2)
+    uv = np.asarray(uv, np.float64)
+    out = np.empty((len(uv), 2))
+    for a in range(0, len(uv), CHUNK):
+        pts = (uv[a:a + CHUNK] - 0.5).reshape(-1, 1, 2)
+        out[a:a + CHUNK] = cv2.undistortPoints(pts, cam.K_opencv, np.asarray(k, float), R=np.eye(3), P=np.eye(3),
+                                               criteria=crit).reshape(-1, 2)
+    return out
 
 
 def distort(cam: Camera, k, xy: np.ndarray) -> np.ndarray:
     """(n, 2) COLMAP-convention pixels of normalised undistorted coordinates xy (n, 2)."""
     import cv2
 
-    pts = np.c_[np.asarray(xy, float), np.ones(len(xy))].reshape(-1, 1, 3)
-    uv, _ = cv2.projectPoints(pts, np.zeros(3), np.zeros(3), cam.K_opencv, np.asarray(k, float))
-    return uv.reshape(-1, 2) + 0.5
+    xy = np.asarray(xy, float)
+    out = np.empty((len(xy), 2))
+    for a in range(0, len(xy), CHUNK):
+        pts = np.c_[xy[a:a + CHUNK], np.ones(len(xy[a:a + CHUNK]))].reshape(-1, 1, 3)
+        uv, _ = cv2.projectPoints(pts, np.zeros(3), np.zeros(3), cam.K_opencv, np.asarray(k, float))
+        out[a:a + CHUNK] = uv.reshape(-1, 2) + 0.5
+    return out
 
 
 FOLD_CHECK = 64          # the border is sampled this finely to refuse a distortion that folds the image
@@ -91,19 +103,25 @@ def distortion_maps(nominal: Camera, lens: Lens) -> tuple[np.ndarray, np.ndarray
     cam = lens.true_camera(nominal)
     _check_monotone(cam, lens)
     w, h = cam.width, cam.height
-    u, v = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
-    xy = undistorted_rays(cam, lens.k, np.c_[u.ravel(), v.ravel()])
-    back = distort(cam, lens.k, xy)
-    err = float(np.abs(back - np.c_[u.ravel(), v.ravel()]).max())
-    if not np.isfinite(err) or err > 0.01:
-        raise InputError(f"lens {lens.name}: its distortion cannot be inverted over the frame ({err:.3g} px off)")
-    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    mx, my = np.empty((h, w), np.float32), np.empty((h, w), np.float32)
+    lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
+    rows = max(1, CHUNK // w)                       # a block of rows at a time: the frame's float64 rays never
+    for a in range(0, h, rows):                     # exist at once (8192 x 5460 would take 3 GB)
+        u, v = np.meshgrid(np.arange(w) + 0.5, np.arange(a, min(h, a + rows)) + 0.5)
+        uv = np.c_[u.ravel(), v.ravel()]
+        xy = undistorted_rays(cam, lens.k, uv)
+        err = float(np.abs(distort(cam, lens.k, xy) - uv).max())
+        if not np.isfinite(err) or err > 0.01:
+            raise InputError(f"lens {lens.name}: its distortion cannot be inverted over the frame ({err:.3g} px off)")
+        lo, hi = np.minimum(lo, xy.min(axis=0)), np.maximum(hi, xy.max(axis=0))
+        mx[a:a + rows] = (xy[:, 0] * cam.fx).reshape(u.shape)
+        my[a:a + rows] = (xy[:, 1] * cam.fy).reshape(u.shape)
     pad = 2.0
     rw = int(np.ceil((hi[0] - lo[0]) * cam.fx + 2 * pad))
     rh = int(np.ceil((hi[1] - lo[1]) * cam.fy + 2 * pad))
     render_cam = Camera(rw, rh, cam.fx, cam.fy, pad - lo[0] * cam.fx, pad - lo[1] * cam.fy, f"{cam.name} canvas")
-    mx = (xy[:, 0] * cam.fx + render_cam.cx - 0.5).reshape(h, w).astype(np.float32)
-    my = (xy[:, 1] * cam.fy + render_cam.cy - 0.5).reshape(h, w).astype(np.float32)
+    mx += np.float32(render_cam.cx - 0.5)
+    my += np.float32(render_cam.cy - 0.5)
     return mx, my, render_cam
 
 
