@@ -21,7 +21,7 @@ import scipy.sparse
 import scipy.sparse.csgraph
 import trimesh
 
-from scenes.texture import Material, paint, value_noise
+from scenes.texture import Material, module_tile, paint, value_noise
 
 log = logging.getLogger(__name__)
 
@@ -38,6 +38,7 @@ class Chart:
     vertical: bool
     texel_m: float
     size_px: tuple[int, int] = (0, 0)     # (w, h) including padding
+    axis: int = 2                         # the dominant normal axis the chart is projected along
     atlas: int = -1
     origin_px: tuple[int, int] = (0, 0)   # (x, y) of the top-left corner in the atlas
 
@@ -73,7 +74,7 @@ def make_charts(mesh: trimesh.Trimesh, material: Material, max_px: int) -> list[
         # A chart larger than the atlas gets coarser texels rather than a second atlas page.
         texel = max(texel, float(extent.max()) / (max_px - 2 * PAD - 2))   # ceil(e / texel) + 1 + 2 PAD <= max_px
         size = tuple(int(np.ceil(e / texel)) + 1 + 2 * PAD for e in extent)
-        charts.append(Chart(verts, inverse.reshape(-1, 3), uv, material, axis != 2, texel, size))
+        charts.append(Chart(verts, inverse.reshape(-1, 3), uv, material, axis != 2, texel, size, axis))
     return charts
 
 
@@ -116,18 +117,33 @@ def _chart_uv(chart: Chart, atlas_px: int) -> np.ndarray:
     return np.c_[col / atlas_px, 1.0 - row / atlas_px]
 
 
-def _paint_atlas(charts: list[Chart], atlas_px: int, rng: np.random.Generator) -> np.ndarray:
+def _chart_grid(c: Chart) -> tuple[np.ndarray, np.ndarray]:
+    """(u, v) chart coordinates in metres of every texel of a chart's block (padding included)."""
+    w, h = c.size_px
+    umin = c.uv_m.min(axis=0)
+    vmax = c.uv_m[:, 1].max()
+    return np.meshgrid(umin[0] + (np.arange(w) - PAD) * c.texel_m, vmax - (np.arange(h) - PAD) * c.texel_m)
+
+
+def _paint_atlas(charts: list[Chart], atlas_px: int, rng: np.random.Generator, profile=None,
+                 module_rng: np.random.Generator | None = None, sunlight=None) -> np.ndarray:
     image = np.zeros((atlas_px, atlas_px, 3), np.uint8)
     noise = value_noise(rng, atlas_px, atlas_px)
+    modules: dict = {}
     for c in charts:
         x0, y0 = c.origin_px
         w, h = c.size_px
-        umin = c.uv_m.min(axis=0)
-        vmax = c.uv_m[:, 1].max()
-        cols = umin[0] + (np.arange(w) - PAD) * c.texel_m
-        rows = vmax - (np.arange(h) - PAD) * c.texel_m
-        u, v = np.meshgrid(cols, rows)
-        paint(image[y0:y0 + h, x0:x0 + w], noise[y0:y0 + h, x0:x0 + w], c.material, u, v, c.vertical)
+        u, v = _chart_grid(c)
+        module = None
+        if module_rng is not None and c.material.pattern == "facade":
+            if c.material not in modules:
+                modules[c.material] = module_tile(module_rng, c.material.texel_m)
+            module = modules[c.material]
+        block = image[y0:y0 + h, x0:x0 + w]
+        paint(block, noise[y0:y0 + h, x0:x0 + w], c.material, u, v, c.vertical, profile, module)
+        if sunlight is not None:
+            lit = sunlight(c, u, v)
+            block[...] = np.clip(block * lit[..., None], 0, 255).astype(np.uint8)
     return image
 
 
@@ -158,11 +174,12 @@ def _own_part(mesh: trimesh.Trimesh, name: str, parts_dir: Path) -> tuple[str, s
 
 
 def write_textured(meshes: list[tuple[trimesh.Trimesh, Material | None]], out_dir: Path, seed: int,
-                   atlas_px: int = 2048, progress=None) -> AtlasOutput:
+                   atlas_px: int = 2048, progress=None, profile=None, sunlight=None) -> AtlasOutput:
     """Texture `meshes` and write `gt_parts/part_NN.{obj,mtl,png}` and `gt_mesh.{obj,mtl}` in out_dir.
 
     A mesh whose material is None keeps its own texture (its visual's UVs and image), written as a
-    part of its own; the others are textured procedurally on shared atlases."""
+    part of its own; the others are textured procedurally on shared atlases, by a surface profile
+    (scenes.surfaces; None: clean) and lit by `sunlight` (scenes.shadows.Sunlight; None: unlit)."""
     own = [m for m, material in meshes if material is None and len(m.faces)]
     charts: list[Chart] = []
     for mesh, material in meshes:
@@ -178,7 +195,8 @@ def write_textured(meshes: list[tuple[trimesh.Trimesh, Material | None]], out_di
     for a in range(n_atlas):
         mine = [c for c in charts if c.atlas == a]
         rng = np.random.default_rng([seed, a])
-        image = _paint_atlas(mine, atlas_px, rng)
+        module_rng = np.random.default_rng([seed, a, 1]) if profile is not None and profile.module_windows else None
+        image = _paint_atlas(mine, atlas_px, rng, profile, module_rng, sunlight)
         name = f"part_{a:02d}"
         cv2.imwrite(str(parts_dir / f"{name}.png"), cv2.cvtColor(image, cv2.COLOR_RGB2BGR),
                     [cv2.IMWRITE_PNG_COMPRESSION, 3])

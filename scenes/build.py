@@ -13,6 +13,7 @@ import trimesh
 from scenes.atlas import write_textured
 from scenes.model import SceneSpec, ground_pieces
 from scenes.proxies import PROXY_KINDS, build_proxies
+from scenes.surfaces import get_profile, sun_at
 from scenes.texture import MATERIALS, Material
 from sgpg.contract.files import atomic_dir
 from sgpg.contract.paths import SceneFiles
@@ -55,14 +56,35 @@ def gt_meshes(spec: SceneSpec) -> list[tuple[trimesh.Trimesh, Material]]:
     return meshes + [(m, _material(mat, spec.texture_scale)) for m, mat in ground]
 
 
+def _surfaces(spec: SceneSpec, meshes, surfaces: str, sun_time: str):
+    """(profile or None when clean, Sunlight or None, scene.json's "surfaces") of a scene."""
+    profile = get_profile(surfaces)
+    if profile.clean:
+        return None, None, {"profile": "clean"}
+    sunlight = None
+    doc = {"profile": profile.name}
+    if profile.sunlit:
+        from scenes.shadows import Sunlight
+
+        sun = sun_at(spec.origin, sun_time)
+        sunlight = Sunlight([m for m, _ in meshes], sun, profile)
+        doc["sun"] = sun.describe() | {"asked": sun_time}
+    return profile, sunlight, doc
+
+
 def write_scene(spec: SceneSpec, out: Path, overwrite: bool = False, progress=None,
-                atlas_px: int = 2048) -> SceneResult:
+                atlas_px: int = 2048, surfaces: str = "clean", sun_time: str = "2023-05-15T10:30") -> SceneResult:
     """Generate `spec` into folder `out` atomically (nothing is left behind on failure)."""
     out = Path(out)
     times = {}
     with atomic_dir(out, overwrite) as tmp:
         t0 = time.perf_counter()
-        textured = write_textured(gt_meshes(spec), tmp, spec.seed, atlas_px, progress)
+        meshes = gt_meshes(spec)
+        profile, sunlight, surface_doc = _surfaces(spec, meshes, surfaces, sun_time)
+        textured = write_textured(meshes, tmp, spec.seed, atlas_px, progress, profile, sunlight)
+        if sunlight is not None:
+            shaded, facing = sunlight.shadowed_share
+            surface_doc["shadowed_of_sunward_texels"] = round(shaded / max(facing, 1), 4)
         times["gt_textured_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         meshes = gt_meshes(spec)
@@ -71,7 +93,7 @@ def write_scene(spec: SceneSpec, out: Path, overwrite: bool = False, progress=No
             proxies[kind].export(tmp / f"proxy_{kind}.obj", include_normals=False)
         times["proxies_s"] = time.perf_counter() - t0
         zs = np.concatenate([np.asarray(m.vertices)[:, 2] for m, _ in meshes]) if meshes else np.zeros(1)
-        doc = scene_json(spec, textured, proxies, deficits, (float(zs.min()), float(zs.max())))
+        doc = scene_json(spec, textured, proxies, deficits, (float(zs.min()), float(zs.max()))) | {"surfaces": surface_doc}
         SceneRecord.from_dict(doc, str(SceneFiles(out).scene_json), tmp).write(SceneFiles(tmp).scene_json)   # as it will be read
     log.info("scene %s written to %s (%d GT faces)", spec.name, out, textured.n_faces)
     return SceneResult(out, textured.n_faces, {k: len(m.faces) for k, m in proxies.items()},

@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from scenes.surfaces import PROFILES
 from sgpg.contract.paths import SceneFiles
 from sgpg.errors import InputError
 from sgpg.options import opt
@@ -42,6 +43,14 @@ class SceneConfig:
     ground_z: float | None = opt(None, "the ground height in the file's coordinates (default: found from the terrain, "
                                  "ground surfaces or building bases)", flag="ground-z", metavar="H")
     terrain_margin_m: float = opt(30.0, "a site without terrain gets one reaching this far beyond its buildings, m")
+    surfaces: str = opt("clean", "surface realism of procedural textures: clean (never-repeating noise everywhere, no "
+                        "light: idealised), default (plain paint, repeated windows, glass, sun shading and cast "
+                        "shadows), hard (more so); own textures are kept (scenes/surfaces.py says what each "
+                        "idealises; not yet calibrated, so clean stays the default)", flag="surfaces",
+                        choices=tuple(PROFILES))
+    sun: str = opt("2023-05-15T10:30", "date and time of the survey for sun shading and shadows (profiles other than "
+                   "clean): ISO 8601; without a UTC offset, local mean solar time at the scene's origin", flag="sun",
+                   metavar="ISO")
     retexture: bool = opt(False, "texture an imported mesh procedurally even where it has its own textures",
                           flag="retexture")
 
@@ -101,4 +110,5 @@ def build_scene(cfg: SceneConfig, out: Path, overwrite: bool = False, progress=N
     """Write the scene folder `out` (atomically) from a built-in name or a mesh file."""
     from scenes.build import write_scene
 
-    return write_scene(scene_spec(cfg), Path(out), overwrite=overwrite, progress=progress, atlas_px=cfg.atlas_px)
+    return write_scene(scene_spec(cfg), Path(out), overwrite=overwrite, progress=progress, atlas_px=cfg.atlas_px,
+                       surfaces=cfg.surfaces, sun_time=cfg.sun)
