@@ -147,13 +147,23 @@ def _paint_atlas(charts: list[Chart], atlas_px: int, rng: np.random.Generator, p
     return image
 
 
-def _obj_block(verts: np.ndarray, uv: np.ndarray, faces: np.ndarray, offset: int) -> str:
+def _obj_block(verts: np.ndarray, uv: np.ndarray, faces: np.ndarray, offset: int, normal: int | None = None) -> str:
+    """OBJ text of one chart; `normal`: the 1-based index of a `vn` every corner takes (None: no normals)."""
     buf = io.StringIO()
     np.savetxt(buf, verts, fmt="v %.4f %.4f %.4f")
     np.savetxt(buf, uv, fmt="vt %.6f %.6f")
     f = faces + offset + 1
-    np.savetxt(buf, np.repeat(f, 2, axis=1), fmt="f %d/%d %d/%d %d/%d")
+    if normal is None:
+        np.savetxt(buf, np.repeat(f, 2, axis=1), fmt="f %d/%d %d/%d %d/%d")
+    else:
+        np.savetxt(buf, np.repeat(f, 2, axis=1), fmt=f"f %d/%d/{normal} %d/%d/{normal} %d/%d/{normal}")
     return buf.getvalue()
+
+
+# A sunlit atlas already carries its light: its parts give every corner an upward normal, so that the
+# renderer's own fixed light (0.64-1.0 of the texture by a face's direction) shades every face alike (measured
+# with a grey box: 0.92-1.0 of the texture from any side, the rest a view-dependent term of pybullet's shader).
+UP_NORMAL = "vn 0 0 1\n"
 
 
 MAX_OWN_TEXTURE_PX = 4096      # a mesh's own texture larger than this is downscaled
@@ -205,8 +215,10 @@ def write_textured(meshes: list[tuple[trimesh.Trimesh, Material | None]], out_di
         combined_mtl.append(mtl.replace(f"map_Kd {name}.png", f"map_Kd gt_parts/{name}.png"))
         uvs = [_chart_uv(c, atlas_px) for c in mine]
         starts = np.cumsum([0] + [len(c.vertices) for c in mine])
-        part_text = "".join(_obj_block(c.vertices, uv, c.faces, s) for c, uv, s in zip(mine, uvs, starts))
-        (parts_dir / f"{name}.obj").write_text(f"mtllib {name}.mtl\nusemtl {name}\n" + part_text)
+        lit = sunlight is not None
+        part_text = "".join(_obj_block(c.vertices, uv, c.faces, s, 1 if lit else None)
+                            for c, uv, s in zip(mine, uvs, starts))
+        (parts_dir / f"{name}.obj").write_text(f"mtllib {name}.mtl\n{UP_NORMAL if lit else ''}usemtl {name}\n" + part_text)
         # The combined OBJ holds the same charts with indices shifted past the atlases written before.
         combined_obj.append(f"usemtl {name}\n" + "".join(
             _obj_block(c.vertices, uv, c.faces, offset + s) for c, uv, s in zip(mine, uvs, starts)))

@@ -48,6 +48,10 @@ def test_clean_scene_atlas_is_unchanged_and_unlit(tmp_path):
                    sunlight=Sunlight([ground, box], sun, PROFILES["default"]))
     c = cv2.imread(str(lit / "gt_parts/part_00.png"))
     assert not np.array_equal(a, c)
+    # the lit part tells the renderer that every face points up (its own light then shades them alike)
+    assert "vn 0 0 1" in (lit / "gt_parts/part_00.obj").read_text()
+    assert "vn" not in (tmp_path / "a/gt_parts/part_00.obj").read_text()
+    assert "vn" not in (lit / "gt_mesh.obj").read_text()
 
 
 def test_painted_walls_are_plain_and_windows_repeat():
