@@ -64,15 +64,21 @@ def replicated_section(name: str = "planners_replicated") -> list[str]:
         return [f"bench/results/{name}.json is missing."]
     d = json.loads(p.read_text())
     table = markdown(d).splitlines()[1:]                   # its own title line is this section's heading
-    return [*table, "", f"Spec: `{d['spec']}` (`python -m bench.experiments.{name}`), run {d['date']}. Scene seed k is "
-            "flown with flight seed k; each planner flies the same seeds, so the differences are paired."]
+    command = "planners_replicated" + ("" if name == "planners_replicated" else f" --spec {name}")
+    return [*table, "", f"Spec: `{d['spec']}` (`python -m bench.experiments.{command}`), run {d['date']}. Scene seed k is "
+            "flown with flight seed k; each configuration flies the same seeds, so the differences are paired."]
 
 
-def _town_replicated() -> list[str]:
-    if not (RESULTS / "town_replicated.json").is_file():
-        return []
-    return ["## sgpg-share and the oblique survey on town at 5 cm, replicated over five scene and flight seeds", "",
-            *replicated_section("town_replicated"), ""]
+REPLICATED_EXTRA = {   # further replicated specs, each with its section once its result exists
+    "town_replicated": "sgpg-share and the oblique survey on town at 8 cm, replicated over five scene and flight seeds",
+    "surfaces_replicated": "The surface profiles on mini at 5 cm (sgpg-share), replicated over three scene and flight "
+                           "seeds (the profiles not yet calibrated)",
+}
+
+
+def _replicated_extra() -> list[str]:
+    return [line for name, title in REPLICATED_EXTRA.items() if (RESULTS / f"{name}.json").is_file()
+            for line in (f"## {title}", "", *replicated_section(name), "")]
 
 
 def page() -> str:
@@ -85,7 +91,7 @@ def page() -> str:
              "## The paper's overlap study (Table 2): zhlp at 2 cm", "", *overlap_section(), "",
              "## The four planners on mini at 5 cm, replicated over five scene and flight seeds", "",
              *replicated_section(), "",
-             *_town_replicated(),
+             *_replicated_extra(),
              "## Planners on town at 5 cm: F-score against images (Pareto fronts)", "", *pareto_section(),
              "", "Single runs (scene and flight seed 0). The oblique runs are of the grid's earlier layout, all five "
              "directions shot from the nadir stations (before commit 72bc273): the obliques at the border looked half "

@@ -41,16 +41,17 @@ def spec_rows(load) -> list[tuple[str, str, str, str, str]]:
                     f"{100 * min(r['fscore']['0.1'] for r in rows):.1f}-{100 * max(r['fscore']['0.1'] for r in rows):.1f}%, "
                     f"{sum(r['n_registered'] for r in rows)} of {sum(r['n_images'] for r in rows)} images registered",
                     yes(len(rows) == 7 and worker_min / 2 < 90)))
-    for name in ("planners_replicated", "town_replicated"):
+    for name in ("planners_replicated", "town_replicated", "surfaces_replicated"):
         rep = load(name)
         if not rep:
             continue
-        for pr in (pr for pr in rep["pairs"] if "sgpg-share" in pr["a"] or "sgpg-share" in pr["b"]):
+        mine = [pr for pr in rep["pairs"] if "sgpg-share" in pr["a"] or "sgpg-share" in pr["b"]] or rep["pairs"]
+        for pr in mine:
             f, fb, im = pr["fscore_0.1"], pr["fscore_buildings_0.1"], pr.get("n_images") or {}
             images = (f"; images {im['mean']:+.1f} [{im['ci'][0]:+.1f}, {im['ci'][1]:+.1f}]" if im.get("mean") is not None
                       else "")
             out.append((name, f"{pr['b']} less {pr['a']}, F at 0.1 m, paired over {f['n']} scene and flight seeds "
-                        "(seeds 1-5)", "does the interval exclude 0?",
+                        f"(seeds 1-{f['n']})", "does the interval exclude 0?",
                         f"{100 * f['mean']:+.2f} pt [{100 * f['ci'][0]:+.2f}, {100 * f['ci'][1]:+.2f}], p {f['p']:.3f}; "
                         f"buildings only {100 * fb['mean']:+.2f} pt [{100 * fb['ci'][0]:+.2f}, {100 * fb['ci'][1]:+.2f}]"
                         + images, "yes" if f["excludes_zero"] else "no (inside the noise)"))

@@ -14,8 +14,9 @@ toward what real sites show and what defeats feature matching there:
 Idealised, and said so: lighting is baked into the textures, so glass does not change with the view, shadows
 do not move over a long flight and vegetation does not sway; the sky is uniform (its light on a surface is
 proportional to the sky it sees, (1 + n_z) / 2), the ground reflects a fixed share onto walls and nothing else
-is inter-reflected; and the renderer's own fixed light (pybullet's OpenGL shading, brighter on surfaces facing
-up: 0.64-1.0 of the texture by the face's direction, the same in every profile) still shades on top. Imported meshes that keep
+is inter-reflected. The renderer's own fixed light (pybullet's OpenGL shading: 0.64-1.0 of the texture by a
+face's direction) is neutralised for sunlit parts by upward normals (scenes.atlas.UP_NORMAL) to within
+0.92-1.0, a view-dependent term of its shader; `clean` parts keep it, as before. Imported meshes that keep
 their own textures are left as they are (a photogrammetric texture already carries its day's light) but do
 cast shadows on the procedural surfaces. The flight's surroundings beyond the site (sim.surroundings) stay
 clean and unlit. The profiles' numbers are assumptions until calibrated against the
