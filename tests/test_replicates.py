@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from eval.config import RunConfig
-from eval.experiments.replicates import interval, paired, replicate, summarise
+from eval.experiments.replicates import interval, markdown, paired, replicate, summarise
 from sgpg.errors import InputError
 from sgpg.options import get_path
 
@@ -51,3 +51,4 @@ def test_a_summary_pairs_by_replicate_and_drops_failed_ones():
     p = s["pairs"][0]
     assert (p["a"], p["b"]) == ("sgpg", "share") and p["fscore_0.1"]["n"] == 3
     assert p["fscore_0.1"]["mean"] == pytest.approx(0.01) and p["fscore_0.1"]["excludes_zero"]
+    assert "missing from n and from every pair they belong to: share: 1 of 4." in markdown(s)

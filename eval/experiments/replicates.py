@@ -116,6 +116,10 @@ def markdown(s: dict) -> str:
         im = v["n_images"]
         cells.append("-" if im["mean"] is None else f"{im['mean']:.1f} [{im['ci'][0] or 0:.1f}, {im['ci'][1] or 0:.1f}]")
         lines.append(f"| {c} | {v['fscore_0.1']['n']} of {v['replicates']} | " + " | ".join(cells) + " |")
+    failed = [f"{c}: {v['failed']} of {v['replicates']}" for c, v in s["configs"].items() if v.get("failed")]
+    if failed:
+        lines += ["", "Failed replicates (a run whose status is not ok, such as a failed aerial triangulation) are "
+                  "missing from n and from every pair they belong to: " + "; ".join(failed) + "."]
     if s["pairs"]:
         lines += ["", "Paired differences (second less first, replicate by replicate; points of %):", "",
                   "| first | second | n | F | interval | p | excludes 0 | F buildings | interval | excludes 0 |",
