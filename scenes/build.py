@@ -83,8 +83,8 @@ def write_scene(spec: SceneSpec, out: Path, overwrite: bool = False, progress=No
         profile, sunlight, surface_doc = _surfaces(spec, meshes, surfaces, sun_time)
         textured = write_textured(meshes, tmp, spec.seed, atlas_px, progress, profile, sunlight)
         if sunlight is not None:
-            shaded, facing = sunlight.shadowed_share
-            surface_doc["shadowed_of_sunward_texels"] = round(shaded / max(facing, 1), 4)
+            dark, texels = sunlight.shadowed_share
+            surface_doc["unlit_texels"] = round(dark / max(texels, 1), 4)     # in shadow or turned away
         times["gt_textured_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         meshes = gt_meshes(spec)

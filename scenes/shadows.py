@@ -27,7 +27,7 @@ class Sunlight:
             if len(m.faces):
                 self.scene.add_triangles(o3d.core.Tensor(np.asarray(m.vertices, np.float32)),
                                          o3d.core.Tensor(np.asarray(m.faces, np.uint32)))
-        self.shadowed_share = [0, 0]          # texels in shadow, texels facing the sun
+        self.shadowed_share = [0, 0]          # texels the sun does not reach, texels lit
 
     def __call__(self, chart, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         """(h, w) float32 light of a chart's block whose texels sit at chart coordinates (u, v)."""
@@ -43,16 +43,18 @@ class Sunlight:
         na = np.where(np.abs(nf[:, a]) < 1e-6, 1e-6, nf[:, a])
         p[:, a] = ((nf * q).sum(axis=1) - nf[:, b] * p[:, b] - nf[:, c] * p[:, c]) / na
         s = self.sun.direction
-        facing = nf @ s > 0
-        shadowed = np.zeros(face.size, bool)
-        if facing.any():
-            lift = max(0.02, chart.texel_m)       # off the surface, so that a texel does not shade itself
-            origins = p[facing] + nf[facing] * lift
-            rays = np.c_[origins, np.broadcast_to(s, origins.shape)].astype(np.float32)
-            shadowed[facing] = self.scene.test_occlusions(o3d.core.Tensor(rays)).numpy().astype(bool)
-        self.shadowed_share[0] += int(shadowed.sum())
-        self.shadowed_share[1] += int(facing.sum())
-        lit = light(nf, shadowed, self.sun, self.profile).reshape(face.shape)
+        # The sun's side of each texel, whatever the winding (an imported mesh may carry any): where that side is
+        # a solid's inside, the shadow ray meets the solid's far side and the texel is dark, as it should be. The
+        # sky's share (scenes.surfaces.light) does trust the winding.
+        toward = np.where((nf @ s < 0)[:, None], -nf, nf)
+        lift = max(0.02, chart.texel_m)           # off the surface, so that a texel does not shade itself
+        origins = p + toward * lift
+        rays = np.c_[origins, np.broadcast_to(s, origins.shape)].astype(np.float32)
+        shadowed = self.scene.test_occlusions(o3d.core.Tensor(rays)).numpy().astype(bool)
+        facing = (toward @ s > 1e-9) & ~shadowed      # texels the sun reaches
+        self.shadowed_share[0] += int((~facing).sum())
+        self.shadowed_share[1] += int(facing.size)
+        lit = light(nf, ~facing, self.sun, self.profile, toward).reshape(face.shape)
         sigma = max(0.7, 2.0 * PENUMBRA_RAD / chart.texel_m)     # a shadow's edge about 2 m from its caster
         return cv2.GaussianBlur(lit, (0, 0), sigma)
 

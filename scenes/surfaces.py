@@ -120,12 +120,14 @@ def sun_at(origin: tuple[float, float, float] | None, when: str) -> Sun:
 GROUND_ALBEDO = 0.2      # light the ground throws back on walls (grass, asphalt and paving: about 0.1-0.25)
 
 
-def light(normals: np.ndarray, shadowed: np.ndarray, sun: Sun, profile: SurfaceProfile) -> np.ndarray:
+def light(normals: np.ndarray, shadowed: np.ndarray, sun: Sun, profile: SurfaceProfile,
+          sunward: np.ndarray | None = None) -> np.ndarray:
     """Relative light (1: a sunlit horizontal surface) on surfaces of unit normals (n, 3) of which `shadowed`
-    (n,) bool see the sun hidden: the sky's share by the sky each sees, the sun's by its angle, and what a
-    sunlit ground reflects onto the part of the view it fills."""
+    (n,) bool see the sun hidden: the sky's share by the sky each sees, the sun's by its angle (of `sunward`,
+    the normals turned to the sun's side, where given), and what a sunlit ground reflects onto the part of the
+    view it fills."""
     s = sun.direction
-    direct = np.clip(normals @ s, 0.0, None) * ~shadowed / s[2]
+    direct = np.clip((normals if sunward is None else sunward) @ s, 0.0, None) * ~shadowed / s[2]
     sky = (1.0 + normals[:, 2]) / 2.0
     ground = GROUND_ALBEDO * (1.0 - normals[:, 2]) / 2.0
     return (profile.ambient * sky + (1.0 - profile.ambient) * direct + ground).astype(np.float32)

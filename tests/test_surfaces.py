@@ -92,6 +92,25 @@ def test_a_box_casts_its_shadow_on_the_ground():
     assert np.median(lit[dark]) == pytest.approx(PROFILES["default"].ambient, abs=0.02)
 
 
+def test_a_box_turned_inside_out_casts_the_same_shadow():
+    """A mesh's winding is not trusted: the sun's side of each texel is found from the sun."""
+    from scenes.atlas import _chart_grid
+
+    ground, box = _ground_and_box()
+    inverted = box.copy()
+    inverted.invert()
+    sun = Sun("t", 45.0, 90.0)
+    chart = make_charts(ground, MATERIALS["grass"].__class__((0, 0, 0), 0.1), 1024)[0]
+    u, v = _chart_grid(chart)
+    right = Sunlight([ground, box], sun, PROFILES["default"])(chart, u, v)
+    wrong = Sunlight([ground, inverted], sun, PROFILES["default"])(chart, u, v)
+    assert np.array_equal(right, wrong)
+    east = [c for c in make_charts(inverted, MATERIALS["facade_plaster"], 1024) if c.axis == 0]
+    lights = sorted(float(np.median(Sunlight([ground, inverted], sun, PROFILES["default"])(c, *_chart_grid(c))))
+                    for c in east)
+    assert lights[1] > 2.5 * lights[0]       # the sunlit east wall, then the west one in its own shadow
+
+
 def test_walls_facing_the_sun_are_brighter_than_those_facing_away():
     ground, box = _ground_and_box()
     sun = Sun("t", 30.0, 90.0)
@@ -127,4 +146,4 @@ def test_scene_records_its_surfaces(tmp_path):
     write_scene(get_spec("mini", 0), tmp_path / "s", surfaces="hard", sun_time="2023-05-15T15:00")
     doc = json.loads((tmp_path / "s/scene.json").read_text())["surfaces"]
     assert doc["profile"] == "hard" and doc["sun"]["azimuth_deg"] > 180          # afternoon: the sun in the west
-    assert 0.02 < doc["shadowed_of_sunward_texels"] < 0.6
+    assert 0.02 < doc["unlit_texels"] < 0.6
