@@ -49,8 +49,8 @@ class SceneConfig:
                         "idealises; not yet calibrated, so clean stays the default)", flag="surfaces",
                         choices=tuple(PROFILES))
     sun: str = opt("2023-05-15T10:30", "date and time of the survey for sun shading and shadows (profiles other than "
-                   "clean): ISO 8601; without a UTC offset, local mean solar time at the scene's origin", flag="sun",
-                   metavar="ISO")
+                   "clean): ISO 8601; without a UTC offset, local mean solar time at the scene's origin (default: a "
+                   "mid-morning in May, an assumed survey slot)", flag="sun", metavar="ISO")
     retexture: bool = opt(False, "texture an imported mesh procedurally even where it has its own textures",
                           flag="retexture")
 
