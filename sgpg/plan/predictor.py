@@ -25,7 +25,13 @@ import numpy as np
 
 from sgpg.geometry.camera import Camera
 from sgpg.geometry.orientation import direction, world_from_cam
-from sgpg.reconstructability.heuristic import HeuristicConfig, h_values, reconstructable_fraction, visibility
+from sgpg.reconstructability.heuristic import (
+    HeuristicConfig,
+    h_values,
+    pair_blocks,
+    reconstructable_fraction,
+    visibility,
+)
 from sgpg.reconstructability.viewgraph import match_graph, pieces
 
 
@@ -50,25 +56,12 @@ def triangulation_error(table, camera: Camera, sigma_px: float, cap_deg: float, 
                         block: int = 512) -> np.ndarray:
     """(n,) the smallest depth error a sample's best pair of views gives: the farther view's pixel footprint
     times sigma_px over the sine of their parallax (capped at cap_deg); inf with fewer than two views, and for
-    the samples not in `rows` (all when None). Samples are taken in blocks of similar view counts (h_values'
-    scheme), so that each block forms only the pairs of its own largest count."""
-    n = len(table.view)
-    out = np.full(n, np.inf)
-    valid_all = table.valid
-    counts = valid_all.sum(axis=1)
-    todo = np.arange(n) if rows is None else np.asarray(rows)
-    todo = todo[np.argsort(counts[todo], kind="stable")]
-    todo = todo[counts[todo] >= 2]
+    the samples not in `rows` (all when None). Samples are taken in heuristic.pair_blocks."""
+    out = np.full(len(table.view), np.inf)
     f = 0.5 * (camera.fx + camera.fy)
     cap = np.radians(cap_deg)
-    for b0 in range(0, len(todo), block):
-        r = todo[b0:b0 + block]
-        k = int(counts[r].max())
-        ii, jj = np.triu_indices(k, 1)
-        cols = np.argsort(~valid_all[r], axis=1, kind="stable")[:, :k]
-        r2 = r[:, None]
-        valid = valid_all[r2, cols]
-        d, dist = table.dirs[r2, cols], table.dist[r2, cols]
+    for r, cols, valid, ii, jj in pair_blocks(table, rows, block):
+        d, dist = table.dirs[r[:, None], cols], table.dist[r[:, None], cols]
         par = np.arccos(np.clip(np.einsum("npd,npd->np", d[:, ii], d[:, jj]), -1.0, 1.0))
         err = np.maximum(dist[:, ii], dist[:, jj]) / f * sigma_px / np.maximum(np.sin(np.minimum(par, cap)), 1e-6)
         err = np.where(valid[:, ii] & valid[:, jj] & (par <= cap), err, np.inf)

@@ -151,30 +151,33 @@ def visibility_grown(table: ViewTable, n_old: int, points: np.ndarray, normals: 
     return out
 
 
-def h_values(table: ViewTable, dmax: float, cfg: HeuristicConfig, block: int = 256) -> np.ndarray:
-    """(n,) H of every sample from all its views.
-
-    Samples are sorted by view count and taken in small blocks; each block only forms the pairs
-    i < j of its own largest count (each row's valid views moved first) instead of the padded
-    K x K square. On town (1605 samples, 14 views on average, 48 at most) this is 12x faster than
-    blocks of 4096 full squares, with the same sums.
-    """
-    n = len(table.view)
-    H = np.zeros(n)
-    if table.view.shape[1] < 2:
-        return H
+def pair_blocks(table: ViewTable, rows: np.ndarray | None = None, block: int = 256):
+    """Blocks of the samples `rows` (all when None) with two views or more, sorted by view count: per block
+    (rows, cols, valid, ii, jj), cols each row's first k views with its valid ones first (tables with holes, e.g.
+    after occlusion marking, are allowed), k the block's largest count, valid[rows, cols], and (ii, jj) the
+    pairs i < j of k. Each block thus forms only the pairs of its own largest count, not the padded K x K
+    square."""
     valid_all = table.valid
     counts = valid_all.sum(axis=1)
-    order = np.argsort(counts, kind="stable")
+    order = np.arange(len(table.view)) if rows is None else np.asarray(rows)
+    order = order[np.argsort(counts[order], kind="stable")]
     order = order[counts[order] >= 2]
     for b0 in range(0, len(order), block):
-        rows = order[b0:b0 + block]
-        k = int(counts[rows].max())
+        r = order[b0:b0 + block]
+        k = int(counts[r].max())
         ii, jj = np.triu_indices(k, 1)
-        # each row's valid views first (tables with holes, e.g. after occlusion marking, are allowed)
-        cols = np.argsort(~valid_all[rows], axis=1, kind="stable")[:, :k]
+        cols = np.argsort(~valid_all[r], axis=1, kind="stable")[:, :k]
+        yield r, cols, valid_all[r[:, None], cols], ii, jj
+
+
+def h_values(table: ViewTable, dmax: float, cfg: HeuristicConfig, block: int = 256) -> np.ndarray:
+    """(n,) H of every sample from all its views, in pair_blocks. On town (1605 samples, 14 views on average,
+    48 at most) this is 12x faster than blocks of 4096 full squares, with the same sums."""
+    H = np.zeros(len(table.view))
+    if table.view.shape[1] < 2:
+        return H
+    for rows, cols, valid, ii, jj in pair_blocks(table, None, block):
         r2 = rows[:, None]
-        valid = valid_all[r2, cols]
         d = table.dirs[r2, cols]
         dist, cosn = table.dist[r2, cols], table.cosn[r2, cols]
         cos_par = np.einsum("npd,npd->np", d[:, ii], d[:, jj])
