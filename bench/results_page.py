@@ -15,8 +15,8 @@ from bench import summary
 from bench.common import RESULTS, ROOT
 
 PAGE = ROOT / "docs" / "RESULTS.md"
-# The paper's Table 2 (its virtual zhlp scene at 2 cm), quoted: overlap -> images, reconstructable %, precision and
-# recall at 0.1 m % (None where its aerial triangulation failed). The paper gives no F-score.
+# The paper's Table 2 (its virtual zhlp scene; the paper does not state the study's GSD), quoted: overlap -> images,
+# reconstructable %, precision and recall at 0.1 m % (None where its aerial triangulation failed). No F-score.
 PAPER_TABLE2 = {"45-45": (66, 64.8, None, None), "53-53": (76, 94.4, 93.50, 79.54), "56-56": (79, 96.8, 94.51, 80.53),
                 "60-60": (86, 99.1, 93.76, 81.07), "66-66": (97, 99.6, 94.33, 81.18), "66-33": (80, 89.0, 92.01, 78.28),
                 "66-8": (59, 73.7, None, None)}
@@ -42,6 +42,26 @@ def overlap_section() -> list[str]:
     return out + ["", f"Command: `{d['command']}`. {d.get('note', '')}".rstrip(),
                   f"The simulated camera is {d.get('camera', 'p4rtk_sim')} (1024 px wide), so these flights have "
                   f"{min(ratios):.1f}-{max(ratios):.1f} times the paper's images at the same GSD."]
+
+
+def paper_geometry_section() -> list[str]:
+    """Plans of the seven overlaps at the real camera and several GSDs beside the paper's image counts."""
+    p = RESULTS / "paper_geometry.json"
+    if not p.is_file():
+        return ["bench/results/paper_geometry.json is missing (`python -m bench.experiments.paper_geometry`)."]
+    d = json.loads(p.read_text())
+    head = " | ".join(d["overlaps"])
+    out = [f"| camera, GSD (distance) | {head} | x from 45-45 to 66-66 | rank correlation with the paper's counts | "
+           "reconstructable % |", "| --- " * (len(d["overlaps"]) + 4) + "|",
+           f"| the paper | {' | '.join(str(d['paper'][o][0]) for o in d['overlaps'])} | {d['paper_growth_45_to_66']:.2f} | "
+           f"- | {min(v[1] for v in d['paper'].values())}-{max(v[1] for v in d['paper'].values())} |"]
+    for s in d["settings"]:
+        lo, hi = s["reconstructable_range"]
+        out.append(f"| {s['camera']}, {100 * s['gsd_m']:.1f} cm ({s['distance_m']:.0f} m) | "
+                   f"{' | '.join(str(n) for n in s['images'])} | {s['growth_45_to_66']:.2f} | {s['spearman_images']:+.2f} | "
+                   f"{100 * lo:.1f}-{100 * hi:.1f} |")
+    return out + ["", "zhlp (scene seed 0, 80 x 70 m) planned by sgpg-v1 on the inter proxy; plans only "
+                  "(`python -m bench.experiments.paper_geometry`). The paper does not state Table 2's GSD."]
 
 
 def pareto_section(name: str = "pareto_town") -> list[str]:
@@ -89,6 +109,8 @@ def page() -> str:
              "How each was measured (machine, command) is in its JSON file.", "",
              "## Benchmarks", "", summary.table().rstrip(), "",
              "## The paper's overlap study (Table 2): zhlp at 2 cm", "", *overlap_section(), "",
+             "## The paper's overlap study at the real camera: image counts of the plans", "",
+             *paper_geometry_section(), "",
              "## The four planners on mini at 5 cm, replicated over five scene and flight seeds", "",
              *replicated_section(), "",
              *_replicated_extra(),

@@ -1,0 +1,90 @@
+"""What one photograph costs the simulator at the real camera (issue 30, item 4), step by step: the EGL
+render of the lens's pinhole canvas, the lens warp, the image effects (exposure, light, vignetting, sensor
+noise) and the PNG written and read back, for the Phantom 4 RTK at 4864 x 3648 through its published lens and
+for the 1024-px simulation camera. zhlp, ten oblique views at about 73 m (2 cm), medians.
+
+    python -m bench.micro.frame_cost
+
+Writes bench/results/frame_cost.json.
+"""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from bench.common import write
+from scenes.build import write_scene
+from scenes.catalog import get_spec
+from sgpg.geometry.camera import get_camera
+from sgpg.geometry.orientation import cam_from_world
+from sim.camera import degrade, render
+from sim.lens import apply, distortion_maps, get_lens
+from sim.params import Realism
+from sim.recorder import write_image
+from sim.world import World
+
+N_VIEWS = 10
+
+
+def _time(fn, *args):
+    t0 = time.perf_counter()
+    out = fn(*args)
+    return out, time.perf_counter() - t0
+
+
+def _frames(world: World, camera: str, lens: str | None, folder: Path) -> dict:
+    cam = get_camera(camera)
+    maps = distortion_maps(cam, get_lens(lens)) if lens else None
+    canvas = cam if maps is None else maps[2]
+    rng = np.random.default_rng(0)
+    steps: dict[str, list[float]] = {"render": [], "lens": [], "effects": [], "png_write_read": []}
+    for k in range(N_VIEWS):
+        a = 2 * np.pi * k / N_VIEWS
+        pose = cam_from_world(np.array([60 * np.cos(a), 60 * np.sin(a), 55.0]), a + np.pi, -0.6)
+        rgb, dt = _time(render, world, canvas, pose)
+        steps["render"].append(dt)
+        if maps is not None:
+            rgb, dt = _time(apply, rgb, maps)
+            steps["lens"].append(dt)
+        rgb, dt = _time(degrade, rgb, Realism(), rng)
+        steps["effects"].append(dt)
+        _, dt = _time(write_image, folder / f"{camera}_{k}.png", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+        steps["png_write_read"].append(dt)
+    med = {k: statistics.median(v) for k, v in steps.items() if v}
+    return {"camera": camera, "lens": lens, "size": [cam.width, cam.height], "canvas": [canvas.width, canvas.height],
+            "median_s": med, "total_s": sum(med.values())}
+
+
+def main() -> None:
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        scene = Path(tmp) / "zhlp"
+        write_scene(get_spec("zhlp"), scene)
+        world = World(scene)
+        try:
+            for camera, lens in (("p4rtk_sim", None), ("p4rtk", "p4rtk_2018")):
+                rows.append(_frames(world, camera, lens, Path(tmp)))
+                print(rows[-1], flush=True)
+        finally:
+            world.close()
+    write("frame_cost", {"scene": "zhlp", "views": N_VIEWS, "rows": rows})
+
+
+def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
+    d = load("frame_cost")
+    if not d:
+        return []
+    return [("frame_cost", f"one photograph, {r['camera']} {r['size'][0]} x {r['size'][1]}"
+             + (f" through {r['lens']}" if r["lens"] else ""), "-",
+             f"{r['total_s']:.2f} s: " + ", ".join(f"{k} {v:.2f}" for k, v in r["median_s"].items()), "-")
+            for r in d["rows"]]
+
+
+if __name__ == "__main__":
+    main()
