@@ -96,18 +96,33 @@ def _render_one(world, camera: Camera, cam_from_world: np.ndarray, near: float, 
     return rgb, far * near / (far - (far - near) * z)
 
 
+EFFECT_ROWS = 256          # image effects are applied this many rows at a time (bounded temporaries, cache-sized)
+
+
 def degrade(rgb: np.ndarray, realism: Realism, rng: np.random.Generator) -> np.ndarray:
-    """Exposure jitter, uneven light, vignetting and sensor noise on an (h, w, 3) uint8 image."""
+    """Exposure jitter, uneven light, vignetting and sensor noise on an (h, w, 3) uint8 image.
+
+    Worked in blocks of rows: the gain maps are built from a row and a column (they are sums of an x and a y
+    term), and the sensor noise is drawn block by block, which draws the same numbers in the same order as one
+    draw for the whole frame; so the photograph is the same at any block size (a test), at a fraction of the
+    time and memory at 4864 x 3648."""
     if realism.exposure_jitter == 0 and realism.light_gradient == 0 and realism.vignetting == 0 \
             and realism.image_noise_sigma == 0:
         return rgb
     h, w = rgb.shape[:2]
-    y, x = np.mgrid[0:h, 0:w].astype(np.float32)
-    xn, yn = (x - w / 2) / (w / 2), (y - h / 2) / (h / 2)
+    xn = ((np.arange(w, dtype=np.float32) - w / 2) / (w / 2))[None, :]
     gain = 1.0 + realism.exposure_jitter * rng.standard_normal()
     angle = rng.uniform(0, 2 * np.pi)
-    light = 1.0 + realism.light_gradient * (np.cos(angle) * xn + np.sin(angle) * yn) / np.sqrt(2)
-    vignette = 1.0 - realism.vignetting * (xn ** 2 + yn ** 2) / 2
-    img = rgb.astype(np.float32) * (gain * light * vignette)[:, :, None]
-    img += realism.image_noise_sigma * rng.standard_normal(img.shape).astype(np.float32)
-    return np.clip(np.rint(img), 0, 255).astype(np.uint8)
+    c, s = np.cos(angle), np.sin(angle)
+    out = np.empty_like(rgb)
+    for y0 in range(0, h, EFFECT_ROWS):
+        y1 = min(h, y0 + EFFECT_ROWS)
+        yn = ((np.arange(y0, y1, dtype=np.float32) - h / 2) / (h / 2))[:, None]
+        light = 1.0 + realism.light_gradient * (c * xn + s * yn) / np.sqrt(2)
+        vignette = 1.0 - realism.vignetting * (xn ** 2 + yn ** 2) / 2
+        img = np.multiply(rgb[y0:y1], (gain * light * vignette)[:, :, None], dtype=np.float64)
+        noise = rng.standard_normal((y1 - y0, w, 3)).astype(np.float32)
+        noise *= realism.image_noise_sigma
+        img += noise
+        out[y0:y1] = np.clip(np.rint(img, out=img), 0, 255, out=img)
+    return out

@@ -158,7 +158,23 @@ def test_a_photograph_the_disk_does_not_take_is_an_error_not_a_gap(tmp_path, mon
     bgr = np.full((8, 8, 3), 7, np.uint8)
     recorder.write_image(tmp_path / "ok.png", bgr)
     assert (cv2.imread(str(tmp_path / "ok.png")) == bgr).all()
-    monkeypatch.setattr(recorder.cv2, "imread", lambda path, flags=None: None)       # a write that did not land
+    real_open = open
+
+    class Lossy:                                           # a disk that takes all but the file's last bytes
+        def __init__(self, f):
+            self.f = f
+
+        def write(self, data):
+            return self.f.write(data[:-5])
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            self.f.close()
+
+    monkeypatch.setattr(recorder, "open", lambda path, mode="r": Lossy(real_open(path, mode)) if "w" in mode
+                        else real_open(path, mode), raising=False)
     with pytest.raises(OSError, match="does not read back"):
         recorder.write_image(tmp_path / "lost.png", bgr)
 
@@ -339,3 +355,37 @@ def test_a_decimal_lod_is_that_lod_alone():
     assert [g["lod"] for g in _pick_geometry(obj, "1.3")] == ["1.3"]
     assert [g["lod"] for g in _pick_geometry(obj, "1")] == ["1.2", "1.3"]
     assert [g["lod"] for g in _pick_geometry(obj, None)] == ["2.2"]
+
+
+def test_a_photograph_written_beside_the_flight_fails_the_flight_not_silently(tmp_path, monkeypatch):
+    """Photographs are written by a thread beside the flight: a failed write surfaces at the next photographs or
+    at the tables, and the tables are never written over images that are not on disk."""
+    from types import SimpleNamespace
+
+    import sim.recorder as recorder
+
+    calls = []
+
+    def failing(path, bgr):
+        calls.append(path.name)
+        if path.name == Path(recorder.FlightFiles.image_name(1)).name:
+            raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        real(path, bgr)
+
+    real = recorder.write_image
+    monkeypatch.setattr(recorder, "write_image", failing)
+    rec = recorder.Recorder(tmp_path / "flight", 5.0)
+    vp = SimpleNamespace(id=0, position=[0.0, 0.0, 10.0], yaw_deg=0.0, pitch_deg=-90.0)
+    rgb = np.full((6, 8, 3), 9, np.uint8)
+    with pytest.raises(OSError, match="No space left"):
+        for _ in range(5):
+            rec.photo(rgb, None, vp, np.zeros(3), np.eye(3), np.zeros(3), 0.0, 0.0, True)
+        rec.write_tables()
+    assert not rec.files.captures_json.exists()
+    monkeypatch.undo()
+    ok = recorder.Recorder(tmp_path / "flight2", 5.0)
+    for _ in range(3):
+        ok.photo(rgb, None, vp, np.zeros(3), np.eye(3), np.zeros(3), 0.0, 0.0, True)
+    ok.write_tables()
+    assert sorted(p.name for p in ok.files.images.iterdir()) == [f"{k:04d}.png" for k in range(3)]
+    assert (cv2.imread(str(ok.dir / recorder.FlightFiles.image_name(2)))[..., 0] == 9).all()

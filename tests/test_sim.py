@@ -273,3 +273,26 @@ def test_a_camera_whose_frames_exceed_memory_is_refused():
     check_frame_memory(get_camera("m300_p1_35"))
     with pytest.raises(InputError, match="frame needs about"):
         check_frame_memory(Camera(200_000, 150_000, 1e5, 1e5, 1e5, 7.5e4, "huge"))
+
+
+def test_image_effects_do_not_depend_on_their_block_size(monkeypatch):
+    """The effects are worked in blocks of rows; the photograph is the one the whole-frame formula gives."""
+    import sim.camera as camera
+    from sim.params import Realism
+
+    rgb = np.random.default_rng(1).integers(0, 256, (50, 37, 3), dtype=np.uint8)
+    r = Realism(exposure_jitter=0.05, light_gradient=0.1, vignetting=0.2, image_noise_sigma=3.0)
+    rng = np.random.default_rng(7)                        # the formula for the whole frame, drawn in one go
+    y, x = np.mgrid[0:50, 0:37].astype(np.float32)
+    xn, yn = (x - 18.5) / 18.5, (y - 25.0) / 25.0
+    gain = 1.0 + r.exposure_jitter * rng.standard_normal()
+    angle = rng.uniform(0, 2 * np.pi)
+    light = 1.0 + r.light_gradient * (np.cos(angle) * xn + np.sin(angle) * yn) / np.sqrt(2)
+    img = rgb * (gain * light * (1.0 - r.vignetting * (xn ** 2 + yn ** 2) / 2))[:, :, None]
+    img += r.image_noise_sigma * rng.standard_normal(img.shape).astype(np.float32)
+    want = np.clip(np.rint(img), 0, 255).astype(np.uint8)
+    for rows in (1, 7, 50, 256):
+        monkeypatch.setattr(camera, "EFFECT_ROWS", rows)
+        got = camera.degrade(rgb, r, np.random.default_rng(7))
+        assert got.dtype == np.uint8 and np.array_equal(got, want), rows
+    assert np.abs(want.astype(int) - rgb).max() > 5                    # the effects did something
