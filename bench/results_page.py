@@ -51,17 +51,20 @@ def paper_geometry_section() -> list[str]:
         return ["bench/results/paper_geometry.json is missing (`python -m bench.experiments.paper_geometry`)."]
     d = json.loads(p.read_text())
     head = " | ".join(d["overlaps"])
-    out = [f"| camera, GSD (distance) | {head} | x from 45-45 to 66-66 | rank correlation with the paper's counts | "
+    out = [f"| camera, GSD (distance), proxy | {head} | x from 45-45 to 66-66 | rank correlation with the paper's counts | "
            "reconstructable % |", "| --- " * (len(d["overlaps"]) + 4) + "|",
            f"| the paper | {' | '.join(str(d['paper'][o][0]) for o in d['overlaps'])} | {d['paper_growth_45_to_66']:.2f} | "
            f"- | {min(v[1] for v in d['paper'].values())}-{max(v[1] for v in d['paper'].values())} |"]
     for s in d["settings"]:
         lo, hi = s["reconstructable_range"]
-        out.append(f"| {s['camera']}, {100 * s['gsd_m']:.1f} cm ({s['distance_m']:.0f} m) | "
+        out.append(f"| {s['camera']}, {100 * s['gsd_m']:.1f} cm ({s['distance_m']:.0f} m), {s['proxy']} | "
                    f"{' | '.join(str(n) for n in s['images'])} | {s['growth_45_to_66']:.2f} | {s['spearman_images']:+.2f} | "
                    f"{100 * lo:.1f}-{100 * hi:.1f} |")
-    return out + ["", "zhlp (scene seed 0, 80 x 70 m) planned by sgpg-v1 on the inter proxy; plans only "
-                  "(`python -m bench.experiments.paper_geometry`). The paper does not state Table 2's GSD."]
+    c = d["closest"]
+    return out + ["", "zhlp (scene seed 0, 80 x 70 m) planned by sgpg-v1 (polygon and line views, as the paper's "
+                  "study); plans only (`python -m bench.experiments.paper_geometry`). The paper states neither Table 2's "
+                  f"GSD nor its proxy. Closest to its counts (mean |log ratio| {c['log_count_error']:.2f}): the real "
+                  f"camera at {100 * c['gsd_m']:.1f} cm on the {c['proxy']} proxy."]
 
 
 def pareto_section(name: str = "pareto_town") -> list[str]:

@@ -1,16 +1,24 @@
 """What one photograph costs the simulator at the real camera (issue 30, item 4), step by step: the EGL
 render of the lens's pinhole canvas, the lens warp, the image effects (exposure, light, vignetting, sensor
 noise) and the PNG written and read back, for the Phantom 4 RTK at 4864 x 3648 through its published lens and
-for the 1024-px simulation camera. zhlp, ten oblique views at about 73 m (2 cm), medians.
+for the 1024-px simulation camera (zhlp, ten oblique views at about 73 m, medians); then a whole flight at the
+real camera: zhlp's 45-45 plan at 2 cm (sgpg-v1, default surfaces) thinned to a tenth of its views (13),
+flown through the lens, seconds per photograph.
 
-    python -m bench.micro.frame_cost
+    python -m bench.micro.frame_cost --label after
+    (cd OLD_CHECKOUT && python /path/to/bench/micro/frame_cost.py --label before --results /path/to/bench/results)
 
-Writes bench/results/frame_cost.json.
+Each label's rows are kept in bench/results/frame_cost.json, so the code before a change can be measured by
+this same script run from its checkout.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -18,7 +26,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from bench.common import write
+from bench import common
 from scenes.build import write_scene
 from scenes.catalog import get_spec
 from sgpg.geometry.camera import get_camera
@@ -61,7 +69,27 @@ def _frames(world: World, camera: str, lens: str | None, folder: Path) -> dict:
             "median_s": med, "total_s": sum(med.values())}
 
 
+FLIGHT = ["--scene", "zhlp", "--planner", "sgpg-v1", "--gsd", "0.02", "--overlap", "45-45", "--camera", "p4rtk",
+          "--lens", "p4rtk_2018", "--surfaces", "default", "--ablate-views", "0.9"]
+
+
+def _flight(tmp: Path) -> dict:
+    """The thinned real-camera flight, through the CLI of the checkout this runs in; the fly stage's seconds."""
+    run = tmp / "run"
+    cli = [sys.executable, "-m", "eval.cli", "-q", "run", "--out", str(run), *FLIGHT]
+    subprocess.run([*cli, "--until", "plan"], check=True, capture_output=True)
+    t0 = time.perf_counter()
+    subprocess.run([*cli, "--until", "fly"], check=True, capture_output=True)
+    wall = time.perf_counter() - t0
+    n = len(json.loads((run / "flight" / "captures.json").read_text()))
+    return {"args": FLIGHT, "photographs": n, "fly_s": wall, "per_photograph_s": wall / n}
+
+
 def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--label", default="after", help="the name of this code's rows (e.g. before, after)")
+    ap.add_argument("--results", type=Path, default=common.RESULTS, help="folder of frame_cost.json")
+    a = ap.parse_args()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         scene = Path(tmp) / "zhlp"
@@ -73,17 +101,31 @@ def main() -> None:
                 print(rows[-1], flush=True)
         finally:
             world.close()
-    write("frame_cost", {"scene": "zhlp", "views": N_VIEWS, "rows": rows})
+        flight = _flight(Path(tmp))
+        print(flight, flush=True)
+    path = a.results / "frame_cost.json"
+    old = json.loads(path.read_text()) if path.is_file() else {}
+    labels = {**old.get("labels", {}), a.label: {"rows": rows, "flight": flight, "date": time.strftime("%Y-%m-%d")}}
+    common.RESULTS = a.results
+    common.write("frame_cost", {"scene": "zhlp", "views": N_VIEWS, "labels": labels,
+                                "machine_note": "2-core VM; see each label's date"})
 
 
 def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
     d = load("frame_cost")
     if not d:
         return []
-    return [("frame_cost", f"one photograph, {r['camera']} {r['size'][0]} x {r['size'][1]}"
-             + (f" through {r['lens']}" if r["lens"] else ""), "-",
-             f"{r['total_s']:.2f} s: " + ", ".join(f"{k} {v:.2f}" for k, v in r["median_s"].items()), "-")
-            for r in d["rows"]]
+    out = []
+    for label, v in d["labels"].items():
+        out += [("frame_cost", f"{label}: one photograph, {r['camera']} {r['size'][0]} x {r['size'][1]}"
+                 + (f" through {r['lens']}" if r["lens"] else ""), "-",
+                 f"{r['total_s']:.2f} s: " + ", ".join(f"{k} {x:.2f}" for k, x in r["median_s"].items()), "-")
+                for r in v["rows"]]
+        f = v["flight"]
+        out.append(("frame_cost", f"{label}: zhlp 2 cm flight at the real camera through its lens, "
+                    f"{f['photographs']} photographs", "-", f"{f['per_photograph_s']:.1f} s a photograph "
+                    f"({f['fly_s']:.0f} s)", "-"))
+    return out
 
 
 if __name__ == "__main__":
