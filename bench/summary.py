@@ -21,7 +21,8 @@ SOURCES = ("bench.micro.geometry", "bench.micro.scaling", "bench.micro.heuristic
            "bench.experiments.sensitivity", "bench.experiments.global_views", "bench.experiments.share",
            "bench.experiments.share_floor", "bench.micro.speed_steps", "bench.micro.lens_memory", "bench.micro.surfaces_view", "bench.experiments.georef_bias",
            "bench.experiments.lever_arm", "bench.experiments.lens", "bench.experiments.plan_predictor",
-           "bench.experiments.real_camera", "bench.experiments.paper_geometry", "bench.micro.frame_cost")
+           "bench.experiments.real_camera", "bench.experiments.paper_geometry", "bench.micro.frame_cost",
+           "bench.experiments.paper_real")
 
 
 def _load(name: str) -> dict | None:
