@@ -45,14 +45,15 @@ def row(run: Path) -> dict:
     steps = {**{k: v for k, v in (sfm.get("seconds") or {}).items()}, "dense_s": (recon.get("dense") or {}).get("seconds")}
     ov = _overlap(plan)
     cal = sfm.get("calibration") or {}
-    return {"run": run.name, "overlap": ov, "camera": plan.get("camera", {}).get("name"), "gsd_m": plan.get("gsd_m"),
+    return {"run": run.name, "scene_seed": (stages.get("scene", {}).get("settings") or {}).get("seed"), "overlap": ov, "camera": plan.get("camera", {}).get("name"), "gsd_m": plan.get("gsd_m"),
             "proxy": plan.get("proxy"),
             "surfaces": (stages.get("scene", {}).get("settings") or {}).get("surfaces"),
             "n_images": m.get("n_images", n), "n_registered": m.get("n_registered"),
             **{f"{k}_0.1": (m.get(k) or {}).get("0.1") for k in ("precision", "recall", "fscore")},
             "fscore_buildings_0.1": ((m.get("without_ground") or {}).get("fscore") or {}).get("0.1"),
             "recall_by_class_0.1": {k: (v.get("recall") or {}).get("0.1") for k, v in (m.get("by_class") or {}).items()},
-            "calibration_rms_px": cal.get("reprojection_rms_px"), "stage_s": seconds,
+            "calibration_rms_px": cal.get("reprojection_rms_px"),
+            "n_dense_references": (recon.get("dense") or {}).get("n_references"), "stage_s": seconds,
             "stage_s_per_image": {k: v / n for k, v in seconds.items() if v is not None},
             "reconstruct_steps_s": steps, "paper_images": PAPER.get(ov, (None, None))[0],
             "paper_precision_recall": PAPER.get(ov, (None, None))[1]}
@@ -76,9 +77,9 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
         paper = r["paper_precision_recall"]
         by = ", ".join(f"{k} {100 * v:.0f}" for k, v in r["recall_by_class_0.1"].items() if v is not None)
         score = (f"{r['n_registered']}/{r['n_images']} registered, F {100 * f:.1f}% (P {100 * r['precision_0.1']:.1f}, "
-                 f"R {100 * r['recall_0.1']:.1f}; recall {by})" if f is not None else "no score (aerial triangulation failed)")
+                 f"R {100 * r['recall_0.1']:.1f}; recall {by}; {r['n_dense_references']} stereo references)" if f is not None else "no score (aerial triangulation failed)")
         out.append(("paper_real", f"zhlp {100 * r['gsd_m']:.1f} cm {r['overlap']} ({r['proxy']} proxy), P4RTK 4864 x 3648 "
-                    f"through its lens, {r['surfaces']} surfaces "
+                    f"through its lens, {r['surfaces']} surfaces, seed {r['scene_seed']} "
                     f"(paper: {r['paper_images']} images, " + (f"P {paper[0]}, R {paper[1]})" if paper else "AT failed)"),
                     "-", f"{score}; seconds a photograph: " + ", ".join(f"{k} {v:.1f}" for k, v in per.items()), "-"))
     return out
