@@ -41,7 +41,8 @@ def overlap_section() -> list[str]:
                    f"{_pct(r['precision']['0.1'])} | {_pct(r['recall']['0.1'])} | {_pct(r['fscore']['0.1'])} | {paper} |")
     return out + ["", f"Command: `{d['command']}`. {d.get('note', '')}".rstrip(),
                   f"The simulated camera is {d.get('camera', 'p4rtk_sim')} (1024 px wide), so these flights have "
-                  f"{min(ratios):.1f}-{max(ratios):.1f} times the paper's images at the same GSD."]
+                  f"{min(ratios):.1f}-{max(ratios):.1f} times the paper's images (the paper does not state its "
+                  "GSD; the real camera's plans with the paper's counts are in the next section)."]
 
 
 def paper_geometry_section() -> list[str]:
