@@ -42,7 +42,7 @@ def row(run: Path) -> dict:
     n = flight.get("captures") or len(plan.get("viewpoints", [])) or 1
     sfm = recon.get("sfm") or {}
     seconds = {k: v.get("seconds") for k, v in stages.items()}
-    steps = {**{k: v for k, v in (sfm.get("seconds") or {}).items()}, "dense_s": (recon.get("dense") or {}).get("seconds")}
+    steps = {**(sfm.get("seconds") or {}), "dense_s": (recon.get("dense") or {}).get("seconds")}
     ov = _overlap(plan)
     cal = sfm.get("calibration") or {}
     return {"run": run.name, "scene_seed": (stages.get("scene", {}).get("settings") or {}).get("seed"), "overlap": ov, "camera": plan.get("camera", {}).get("name"), "gsd_m": plan.get("gsd_m"),
