@@ -108,7 +108,8 @@ def main() -> None:
     labels = {**old.get("labels", {}), a.label: {"rows": rows, "flight": flight, "date": time.strftime("%Y-%m-%d")}}
     common.RESULTS = a.results
     common.write("frame_cost", {"scene": "zhlp", "views": N_VIEWS, "labels": labels,
-                                "machine_note": "2-core VM; see each label's date"})
+                                "machine_note": "2-core VM; see each label's date",
+                                **({"note": old["note"]} if "note" in old else {})})   # how the labels were measured
 
 
 def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
