@@ -460,3 +460,39 @@ def test_ground_control_moves_a_shifted_model_back(small_run):
     assert after < 0.06 and after < before / 6
     assert done["residual_after"]["xy_m"] < 0.05 and done["residual_after"]["z_m"] < 0.05
     assert done["to_true_after"]["z_m"] < done["to_true_before"]["z_m"] / 4
+
+
+def test_a_block_off_its_reported_positions_fails_triangulation():
+    from eval.reconstruction.sfm import SfMConfig, off_positions
+
+    cfg = SfMConfig()                                  # declared RTK accuracy (2, 2, 3) cm: |sigma| 4.1 cm
+    assert off_positions(0.033, cfg) is None           # the worst good block measured (zhlp inter proxy, 45-45)
+    assert off_positions(0.40, cfg) is None            # under 10 sigma
+    reason = off_positions(7.77, cfg)                  # zhlp box 53-53 seed 1: 40 of 73 images in a wrong model
+    assert reason and "7.77 m" in reason and "188 x" in reason
+    assert off_positions(7.77, SfMConfig(prior_sigma_m=(1.5, 1.5, 3.0))) is None   # a user without RTK declares metres
+    with pytest.raises(Exception, match="max_alignment_sigmas"):
+        SfMConfig(max_alignment_sigmas=0.0)
+
+
+@pytest.mark.slow
+@SHARED_MODEL
+def test_the_alignment_check_tells_a_true_report_from_a_folded_one(small_run):
+    """The shared model aligned to its own reported positions passes; aligned to positions that fold the block
+    (the right half of the images reported 1.5 m higher, as a model bent at its middle would sit) it fails."""
+    from types import SimpleNamespace
+
+    import pycolmap
+
+    from eval.reconstruction.sfm import SfMConfig, align, off_positions
+
+    caps = json.loads((small_run / "flight" / "captures.json").read_text())
+    by_name = {c["image"].split("/")[1]: SimpleNamespace(position_reported=np.array(c["position_reported"], float))
+               for c in caps}
+    good = align(pycolmap.Reconstruction(small_run / "recon" / "sparse"), by_name)
+    assert good is not None and off_positions(good, SfMConfig()) is None
+    for c in by_name.values():
+        if c.position_reported[0] > -5.0:
+            c.position_reported = c.position_reported + np.array([0.0, 0.0, 1.5])
+    folded = align(pycolmap.Reconstruction(small_run / "recon" / "sparse"), by_name)
+    assert folded is not None and off_positions(folded, SfMConfig()) is not None

@@ -118,3 +118,51 @@ def test_a_diverged_self_calibration_is_recognised():
     assert not plausible(nominal, np.array([2020.0, 2020.0, 512.0, 384.0, -0.2, 0.1, 0.0, 0.0]), 1024)
     assert not plausible(nominal, np.array([775.0, 775.0, 512.0, 384.0, -3.0, 0.1, 0.0, 0.0]), 1024)
     assert not plausible(nominal, np.array([775.0, 775.0, np.nan, 384.0, -0.2, 0.1, 0.0, 0.0]), 1024)
+
+
+def _synthetic_block(tmp_path, nominal):
+    """A pycolmap-synthesized block of 12 views (true camera OPENCV f 800 px, k1 -0.2, k2 0.05) with position priors
+    in its database, its camera reset to `nominal` as the first mapping pass holds it."""
+    import pycolmap
+
+    o = pycolmap.SyntheticDatasetOptions()
+    o.num_rigs, o.num_frames_per_rig, o.num_points3D = 1, 12, 400
+    o.camera_model_id = pycolmap.CameraModelId.OPENCV
+    o.camera_params = [800.0, 800.0, 512.0, 384.0, -0.2, 0.05, 0.0, 0.0]
+    o.prior_position = True
+    db = pycolmap.Database.open(tmp_path / "database.db")
+    try:
+        rec = pycolmap.synthesize_dataset(o, db)
+    finally:
+        db.close()
+    cid = next(iter(rec.cameras))
+    cam = rec.cameras[cid]
+    cam.params = nominal
+    rec.cameras[cid] = cam
+    return rec, cid
+
+
+def test_the_lens_adjustment_finds_the_lens_and_leaves_the_first_model_alone(tmp_path):
+    from eval.reconstruction.sfm import adjusted_with_lens
+
+    nominal = [780.0, 780.0, 512.0, 384.0, 0.0, 0.0, 0.0, 0.0]
+    first, cid = _synthetic_block(tmp_path, nominal)
+    centres = [im.projection_center() for im in first.images.values()]
+    adjusted = adjusted_with_lens(first, tmp_path / "database.db", tmp_path / "colmap.log")
+    assert adjusted is not None
+    np.testing.assert_allclose(adjusted.cameras[cid].params, [800.0, 800.0, 512.0, 384.0, -0.2, 0.05, 0, 0], atol=1e-3)
+    np.testing.assert_array_equal(first.cameras[cid].params, nominal)            # a copy was adjusted
+    np.testing.assert_array_equal([im.projection_center() for im in first.images.values()], centres)
+
+
+def test_an_implausible_lens_adjustment_keeps_the_first_model_as_it_was(tmp_path):
+    """Started from half the true focal length the adjustment moves it by 100%: rejected, and the first model's
+    poses are not the ones that adjustment bent (they were before: the diverged poses stayed)."""
+    from eval.reconstruction.sfm import adjusted_with_lens
+
+    nominal = [400.0, 400.0, 512.0, 384.0, 0.0, 0.0, 0.0, 0.0]
+    first, cid = _synthetic_block(tmp_path, nominal)
+    centres = [im.projection_center() for im in first.images.values()]
+    assert adjusted_with_lens(first, tmp_path / "database.db", tmp_path / "colmap.log") is None
+    np.testing.assert_array_equal(first.cameras[cid].params, nominal)
+    np.testing.assert_array_equal([im.projection_center() for im in first.images.values()], centres)

@@ -4,8 +4,10 @@
 photographs have exactly those intrinsics: the simulator's `--lens none`). OPENCV (k1, k2, p1, p2) starts
 from the plan's nominal camera, the one a user has from the EXIF focal length, with no distortion, in two
 passes (eval.reconstruction.sfm.self_calibrate): the images are mapped with that camera held fixed, one
-bundle adjustment of that model gives the lens, the matches are verified again under it and the images mapped
-again with focal length, principal point and distortion refined in every bundle adjustment. (Refining from
+bundle adjustment of a copy of that model, the reported positions as priors (they fix the scale, which a
+free adjustment trades against the focal length), gives the lens, the matches are verified again under it
+and the images mapped again with focal length, principal point and distortion refined in every bundle
+adjustment. (Refining from
 the first image pair on, with zero distortion, failed one mini replicate in five at 3 of 62 images and
 left two at 50-51 of 57-63.) Dense stereo then works on images undistorted to the refined pinhole.
 

@@ -10,8 +10,11 @@ the position priors) and `align` (a Sim3 alignment of the model to the reported 
 PINHOLE: exact only when the photographs have no lens of their own), or self-calibrated from it
 (eval.reconstruction.calibration).
 
-When mapping fails or registers fewer than `min_registered_fraction` of the images, the result's
-status is "aerial triangulation failed" with the counts; nothing raises.
+When mapping fails, registers fewer than `min_registered_fraction` of the images, or gives a block that does
+not hold the reported positions (aligned centres on average more than `max_alignment_sigmas` times the
+declared RTK accuracy from them: a model bent or folded by wrong matches or a wrong lens, whose every
+image may still be "registered"), the result's status is "aerial triangulation failed" with the reason;
+nothing raises.
 """
 
 from __future__ import annotations
@@ -59,6 +62,10 @@ class SfMConfig:
                        choices=("spatial", "footprint", "plan"))
     footprint_axis_deg: float = opt(60.0, "plan pairing: largest angle between the optical axes of footprint partners, deg")
     min_registered_fraction: float = opt(0.5, "aerial triangulation fails below this share of registered images")
+    max_alignment_sigmas: float = opt(10.0, "aerial triangulation fails when the aligned camera centres are on average "
+                                      "farther than this many times the declared accuracy (|prior_sigma_m|, 4 cm) from "
+                                      "the reported positions: good blocks sit at 0.02-0.03 m (0.5-0.8 x), zhlp's box "
+                                      "plan at 53-53 seed 1 mapped 40 of 73 images 7.8 m off (188 x)")
     prior_sigma_m: tuple[float, float, float] = opt((0.02, 0.02, 0.03), "1-sigma of the position priors, m: what "
                                                     "the user declares for the aircraft's RTK (not the simulator's "
                                                     "truth, which adds a per-sortie bias and drift: sim.georef)")
@@ -83,6 +90,8 @@ class SfMConfig:
     def __post_init__(self):
         if not 1.0 < self.ba_global_ratio <= 10.0:
             raise InputError(f"ba_global_ratio must be in (1, 10], got {self.ba_global_ratio}")
+        if not self.max_alignment_sigmas > 0:
+            raise InputError(f"max_alignment_sigmas must be positive, got {self.max_alignment_sigmas}")
         if self.global_tracks_per_view < 0:
             raise InputError(f"global_tracks_per_view must be 0 (all) or more, got {self.global_tracks_per_view}")
         if self.mapper not in MAPPERS:           # the CLI checks choices; a library caller may not
@@ -201,39 +210,69 @@ def plausible(nominal: np.ndarray, refined: np.ndarray, width: int) -> bool:
     return bool(focal <= PLAUSIBLE_SHIFT and centre <= PLAUSIBLE_SHIFT and np.abs(refined[4:]).max(initial=0) <= PLAUSIBLE_K)
 
 
-def self_calibrate(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logfile: Path, first):
-    """The second pass of a self-calibration: the model mapped with the nominal camera held fixed (`first`) gives
-    the lens in one bundle adjustment; the database's camera takes it, the matches are verified again under
-    it (the first verification, distortion-blind, dropped the matches of the frame's outer part), and the
-    images are mapped again with the camera refined from there. None when the second mapping fails."""
+def adjusted_with_lens(first, db: Path, logfile: Path):
+    """A copy of `first` bundle-adjusted with focal length, principal point and distortion free and the reported
+    positions as priors, or None when the lens it gives is implausible (`first` is left as it was). The priors
+    hold the scale: without them the adjustment trades the focal length against the flying height (on zhlp's
+    box plan at 53-53, seed 1, fx +9.5% and fy +14%, rejected; with them 0.2% from the true lens)."""
     import pycolmap
 
-    cid, cam = next(iter(first.cameras.items()))
+    trial = pycolmap.Reconstruction(first)
+    cid, cam = next(iter(trial.cameras.items()))
     nominal = np.array(cam.params, float)
     opts = pycolmap.BundleAdjustmentOptions()
     opts.refine_focal_length = opts.refine_principal_point = opts.refine_extra_params = True
+    config = pycolmap.BundleAdjustmentConfig()
+    for image_id in trial.reg_image_ids():
+        config.add_image(image_id)
+    database = pycolmap.Database.open(db)
+    try:
+        pose_priors = database.read_all_pose_priors()
+    finally:
+        database.close()
     with colmap_log(logfile):
-        pycolmap.bundle_adjustment(first, opts)
-    p = np.asarray(first.cameras[cid].params, float)
-    if not plausible(nominal, p, cam.width):
-        log.warning("self-calibration: the lens the first model gives is implausible (%s: focal or centre moved by "
-                    "over %.0f%%, or |k| > %g; views too alike, e.g. all nadir over flat ground); the nominal camera "
-                    "is kept", p.round(4), 100 * PLAUSIBLE_SHIFT, PLAUSIBLE_K)
-        cam.params = nominal
-        first.cameras[cid] = cam
-        return None
+        pycolmap.create_pose_prior_bundle_adjuster(opts, pycolmap.PosePriorBundleAdjustmentOptions(), config,
+                                                   pose_priors, trial).solve()
+    p = np.asarray(trial.cameras[cid].params, float)
+    if plausible(nominal, p, cam.width):
+        return trial
+    log.warning("self-calibration: the lens the first model gives is implausible (%s: focal or centre moved by over "
+                "%.0f%%, or |k| > %g; views too alike, e.g. all nadir over flat ground); the nominal camera is kept",
+                p.round(4), 100 * PLAUSIBLE_SHIFT, PLAUSIBLE_K)
+    return None
+
+
+def self_calibrate(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logfile: Path, first):
+    """The second pass of a self-calibration: the model mapped with the nominal camera held fixed (`first`) gives
+    the lens in one bundle adjustment (adjusted_with_lens); the database's camera takes it, the matches are
+    verified again under it (the first verification, distortion-blind, dropped the matches of the frame's outer
+    part), and the images are mapped again with the camera refined from there. The model kept: the second
+    mapping's when it registers at least the first's images, else the first adjusted with the lens, or the first
+    as it was when that lens is implausible."""
+    import pycolmap
+
+    adjusted = adjusted_with_lens(first, db, logfile)
+    if adjusted is None:
+        return first
+    cid, cam = next(iter(adjusted.cameras.items()))
     with colmap_log(logfile):
         database = pycolmap.Database.open(db)
         try:
             stored = database.read_camera(cid)
-            stored.params = first.cameras[cid].params
+            stored.params = cam.params
             database.update_camera(stored)
             database.clear_two_view_geometries()
         finally:
             database.close()
         pycolmap.geometric_verification(db)
-    log.info("self-calibration: lens from the fixed-camera model %s; matches verified again", first.cameras[cid].params.round(4))
-    return map_images(db, image_dir, sparse, cfg, logfile, refine=True)
+    log.info("self-calibration: lens from the fixed-camera model %s; matches verified again", cam.params.round(4))
+    second = map_images(db, image_dir, sparse, cfg, logfile, refine=True)
+    if second is not None and second.num_reg_images() >= first.num_reg_images():
+        return second
+    log.warning("self-calibration: the second mapping registered %s of the first's %d images; the first is kept, "
+                "with the lens from its adjustment", "none" if second is None else second.num_reg_images(),
+                first.num_reg_images())
+    return adjusted
 
 
 def _incremental(pycolmap, cfg: SfMConfig, refine: bool):
@@ -295,6 +334,15 @@ def align(rec, by_name: dict[str, CaptureRecord]) -> float | None:
     return float(np.linalg.norm(centres - locs, axis=1).mean())
 
 
+def off_positions(error_m: float, cfg: SfMConfig) -> str | None:
+    """Why a block whose aligned centres sit `error_m` (mean) from the reported positions failed, or None."""
+    sigma = float(np.linalg.norm(cfg.prior_sigma_m))
+    if error_m <= cfg.max_alignment_sigmas * sigma:
+        return None
+    return (f"the model does not hold the reported positions: its centres are {error_m:.2f} m from them on average, "
+            f"{error_m / sigma:.0f} x the declared {sigma:.2f} m")
+
+
 def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir: Path, config: SfMConfig = SfMConfig(),
             progress=None, targets: dict[int, np.ndarray] | None = None, gcps: dict | None = None) -> SfMResult:
     """Reconstruct the captures; writes out_dir/{database.db, sparse/, colmap.log} (out_dir fresh).
@@ -323,14 +371,8 @@ def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir:
     step(1, lambda: match(db, caps, config, logfile, camera, targets))
     rec = step(2, lambda: map_images(db, image_dir, sparse, config, logfile))
     if rec is not None and config.camera_model != "PINHOLE":
-        first = rec                                  # its camera takes the lens in self_calibrate's adjustment
-        second = step(2, lambda: self_calibrate(db, image_dir, sparse, config, logfile, first))
-        if second is not None and second.num_reg_images() >= first.num_reg_images():
-            rec = second
-        else:
-            log.warning("self-calibration: the second mapping registered %s of the first's %d images; the first is "
-                        "kept, with the lens from its bundle adjustment",
-                        "none" if second is None else second.num_reg_images(), first.num_reg_images())
+        first = rec
+        rec = step(2, lambda: self_calibrate(db, image_dir, sparse, config, logfile, first))
     if rec is None:
         log.warning("%s: no model", FAILED)
         return res
@@ -341,6 +383,11 @@ def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir:
     res.alignment_error_m = step(3, lambda: align(rec, by_name))
     if res.alignment_error_m is None:
         log.warning("%s: alignment to the capture positions failed", FAILED)
+        return res
+    off = off_positions(res.alignment_error_m, config)
+    if off:
+        res.status = f"{FAILED} ({off})"
+        log.warning("%s", res.status)
         return res
     if gcps is not None:
         from eval.reconstruction.gcp import georegister
