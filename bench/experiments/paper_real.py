@@ -7,14 +7,18 @@ a surface profile; what each stage costs per photograph, and the score beside th
     python -m bench.experiments.paper_real RUNS/real_45-45 [RUNS/real_66-66 ...]
 
 Reads the run folders (stages.json, flight/summary.json, recon/summary.json, metrics.json); measures nothing
-itself. Writes bench/results/paper_real.json. Single runs (scene and flight seed 0): a cost and feasibility
-measurement, not the replicated calibration item 3 asks for.
+itself. Writes bench/results/paper_real.json: a row per run (its cost per photograph and stage, its score), and
+per geometry and surface profile (proxy, GSD, surfaces) the calibration check of item 3 over the seeds given:
+per overlap the seeds' F and whether each fails as the paper's did (aerial triangulation failed, or F at least
+10 points below 53-53's of the same seed), and, once all seven overlaps have a run, the rank correlation of the
+mean F with the paper's (its failed runs ranked lowest, as F 0).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+from collections import defaultdict
 from pathlib import Path
 
 from bench.common import write
@@ -22,6 +26,17 @@ from bench.common import write
 PAPER = {"45-45": (66, None), "53-53": (76, (93.50, 79.54)), "56-56": (79, (94.51, 80.53)),
          "60-60": (86, (93.76, 81.07)), "66-66": (97, (94.33, 81.18)), "66-33": (80, (92.01, 78.28)),
          "66-8": (59, None)}         # Table 2: images, (precision, recall) at 0.1 m in %, None: AT failed
+
+
+OVERLAPS = tuple(PAPER)
+FAILS = ("45-45", "66-8")               # the overlaps whose aerial triangulation failed in the paper
+DROP = 0.10                             # or whose F falls this far below 53-53's: the paper's criterion
+
+
+def paper_f(overlap: str) -> float:
+    """The paper's F at 0.1 m (fraction) from its precision and recall; 0 where its AT failed."""
+    pr = PAPER[overlap][1]
+    return 0.0 if pr is None else 2 * pr[0] * pr[1] / (pr[0] + pr[1]) / 100
 
 
 def _json(path: Path) -> dict:
@@ -45,7 +60,8 @@ def row(run: Path) -> dict:
     steps = {**(sfm.get("seconds") or {}), "dense_s": (recon.get("dense") or {}).get("seconds")}
     ov = _overlap(plan)
     cal = sfm.get("calibration") or {}
-    return {"run": run.name, "scene_seed": (stages.get("scene", {}).get("settings") or {}).get("seed"), "overlap": ov, "camera": plan.get("camera", {}).get("name"), "gsd_m": plan.get("gsd_m"),
+    return {"run": run.name, "status": m.get("status"), "alignment_error_m": m.get("alignment_error_m"),
+            "reconstructed": stages.get("reconstruct", {}).get("finished"), "scene_seed": (stages.get("scene", {}).get("settings") or {}).get("seed"), "overlap": ov, "camera": plan.get("camera", {}).get("name"), "gsd_m": plan.get("gsd_m"),
             "proxy": plan.get("proxy"),
             "surfaces": (stages.get("scene", {}).get("settings") or {}).get("surfaces"),
             "n_images": m.get("n_images", n), "n_registered": m.get("n_registered"),
@@ -59,11 +75,69 @@ def row(run: Path) -> dict:
             "paper_precision_recall": PAPER.get(ov, (None, None))[1]}
 
 
+def _score(r: dict) -> float:
+    """F at 0.1 m, 0 when the run failed (a failed aerial triangulation scores nothing)."""
+    return (r.get("fscore_0.1") or 0.0) if r.get("status") == "ok" else 0.0
+
+
+def calibration(rows: list[dict]) -> list[dict]:
+    """Item 3's check per (proxy, GSD, surfaces): per overlap the seeds' F and failures, and the rank correlation
+    of the mean F with the paper's when every overlap has a run."""
+    from scipy.stats import spearmanr
+
+    groups = defaultdict(list)
+    for r in rows:
+        groups[(r["proxy"], r["gsd_m"], r["surfaces"])].append(r)
+    out = []
+    for (proxy, gsd, surfaces), rs in sorted(groups.items(), key=lambda kv: str(kv[0])):
+        ref = {r["scene_seed"]: _score(r) for r in rs if r["overlap"] == "53-53"}
+        per = {}
+        for ov in OVERLAPS:
+            runs = sorted((r for r in rs if r["overlap"] == ov), key=lambda r: r["scene_seed"])
+            if runs:
+                per[ov] = {"seeds": [r["scene_seed"] for r in runs], "fscore": [_score(r) for r in runs],
+                           "failed": [r["status"] != "ok" or (r["scene_seed"] in ref and ov != "53-53"
+                                                              and _score(r) <= ref[r["scene_seed"]] - DROP)
+                                      for r in runs]}
+                per[ov]["mean_fscore"] = sum(per[ov]["fscore"]) / len(runs)
+        full = len(per) == len(OVERLAPS)
+        rho = float(spearmanr([per[o]["mean_fscore"] for o in OVERLAPS], [paper_f(o) for o in OVERLAPS]).statistic) \
+            if full else None
+        out.append({"proxy": proxy, "gsd_m": gsd, "surfaces": surfaces, "overlaps": per, "spearman_with_paper": rho,
+                    "paper_failures_reproduced": {o: per[o]["failed"] for o in FAILS if o in per}})
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", type=Path)
+    ap.add_argument("--note", default="", help="how the runs were made (the code they were reconstructed with)")
     a = ap.parse_args()
-    write("paper_real", {"runs": [str(r) for r in a.runs], "rows": [row(r) for r in a.runs]})
+    rows = [row(r) for r in a.runs]
+    write("paper_real", {"runs": [str(r) for r in a.runs], "note": a.note, "rows": rows,
+                         "calibration": calibration(rows)})
+
+
+def _run_score(r: dict) -> str:
+    if r.get("status") not in (None, "ok"):
+        return f"{r['n_registered']}/{r['n_images']} registered, {r['status']}"
+    by = ", ".join(f"{k} {100 * v:.0f}" for k, v in r["recall_by_class_0.1"].items() if v is not None)
+    return (f"{r['n_registered']}/{r['n_images']} registered, F {100 * r['fscore_0.1']:.1f}% (P "
+            f"{100 * r['precision_0.1']:.1f}, R {100 * r['recall_0.1']:.1f}; recall {by}; {r['n_dense_references']} "
+            "stereo references)")
+
+
+def _calibration_row(c: dict) -> tuple[str, str, str, str, str]:
+    per = c["overlaps"]
+    cells = "; ".join(f"{o} " + "/".join(f"{100 * f:.1f}{'*' if x else ''}" for f, x in zip(v["fscore"], v["failed"]))
+                      for o, v in per.items())
+    rho = c["spearman_with_paper"]
+    fails = all(all(v) for v in c["paper_failures_reproduced"].values()) and len(c["paper_failures_reproduced"]) == 2
+    return ("paper_real", f"calibration: zhlp {100 * c['gsd_m']:.1f} cm, {c['proxy']} proxy, {c['surfaces']} surfaces: "
+            "F % per overlap and seed (* fails as the paper's: AT failed or 10 points below 53-53)",
+            "45-45 and 66-8 fail, rank correlation >= 0.7",
+            cells + (f"; rank correlation {rho:+.2f}" if rho is not None else f"; {len(per)} of 7 overlaps run"),
+            "yes" if fails and rho is not None and rho >= 0.7 else "-" if rho is None else "no")
 
 
 def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
@@ -72,17 +146,13 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
         return []
     out = []
     for r in d["rows"]:
-        per = r["stage_s_per_image"]
-        f = r.get("fscore_0.1")
-        paper = r["paper_precision_recall"]
-        by = ", ".join(f"{k} {100 * v:.0f}" for k, v in r["recall_by_class_0.1"].items() if v is not None)
-        score = (f"{r['n_registered']}/{r['n_images']} registered, F {100 * f:.1f}% (P {100 * r['precision_0.1']:.1f}, "
-                 f"R {100 * r['recall_0.1']:.1f}; recall {by}; {r['n_dense_references']} stereo references)" if f is not None else "no score (aerial triangulation failed)")
+        per, paper = r["stage_s_per_image"], r["paper_precision_recall"]
         out.append(("paper_real", f"zhlp {100 * r['gsd_m']:.1f} cm {r['overlap']} ({r['proxy']} proxy), P4RTK 4864 x 3648 "
                     f"through its lens, {r['surfaces']} surfaces, seed {r['scene_seed']} "
                     f"(paper: {r['paper_images']} images, " + (f"P {paper[0]}, R {paper[1]})" if paper else "AT failed)"),
-                    "-", f"{score}; seconds a photograph: " + ", ".join(f"{k} {v:.1f}" for k, v in per.items()), "-"))
-    return out
+                    "-", f"{_run_score(r)}; seconds a photograph: " + ", ".join(f"{k} {v:.1f}" for k, v in per.items()),
+                    "-"))
+    return out + [_calibration_row(c) for c in d.get("calibration", [])]
 
 
 if __name__ == "__main__":

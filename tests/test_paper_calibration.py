@@ -1,0 +1,35 @@
+"""The calibration check of issue 30 item 3 (bench.experiments.paper_real.calibration): which runs fail as the
+paper's did, and the rank correlation of the mean F with the paper's Table 2."""
+
+import pytest
+
+from bench.experiments.paper_real import OVERLAPS, calibration, paper_f
+
+
+def _row(overlap, seed, f, status="ok", surfaces="default"):
+    return {"proxy": "box", "gsd_m": 0.015, "surfaces": surfaces, "overlap": overlap, "scene_seed": seed,
+            "status": status, "fscore_0.1": f}
+
+
+def test_the_papers_f_comes_from_its_precision_and_recall():
+    assert paper_f("53-53") == pytest.approx(2 * 93.50 * 79.54 / (93.50 + 79.54) / 100)
+    assert paper_f("45-45") == paper_f("66-8") == 0.0
+    assert max(OVERLAPS, key=paper_f) == "66-66"
+
+
+def test_a_study_that_fails_where_the_paper_failed_and_rises_with_it_passes():
+    f = {"45-45": 0.40, "53-53": 0.80, "56-56": 0.82, "60-60": 0.83, "66-66": 0.85, "66-33": 0.78, "66-8": 0.5}
+    rows = [_row(o, s, v - 0.01 * s) for o, v in f.items() for s in (0, 1)]
+    rows += [_row("66-8", 2, 0.0, "aerial triangulation failed (9 of 88 images registered)"), _row("53-53", 2, 0.8)]
+    (c,) = calibration(rows)
+    assert c["paper_failures_reproduced"] == {"45-45": [True, True], "66-8": [True, True, True]}
+    assert c["spearman_with_paper"] >= 0.7
+    assert c["overlaps"]["66-8"]["fscore"][2] == 0.0                # a failed run scores nothing
+
+
+def test_a_loss_under_ten_points_is_not_a_failure_and_a_missing_overlap_gives_no_correlation():
+    rows = [_row("53-53", 0, 0.80), _row("45-45", 0, 0.72), _row("45-45", 0, 0.60, surfaces="clean")]
+    by = {c["surfaces"]: c for c in calibration(rows)}
+    assert by["default"]["paper_failures_reproduced"] == {"45-45": [False]}
+    assert by["default"]["spearman_with_paper"] is None
+    assert by["clean"]["paper_failures_reproduced"] == {"45-45": [False]}      # no 53-53 of its own to fall from
