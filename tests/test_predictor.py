@@ -52,7 +52,8 @@ def test_views_in_pieces_count_only_the_largest_piece():
 def test_no_views_predict_nothing():
     pts, nor = _ground()
     t = predict(pts, nor, np.zeros((0, 3)), np.zeros(0), np.zeros(0), get_camera("p4rtk_sim"), 60.0, HeuristicConfig())
-    assert t == {"reconstructable": 0.0, "registrable_share": 0.0, "pieces": 0, "predicted": 0.0, "accurate": 0.0}
+    assert t == {"reconstructable": 0.0, "registrable_share": 0.0, "pieces": 0, "predicted": 0.0, "accurate": 0.0,
+                 "accurate_dense": 0.0}
 
 
 def test_the_best_pair_sets_the_triangulation_error():
@@ -72,3 +73,29 @@ def test_the_best_pair_sets_the_triangulation_error():
     near = _terms([_nadir_block(-30.0, 30.0, 6.0, 20.0)])
     far = _terms([_nadir_block(-30.0, 30.0, 6.0, 20.0)], PredictorConfig(sigma_px=8.0))
     assert far["accurate"] < near["accurate"] <= near["predicted"]
+
+
+def test_only_the_pairs_dense_stereo_takes_count_for_accurate_dense():
+    """Two nadir-looking views 20 m above a sample: at 38 deg parallax the capped rule counts them (under 40) but
+    dense stereo's does not (over 35); at 30 deg both do; with axes 50 deg apart dense stereo does not either."""
+    from sgpg.reconstructability.heuristic import ViewTable
+    from sgpg.reconstructability.pairs import PairRules
+
+    cam = get_camera("p4rtk_sim")
+
+    def errs(deg, axis_tilt_deg=0.0):
+        a = np.radians([-deg / 2, deg / 2])
+        dirs = np.stack([np.sin(a), np.zeros(2), np.cos(a)], axis=1)[None]
+        table = ViewTable(np.array([[0, 1]]), dirs, np.full((1, 2), 20.0), np.ones((1, 2)))
+        t = np.radians(axis_tilt_deg)
+        axes = np.array([[0.0, 0.0, -1.0], [np.sin(t), 0.0, -np.cos(t)]])
+        return (triangulation_error(table, cam, 0.5, 40.0)[0],
+                triangulation_error(table, cam, 0.5, 40.0, axes=axes, rules=PairRules())[0])
+
+    capped, dense = errs(38.0)
+    assert np.isfinite(capped) and np.isinf(dense)
+    capped, dense = errs(30.0)
+    assert np.isfinite(dense) and dense == pytest.approx(capped)
+    assert np.isinf(errs(30.0, axis_tilt_deg=50.0)[1])
+    t = _terms([_nadir_block(-30.0, 30.0, 6.0, 20.0)])
+    assert 0.0 < t["accurate_dense"] <= t["accurate"]

@@ -2,7 +2,7 @@
 F at 0.1 m over every finished run in the given folders (sweeps or single runs: any folder holding plan.json,
 metrics.json and scene/), pooled and per scene.
 
-    python -m bench.experiments.plan_predictor RUNS [RUNS ...] [--held-out RUNS ...]
+    python -m bench.experiments.plan_predictor RUNS [RUNS ...] [--held-out RUNS ...] [--add]
 
 Runs under --held-out were not looked at while the predictor's form was chosen: their correlation is the
 independent judgement (the others informed the design, so theirs is not).
@@ -23,10 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.common import write, yes
+from bench.common import RESULTS, write, yes
 
 TARGET = 0.8
-SCORES = ("plan_reconstructable", "reconstructable", "registrable_share", "predicted", "accurate")
+SCORES = ("plan_reconstructable", "reconstructable", "registrable_share", "predicted", "accurate", "accurate_dense")
 
 
 def run_folders(roots: list[Path]) -> list[Path]:
@@ -72,6 +72,15 @@ def scores_of(run: Path) -> dict:
     return row
 
 
+def _rho(spearmanr, rows: list[dict], score: str) -> float | None:
+    """Spearman rho of `score` against F over the rows that have it (rows stored before a score was added lack
+    it), None when all of them lack it."""
+    rs = [r for r in rows if r.get(score) is not None]
+    if len(rs) < 3:
+        return None
+    return float(spearmanr([r[score] for r in rs], [r["fscore_0.1"] for r in rs]).statistic)
+
+
 def correlations(rows: list[dict]) -> dict:
     """Spearman rho of every score against F, pooled and per scene (None with fewer than 3 runs)."""
     from scipy.stats import spearmanr
@@ -80,8 +89,8 @@ def correlations(rows: list[dict]) -> dict:
         rs = [r for r in rs if r.get("fscore_0.1") is not None]
         if len(rs) < 3:
             return {"n": len(rs)} | {s: None for s in SCORES}
-        f = [r["fscore_0.1"] for r in rs]
-        return {"n": len(rs)} | {s: float(spearmanr([r[s] for r in rs], f).statistic) for s in SCORES}
+        return {"n": len(rs), "n_accurate_dense": sum(r.get("accurate_dense") is not None for r in rs)} | \
+            {s: _rho(spearmanr, rs, s) for s in SCORES}
 
     scenes = sorted({r["scene"] for r in rows})
     return {"pooled": rho(rows), "by_scene": {s: rho([r for r in rows if r["scene"] == s]) for s in scenes},
@@ -103,18 +112,27 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
         out.append(("plan_predictor", f"Spearman rho of plan-level scores against F at 0.1 m: {what}, {c['n']} runs",
                     f"a predictor >= {TARGET}",
                     f"plan's reconstructable {c['plan_reconstructable']:+.2f}, registrable share "
-                    f"{c['registrable_share']:+.2f}, predicted {c['predicted']:+.2f}, accurate {c['accurate']:+.2f}",
+                    f"{c['registrable_share']:+.2f}, predicted {c['predicted']:+.2f}, accurate {c['accurate']:+.2f}"
+                    + (f", accurate_dense {c['accurate_dense']:+.2f} (its {c['n_accurate_dense']} runs)"
+                       if c.get("accurate_dense") is not None else ""),
                     yes(max(c["predicted"], c["accurate"]) >= TARGET)))
     return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("runs", type=Path, nargs="+", help="sweep or run folders")
+    ap.add_argument("runs", type=Path, nargs="*", help="sweep or run folders")
     ap.add_argument("--held-out", type=Path, nargs="*", default=[], help="folders of runs not seen while designing")
+    ap.add_argument("--add", action="store_true", help="keep the stored rows (their run folders may be gone) and add "
+                    "these runs' rows, replacing stored rows of the same run and scene")
     args = ap.parse_args()
     rows = [scores_of(run) for run in run_folders(args.runs)]
     rows += [scores_of(run) | {"held_out": True} for run in run_folders(args.held_out)]
+    if args.add:
+        new = {(r["run"], r["scene"]) for r in rows}
+        stored = RESULTS / "plan_predictor.json"
+        old = json.loads(stored.read_text())["rows"] if stored.is_file() else []
+        rows = [r for r in old if (r["run"], r["scene"]) not in new] + rows
     if not rows:
         raise SystemExit("no finished runs (plan.json, metrics.json and scene/) under " + " ".join(map(str, args.runs)))
     write("plan_predictor", {"target": TARGET, "predictor": "sgpg.plan.predictor (PredictorConfig defaults)",

@@ -9,8 +9,13 @@ each sees `link_overlap` of the smaller one's footprint and their optical axes a
 and gives beside it the share of views in that piece and the number of pieces. `accurate` asks more: the chance
 that the sample's best pair of those views (parallax up to 40 deg, what dense stereo pairs) triangulates it
 within the evaluation's 0.1 m, its depth error Gaussian at a stereo matching error of 0.5 px (a first form,
-counting a sample when that error was under 0.1 m, moved nothing on the runs it was first measured on): F at 0.1 m counts points, not views, and a
-plan flown far (a coarse GSD) or with narrow baselines reconstructs them too loosely to count.
+counting a sample when that error was under 0.1 m, moved nothing on the runs it was first measured on): F at 0.1 m
+counts points, not views, and a plan flown far (a coarse GSD) or with narrow baselines reconstructs them too
+loosely to count. `accurate_dense` is the same with only the pairs the dense stage takes
+(sgpg.reconstructability.pairs: parallax 4-35 deg, optical axes within 40 deg, a sideways baseline from one of
+the two): added after zhlp's real-camera plans at 45-45 (neighbours about 40 deg apart, under the 40 deg cap
+but over dense stereo's 35) scored F 12.6% where `accurate` said 96%; the runs it was then measured on are
+named in bench/results/plan_predictor.json.
 
 The settings were fixed before the predictor was measured against end-to-end scores (bench/experiments/
 plan_predictor.py): 30% is sgpg-share's link overlap; 50 deg is the viewpoint change beyond which SIFT's
@@ -32,6 +37,7 @@ from sgpg.reconstructability.heuristic import (
     reconstructable_fraction,
     visibility,
 )
+from sgpg.reconstructability.pairs import PairRules
 from sgpg.reconstructability.viewgraph import match_graph, pieces
 
 
@@ -42,6 +48,7 @@ class PredictorConfig:
     sigma_px: float = 0.5            # stereo matching error, px (SGBM's sub-pixel accuracy on textured surfaces)
     tolerance_m: float = 0.1         # the evaluation's F threshold
     parallax_cap_deg: float = 40.0   # wider pairs are not matched by dense stereo (its axis rule)
+    dense_rules: PairRules = PairRules()     # accurate_dense: the dense stage's pair rules
 
 
 def within(err: np.ndarray, tolerance_m: float) -> np.ndarray:
@@ -53,10 +60,11 @@ def within(err: np.ndarray, tolerance_m: float) -> np.ndarray:
 
 
 def triangulation_error(table, camera: Camera, sigma_px: float, cap_deg: float, rows: np.ndarray | None = None,
-                        block: int = 512) -> np.ndarray:
+                        block: int = 512, axes: np.ndarray | None = None, rules: PairRules | None = None) -> np.ndarray:
     """(n,) the smallest depth error a sample's best pair of views gives: the farther view's pixel footprint
-    times sigma_px over the sine of their parallax (capped at cap_deg); inf with fewer than two views, and for
-    the samples not in `rows` (all when None). Samples are taken in heuristic.pair_blocks."""
+    times sigma_px over the sine of their parallax (pairs up to cap_deg); inf with fewer than two views, and for
+    the samples not in `rows` (all when None). With `rules` and the views' optical `axes` (m, 3) only the pairs
+    the dense stage takes count (dense_pairs). Samples are taken in heuristic.pair_blocks."""
     out = np.full(len(table.view), np.inf)
     f = 0.5 * (camera.fx + camera.fy)
     cap = np.radians(cap_deg)
@@ -64,9 +72,26 @@ def triangulation_error(table, camera: Camera, sigma_px: float, cap_deg: float, 
         d, dist = table.dirs[r[:, None], cols], table.dist[r[:, None], cols]
         par = np.arccos(np.clip(np.einsum("npd,npd->np", d[:, ii], d[:, jj]), -1.0, 1.0))
         err = np.maximum(dist[:, ii], dist[:, jj]) / f * sigma_px / np.maximum(np.sin(np.minimum(par, cap)), 1e-6)
-        err = np.where(valid[:, ii] & valid[:, jj] & (par <= cap), err, np.inf)
-        out[r] = err.min(axis=1)
+        ok = valid[:, ii] & valid[:, jj] & (par <= cap)
+        if rules is not None:
+            ok &= dense_pairs(par, d * dist[:, :, None], axes[table.view[r[:, None], cols]], ii, jj, rules)
+        out[r] = np.where(ok, err, np.inf).min(axis=1)
     return out
+
+
+def dense_pairs(par: np.ndarray, rel: np.ndarray, ax: np.ndarray, ii: np.ndarray, jj: np.ndarray,
+                rules: PairRules) -> np.ndarray:
+    """(n, pairs) bool: the pairs (ii, jj) of a block the dense stage takes by `rules`: parallax `par` (rad) in
+    range, optical axes `ax` (n, k, 3) within the axis limit, and a sideways baseline from either view (view
+    centres `rel` (n, k, 3) relative to the sample)."""
+    lo, hi = np.radians(rules.min_parallax_deg), np.radians(rules.max_parallax_deg)
+    ok = (par >= lo) & (par <= hi)
+    ok &= np.einsum("npd,npd->np", ax[:, ii], ax[:, jj]) >= np.cos(np.radians(rules.max_axis_angle_deg))
+    base = rel[:, jj] - rel[:, ii]
+    norm = rules.max_forward * np.linalg.norm(base, axis=-1)
+    side_i = np.abs(np.einsum("npd,npd->np", base, ax[:, ii])) <= norm
+    side_j = np.abs(np.einsum("npd,npd->np", base, ax[:, jj])) <= norm
+    return ok & (side_i | side_j)
 
 
 def _h(points, normals, positions, yaw, pitch, camera, dmax, hcfg, raycaster):
@@ -85,7 +110,8 @@ def predict(points: np.ndarray, normals: np.ndarray, positions: np.ndarray, yaw:
     when
     given, receives H of every sample over every view."""
     if len(positions) == 0 or len(points) == 0:
-        return {"reconstructable": 0.0, "registrable_share": 0.0, "pieces": 0, "predicted": 0.0, "accurate": 0.0}
+        return {"reconstructable": 0.0, "registrable_share": 0.0, "pieces": 0, "predicted": 0.0, "accurate": 0.0,
+                "accurate_dense": 0.0}
     table, H = _h(points, normals, positions, yaw, pitch, camera, dmax, hcfg, raycaster)
     if H_out is not None:
         H_out.append(H)
@@ -96,7 +122,11 @@ def predict(points: np.ndarray, normals: np.ndarray, positions: np.ndarray, yaw:
     t_main, H_main = (table, H) if main.all() else _h(points, normals, positions[main], yaw[main], pitch[main], camera,
                                                       dmax, hcfg, raycaster)
     covered = H_main >= hcfg.ht                  # the error matters only where the sample is reconstructable
-    err = triangulation_error(t_main, camera, cfg.sigma_px, cfg.parallax_cap_deg, np.flatnonzero(covered))
+    rows = np.flatnonzero(covered)
+    err = triangulation_error(t_main, camera, cfg.sigma_px, cfg.parallax_cap_deg, rows)
+    dense = triangulation_error(t_main, camera, cfg.sigma_px, cfg.parallax_cap_deg, rows,
+                                axes=direction(yaw[main], pitch[main]), rules=cfg.dense_rules)
     return {"reconstructable": reconstructable_fraction(H, hcfg), "registrable_share": float(main.mean()),
             "pieces": int(n_pieces), "predicted": reconstructable_fraction(H_main, hcfg),
-            "accurate": float((covered * within(err, cfg.tolerance_m)).mean())}
+            "accurate": float((covered * within(err, cfg.tolerance_m)).mean()),
+            "accurate_dense": float((covered * within(dense, cfg.tolerance_m)).mean())}
