@@ -77,25 +77,29 @@ def test_the_best_pair_sets_the_triangulation_error():
 
 def test_only_the_pairs_dense_stereo_takes_count_for_accurate_dense():
     """Two nadir-looking views 20 m above a sample: at 38 deg parallax the capped rule counts them (under 40) but
-    dense stereo's does not (over 35); at 30 deg both do; with axes 50 deg apart dense stereo does not either."""
+    dense stereo's does not (over 35); at 30 deg both do; with axes 50 deg apart dense stereo does not either; and
+    a pair counts for dense stereo only when one of its views has min_agree partners (two by default)."""
     from sgpg.reconstructability.heuristic import ViewTable
     from sgpg.reconstructability.pairs import PairRules
 
     cam = get_camera("p4rtk_sim")
 
-    def errs(deg, axis_tilt_deg=0.0):
-        a = np.radians([-deg / 2, deg / 2])
-        dirs = np.stack([np.sin(a), np.zeros(2), np.cos(a)], axis=1)[None]
-        table = ViewTable(np.array([[0, 1]]), dirs, np.full((1, 2), 20.0), np.ones((1, 2)))
+    def errs(deg, axis_tilt_deg=0.0, min_agree=1, middle=False):
+        a = np.radians([-deg / 2, deg / 2] + ([0.0] if middle else []))
+        dirs = np.stack([np.sin(a), np.zeros(len(a)), np.cos(a)], axis=1)[None]
+        table = ViewTable(np.arange(len(a))[None], dirs, np.full((1, len(a)), 20.0), np.ones((1, len(a))))
         t = np.radians(axis_tilt_deg)
-        axes = np.array([[0.0, 0.0, -1.0], [np.sin(t), 0.0, -np.cos(t)]])
+        axes = np.array([[0.0, 0.0, -1.0], [np.sin(t), 0.0, -np.cos(t)], [0.0, 0.0, -1.0]])
         return (triangulation_error(table, cam, 0.5, 40.0)[0],
-                triangulation_error(table, cam, 0.5, 40.0, axes=axes, rules=PairRules())[0])
+                triangulation_error(table, cam, 0.5, 40.0, axes=axes, rules=PairRules(), min_agree=min_agree)[0])
 
     capped, dense = errs(38.0)
     assert np.isfinite(capped) and np.isinf(dense)
     capped, dense = errs(30.0)
     assert np.isfinite(dense) and dense == pytest.approx(capped)
     assert np.isinf(errs(30.0, axis_tilt_deg=50.0)[1])
+    assert np.isinf(errs(30.0, min_agree=2)[1])                        # each view has one partner
+    # with a third view between them every view has two partners: the widest pair, 30 deg, is the best one
+    assert errs(30.0, min_agree=2, middle=True)[1] == pytest.approx(errs(30.0)[1])
     t = _terms([_nadir_block(-30.0, 30.0, 6.0, 20.0)])
     assert 0.0 < t["accurate_dense"] <= t["accurate"]

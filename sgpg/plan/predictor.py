@@ -13,7 +13,7 @@ counting a sample when that error was under 0.1 m, moved nothing on the runs it 
 counts points, not views, and a plan flown far (a coarse GSD) or with narrow baselines reconstructs them too
 loosely to count. `accurate_dense` is the same with only the pairs the dense stage takes
 (sgpg.reconstructability.pairs: parallax 4-35 deg, optical axes within 40 deg, a sideways baseline from one of
-the two): added after zhlp's real-camera plans at 45-45 (neighbours about 40 deg apart, under the 40 deg cap
+the two) of a view with two such partners on the sample (the dense stage's agreement rule): added after zhlp's real-camera plans at 45-45 (neighbours about 40 deg apart, under the 40 deg cap
 but over dense stereo's 35) scored F 12.6% where `accurate` said 96%; the runs it was then measured on are
 named in bench/results/plan_predictor.json.
 
@@ -49,6 +49,7 @@ class PredictorConfig:
     tolerance_m: float = 0.1         # the evaluation's F threshold
     parallax_cap_deg: float = 40.0   # wider pairs are not matched by dense stereo (its axis rule)
     dense_rules: PairRules = PairRules()     # accurate_dense: the dense stage's pair rules
+    min_agree: int = 2                       # and its partners a reference needs (DenseConfig.min_agree)
 
 
 def within(err: np.ndarray, tolerance_m: float) -> np.ndarray:
@@ -60,11 +61,14 @@ def within(err: np.ndarray, tolerance_m: float) -> np.ndarray:
 
 
 def triangulation_error(table, camera: Camera, sigma_px: float, cap_deg: float, rows: np.ndarray | None = None,
-                        block: int = 512, axes: np.ndarray | None = None, rules: PairRules | None = None) -> np.ndarray:
+                        block: int = 512, axes: np.ndarray | None = None, rules: PairRules | None = None,
+                        min_agree: int = 2) -> np.ndarray:
     """(n,) the smallest depth error a sample's best pair of views gives: the farther view's pixel footprint
     times sigma_px over the sine of their parallax (pairs up to cap_deg); inf with fewer than two views, and for
     the samples not in `rows` (all when None). With `rules` and the views' optical `axes` (m, 3) only the pairs
-    the dense stage takes count (dense_pairs). Samples are taken in heuristic.pair_blocks."""
+    the dense stage takes count (dense_pairs), and of those only the pairs of a view with `min_agree` partners
+    on the sample (the dense stage keeps a depth where that many of a reference's neighbours agree). Samples are
+    taken in heuristic.pair_blocks."""
     out = np.full(len(table.view), np.inf)
     f = 0.5 * (camera.fx + camera.fy)
     cap = np.radians(cap_deg)
@@ -75,8 +79,17 @@ def triangulation_error(table, camera: Camera, sigma_px: float, cap_deg: float, 
         ok = valid[:, ii] & valid[:, jj] & (par <= cap)
         if rules is not None:
             ok &= dense_pairs(par, d * dist[:, :, None], axes[table.view[r[:, None], cols]], ii, jj, rules)
+            ok &= agreed(ok, ii, jj, d.shape[1], min_agree)
         out[r] = np.where(ok, err, np.inf).min(axis=1)
     return out
+
+
+def agreed(ok: np.ndarray, ii: np.ndarray, jj: np.ndarray, k: int, min_agree: int) -> np.ndarray:
+    """(n, pairs) bool: the pairs `ok` of which one view has at least min_agree partners in `ok`."""
+    member = np.zeros((len(ii), k))
+    member[np.arange(len(ii)), ii] = member[np.arange(len(ii)), jj] = 1.0
+    partners = ok.astype(float) @ member                                 # (n, k) partners of each view
+    return (partners[:, ii] >= min_agree) | (partners[:, jj] >= min_agree)
 
 
 def dense_pairs(par: np.ndarray, rel: np.ndarray, ax: np.ndarray, ii: np.ndarray, jj: np.ndarray,
@@ -125,7 +138,7 @@ def predict(points: np.ndarray, normals: np.ndarray, positions: np.ndarray, yaw:
     rows = np.flatnonzero(covered)
     err = triangulation_error(t_main, camera, cfg.sigma_px, cfg.parallax_cap_deg, rows)
     dense = triangulation_error(t_main, camera, cfg.sigma_px, cfg.parallax_cap_deg, rows,
-                                axes=direction(yaw[main], pitch[main]), rules=cfg.dense_rules)
+                                axes=direction(yaw[main], pitch[main]), rules=cfg.dense_rules, min_agree=cfg.min_agree)
     return {"reconstructable": reconstructable_fraction(H, hcfg), "registrable_share": float(main.mean()),
             "pieces": int(n_pieces), "predicted": reconstructable_fraction(H_main, hcfg),
             "accurate": float((covered * within(err, cfg.tolerance_m)).mean()),
