@@ -20,12 +20,12 @@ def _nadir_block(x0: float, x1: float, step: float, alt: float):
     return pos, np.zeros(len(pos)), np.full(len(pos), -np.pi / 2)
 
 
-def _terms(blocks, cfg=PredictorConfig()):
+def _terms(blocks, cfg=PredictorConfig(), dense=False):
     pos = np.vstack([b[0] for b in blocks])
     yaw = np.concatenate([b[1] for b in blocks])
     pitch = np.concatenate([b[2] for b in blocks])
     pts, nor = _ground()
-    return predict(pts, nor, pos, yaw, pitch, get_camera("p4rtk_sim"), 60.0, HeuristicConfig(), cfg=cfg)
+    return predict(pts, nor, pos, yaw, pitch, get_camera("p4rtk_sim"), 60.0, HeuristicConfig(), cfg=cfg, dense=dense)
 
 
 def test_one_connected_grid_predicts_its_reconstructable_fraction():
@@ -52,8 +52,7 @@ def test_views_in_pieces_count_only_the_largest_piece():
 def test_no_views_predict_nothing():
     pts, nor = _ground()
     t = predict(pts, nor, np.zeros((0, 3)), np.zeros(0), np.zeros(0), get_camera("p4rtk_sim"), 60.0, HeuristicConfig())
-    assert t == {"reconstructable": 0.0, "registrable_share": 0.0, "pieces": 0, "predicted": 0.0, "accurate": 0.0,
-                 "accurate_dense": 0.0}
+    assert t == {"reconstructable": 0.0, "registrable_share": 0.0, "pieces": 0, "predicted": 0.0, "accurate": 0.0}
 
 
 def test_the_best_pair_sets_the_triangulation_error():
@@ -101,5 +100,6 @@ def test_only_the_pairs_dense_stereo_takes_count_for_accurate_dense():
     assert np.isinf(errs(30.0, min_agree=2)[1])                        # each view has one partner
     # with a third view between them every view has two partners: the widest pair, 30 deg, is the best one
     assert errs(30.0, min_agree=2, middle=True)[1] == pytest.approx(errs(30.0)[1])
-    t = _terms([_nadir_block(-30.0, 30.0, 6.0, 20.0)])
+    t = _terms([_nadir_block(-30.0, 30.0, 6.0, 20.0)], dense=True)
     assert 0.0 < t["accurate_dense"] <= t["accurate"]
+    assert "accurate_dense" not in _terms([_nadir_block(-30.0, 30.0, 6.0, 20.0)])    # the planner does not pay for it

@@ -115,16 +115,16 @@ def _h(points, normals, positions, yaw, pitch, camera, dmax, hcfg, raycaster):
 
 def predict(points: np.ndarray, normals: np.ndarray, positions: np.ndarray, yaw: np.ndarray, pitch: np.ndarray,
             camera: Camera, dmax: float, hcfg: HeuristicConfig, raycaster=None,
-            cfg: PredictorConfig = PredictorConfig(), H_out: list | None = None) -> dict:
+            cfg: PredictorConfig = PredictorConfig(), H_out: list | None = None, dense: bool = False) -> dict:
     """The predictor's terms for views (positions (m, 3), yaw and pitch in radians) over surface samples
     (points, normals (n, 3), equal areas): reconstructable (every view), registrable_share (views in the
     largest piece), pieces, predicted (reconstructable with the largest piece's views only) and accurate (of
-    those, the expected share whose best pair triangulates within tolerance_m: triangulation_error, within). H_out,
-    when
-    given, receives H of every sample over every view."""
+    those, the expected share whose best pair triangulates within tolerance_m: triangulation_error, within), and
+    with `dense` accurate_dense (the same over the dense stage's pairs; the planner does not ask for it). H_out,
+    when given, receives H of every sample over every view."""
     if len(positions) == 0 or len(points) == 0:
-        return {"reconstructable": 0.0, "registrable_share": 0.0, "pieces": 0, "predicted": 0.0, "accurate": 0.0,
-                "accurate_dense": 0.0}
+        return {"reconstructable": 0.0, "registrable_share": 0.0, "pieces": 0, "predicted": 0.0, "accurate": 0.0} | \
+            ({"accurate_dense": 0.0} if dense else {})
     table, H = _h(points, normals, positions, yaw, pitch, camera, dmax, hcfg, raycaster)
     if H_out is not None:
         H_out.append(H)
@@ -137,9 +137,11 @@ def predict(points: np.ndarray, normals: np.ndarray, positions: np.ndarray, yaw:
     covered = H_main >= hcfg.ht                  # the error matters only where the sample is reconstructable
     rows = np.flatnonzero(covered)
     err = triangulation_error(t_main, camera, cfg.sigma_px, cfg.parallax_cap_deg, rows)
-    dense = triangulation_error(t_main, camera, cfg.sigma_px, cfg.parallax_cap_deg, rows,
+    out = {"reconstructable": reconstructable_fraction(H, hcfg), "registrable_share": float(main.mean()),
+           "pieces": int(n_pieces), "predicted": reconstructable_fraction(H_main, hcfg),
+           "accurate": float((covered * within(err, cfg.tolerance_m)).mean())}
+    if dense:
+        e = triangulation_error(t_main, camera, cfg.sigma_px, cfg.parallax_cap_deg, rows,
                                 axes=direction(yaw[main], pitch[main]), rules=cfg.dense_rules, min_agree=cfg.min_agree)
-    return {"reconstructable": reconstructable_fraction(H, hcfg), "registrable_share": float(main.mean()),
-            "pieces": int(n_pieces), "predicted": reconstructable_fraction(H_main, hcfg),
-            "accurate": float((covered * within(err, cfg.tolerance_m)).mean()),
-            "accurate_dense": float((covered * within(dense, cfg.tolerance_m)).mean())}
+        out["accurate_dense"] = float((covered * within(e, cfg.tolerance_m)).mean())
+    return out
