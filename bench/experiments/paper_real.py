@@ -147,9 +147,10 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
     out = []
     for r in d["rows"]:
         per, paper = r["stage_s_per_image"], r["paper_precision_recall"]
-        out.append(("paper_real", f"zhlp {100 * r['gsd_m']:.1f} cm {r['overlap']} ({r['proxy']} proxy), P4RTK 4864 x 3648 "
-                    f"through its lens, {r['surfaces']} surfaces, seed {r['scene_seed']} "
-                    f"(paper: {r['paper_images']} images, " + (f"P {paper[0]}, R {paper[1]})" if paper else "AT failed)"),
+        said = f"P {paper[0]}, R {paper[1]})" if paper else "AT failed)"
+        out.append(("paper_real", f"zhlp {100 * r['gsd_m']:.1f} cm {r['overlap']} ({r['proxy']} proxy), P4RTK 4864 x "
+                    f"3648 through its lens, {r['surfaces']} surfaces, seed {r['scene_seed']} "
+                    f"(paper: {r['paper_images']} images, " + said,
                     "-", f"{_run_score(r)}; seconds a photograph: " + ", ".join(f"{k} {v:.1f}" for k, v in per.items()),
                     "-"))
     return out + [_calibration_row(c) for c in d.get("calibration", [])]

@@ -49,7 +49,8 @@ def world_of(run: Path, scene: dict) -> str:
     """What the plan cannot see: the surfaces' realism profile and the lens the photographs went through."""
     summary = run / "flight" / "summary.json"
     lens = (json.loads(summary.read_text()).get("lens") or {}).get("lens") if summary.is_file() else None
-    return f"{(scene.get('surfaces') or {}).get('profile', 'clean')} surfaces, " + (f"lens {lens}" if lens else "pinhole")
+    profile = (scene.get("surfaces") or {}).get("profile", "clean")
+    return f"{profile} surfaces, " + (f"lens {lens}" if lens else "pinhole")
 
 
 def scores_of(run: Path) -> dict:

@@ -13,9 +13,10 @@ counting a sample when that error was under 0.1 m, moved nothing on the runs it 
 counts points, not views, and a plan flown far (a coarse GSD) or with narrow baselines reconstructs them too
 loosely to count. `accurate_dense` is the same with only the pairs the dense stage takes
 (sgpg.reconstructability.pairs: parallax 4-35 deg, optical axes within 40 deg, a sideways baseline from one of
-the two) of a view with two such partners on the sample (the dense stage's agreement rule): added after zhlp's real-camera plans at 45-45 (neighbours about 40 deg apart, under the 40 deg cap
-but over dense stereo's 35) scored F 12.6% where `accurate` said 96%; the runs it was then measured on are
-named in bench/results/plan_predictor.json.
+the two) of a view with two such partners on the sample (the dense stage's agreement rule): added after zhlp's
+real-camera plans at 45-45 (neighbours about 40 deg apart, under the 40 deg cap but over dense stereo's 35)
+scored F 12.6% where `accurate` said 96%; the runs it was then measured on are named in
+bench/results/plan_predictor.json.
 
 The settings were fixed before the predictor was measured against end-to-end scores (bench/experiments/
 plan_predictor.py): 30% is sgpg-share's link overlap; 50 deg is the viewpoint change beyond which SIFT's
@@ -37,7 +38,7 @@ from sgpg.reconstructability.heuristic import (
     reconstructable_fraction,
     visibility,
 )
-from sgpg.reconstructability.pairs import PairRules
+from sgpg.reconstructability.pairs import PairRules, axes_within, sideways
 from sgpg.reconstructability.viewgraph import match_graph, pieces
 
 
@@ -94,17 +95,13 @@ def agreed(ok: np.ndarray, ii: np.ndarray, jj: np.ndarray, k: int, min_agree: in
 
 def dense_pairs(par: np.ndarray, rel: np.ndarray, ax: np.ndarray, ii: np.ndarray, jj: np.ndarray,
                 rules: PairRules) -> np.ndarray:
-    """(n, pairs) bool: the pairs (ii, jj) of a block the dense stage takes by `rules`: parallax `par` (rad) in
-    range, optical axes `ax` (n, k, 3) within the axis limit, and a sideways baseline from either view (view
-    centres `rel` (n, k, 3) relative to the sample)."""
-    lo, hi = np.radians(rules.min_parallax_deg), np.radians(rules.max_parallax_deg)
-    ok = (par >= lo) & (par <= hi)
-    ok &= np.einsum("npd,npd->np", ax[:, ii], ax[:, jj]) >= np.cos(np.radians(rules.max_axis_angle_deg))
-    base = rel[:, jj] - rel[:, ii]
-    norm = rules.max_forward * np.linalg.norm(base, axis=-1)
-    side_i = np.abs(np.einsum("npd,npd->np", base, ax[:, ii])) <= norm
-    side_j = np.abs(np.einsum("npd,npd->np", base, ax[:, jj])) <= norm
-    return ok & (side_i | side_j)
+    """(n, pairs) bool: the pairs (ii, jj) of a block the dense stage takes by `rules` (the pair rules' own
+    tests): parallax `par` (rad) in range, optical axes `ax` (n, k, 3) within the axis limit, and a sideways
+    baseline from either view (view centres `rel` (n, k, 3) relative to the sample)."""
+    deg = np.degrees(par)
+    ok = (deg >= rules.min_parallax_deg) & (deg <= rules.max_parallax_deg) & axes_within(ax[:, ii], ax[:, jj], rules)
+    from_i = sideways(rel[:, ii], ax[:, ii], rel[:, jj], rules)
+    return ok & (from_i | sideways(rel[:, jj], ax[:, jj], rel[:, ii], rules))
 
 
 def _h(points, normals, positions, yaw, pitch, camera, dmax, hcfg, raycaster):
