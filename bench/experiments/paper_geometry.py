@@ -22,6 +22,7 @@ from pathlib import Path
 from scipy.stats import spearmanr
 
 from bench.common import write
+from bench.experiments.table2 import OVERLAPS, TABLE2
 from scenes.build import write_scene
 from scenes.catalog import get_spec
 from sgpg.geometry.camera import get_camera
@@ -29,10 +30,7 @@ from sgpg.parsing import parse_overlap
 from sgpg.plan.planner import PlanConfig, plan
 from sgpg.primitives.candidates import GeometryConfig
 
-OVERLAPS = ("45-45", "53-53", "56-56", "60-60", "66-66", "66-33", "66-8")
-# the paper's Table 2: overlap -> (images, reconstructable percent)
-PAPER = {"45-45": (66, 64.8), "53-53": (76, 94.4), "56-56": (79, 96.8), "60-60": (86, 99.1), "66-66": (97, 99.6),
-         "66-33": (80, 89.0), "66-8": (59, 73.7)}
+PAPER = {ov: (images, rec) for ov, (images, rec, _) in TABLE2.items()}   # images, reconstructable percent
 SETTINGS = (("p4rtk", 0.007, "inter"), ("p4rtk", 0.01, "inter"), ("p4rtk", 0.013, "inter"), ("p4rtk", 0.016, "inter"),
             ("p4rtk", 0.02, "inter"), ("p4rtk_sim", 0.02, "inter"),
             ("p4rtk", 0.01, "coarse"), ("p4rtk", 0.015, "coarse"), ("p4rtk", 0.02, "coarse"),

@@ -21,15 +21,12 @@ import json
 from collections import defaultdict
 from pathlib import Path
 
-from bench.common import write
+from bench.common import write, yes
+from bench.experiments.table2 import OVERLAPS, TABLE2
 
-PAPER = {"45-45": (66, None), "53-53": (76, (93.50, 79.54)), "56-56": (79, (94.51, 80.53)),
-         "60-60": (86, (93.76, 81.07)), "66-66": (97, (94.33, 81.18)), "66-33": (80, (92.01, 78.28)),
-         "66-8": (59, None)}         # Table 2: images, (precision, recall) at 0.1 m in %, None: AT failed
-
-
-OVERLAPS = tuple(PAPER)
-FAILS = ("45-45", "66-8")               # the overlaps whose aerial triangulation failed in the paper
+PAPER = {ov: (images, pr) for ov, (images, _, pr) in TABLE2.items()}   # images, (precision, recall) or None
+FAILS = tuple(ov for ov, (_, _, pr) in TABLE2.items() if pr is None)   # AT failed in the paper: 45-45, 66-8
+RHO_TARGET = 0.7                        # issue 30: rank correlation of F with the paper's
 DROP = 0.10                             # or whose F falls this far below 53-53's: the paper's criterion
 
 
@@ -132,12 +129,14 @@ def _calibration_row(c: dict) -> tuple[str, str, str, str, str]:
     cells = "; ".join(f"{o} " + "/".join(f"{100 * f:.1f}{'*' if x else ''}" for f, x in zip(v["fscore"], v["failed"]))
                       for o, v in per.items())
     rho = c["spearman_with_paper"]
-    fails = all(all(v) for v in c["paper_failures_reproduced"].values()) and len(c["paper_failures_reproduced"]) == 2
+    fails = all(all(v) for v in c["paper_failures_reproduced"].values()) and \
+        len(c["paper_failures_reproduced"]) == len(FAILS)
     return ("paper_real", f"calibration: zhlp {100 * c['gsd_m']:.1f} cm, {c['proxy']} proxy, {c['surfaces']} surfaces: "
             "F % per overlap and seed (* fails as the paper's: AT failed or 10 points below 53-53)",
-            "45-45 and 66-8 fail, rank correlation >= 0.7",
-            cells + (f"; rank correlation {rho:+.2f}" if rho is not None else f"; {len(per)} of 7 overlaps run"),
-            "yes" if fails and rho is not None and rho >= 0.7 else "-" if rho is None else "no")
+            f"{' and '.join(FAILS)} fail, rank correlation >= {RHO_TARGET}",
+            cells + (f"; rank correlation {rho:+.2f}" if rho is not None else f"; {len(per)} of {len(OVERLAPS)} "
+                     "overlaps run"),
+            yes(None if rho is None else fails and rho >= RHO_TARGET))
 
 
 def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
