@@ -166,3 +166,20 @@ def test_an_implausible_lens_adjustment_keeps_the_first_model_as_it_was(tmp_path
     assert adjusted_with_lens(first, tmp_path / "database.db", tmp_path / "colmap.log") is None
     np.testing.assert_array_equal(first.cameras[cid].params, nominal)
     np.testing.assert_array_equal([im.projection_center() for im in first.images.values()], centres)
+
+
+@pytest.mark.parametrize("mapper", ["incremental", "global"])
+def test_the_mappers_hold_the_camera_fixed(mapper):
+    """A lens is adjusted on a whole model, never while the block grows (from zhlp's initial pair at 60-60 the
+    focal length collapsed from 3,680 to 285 px and 4 of 91 images registered)."""
+    import pycolmap
+
+    from eval.reconstruction.sfm import MAPPERS, SfMConfig
+
+    _, popt = MAPPERS[mapper](pycolmap, SfMConfig(camera_model="OPENCV", mapper=mapper))
+    if mapper == "incremental":
+        flags = (popt.ba_refine_focal_length, popt.ba_refine_principal_point, popt.ba_refine_extra_params)
+    else:
+        ba = popt.mapper.bundle_adjustment
+        flags = (ba.refine_focal_length, ba.refine_principal_point, ba.refine_extra_params)
+    assert not any(flags)

@@ -5,11 +5,12 @@ photographs have exactly those intrinsics: the simulator's `--lens none`). OPENC
 from the plan's nominal camera, the one a user has from the EXIF focal length, with no distortion, in two
 passes (eval.reconstruction.sfm.self_calibrate): the images are mapped with that camera held fixed, one
 bundle adjustment of a copy of that model, the reported positions as priors (they fix the scale, which a
-free adjustment trades against the focal length), gives the lens, the matches are verified again under it
-and the images mapped again with focal length, principal point and distortion refined in every bundle
-adjustment. (Refining from
-the first image pair on, with zero distortion, failed one mini replicate in five at 3 of 62 images and
-left two at 50-51 of 57-63.) Dense stereo then works on images undistorted to the refined pinhole.
+free adjustment trades against the focal length), gives the lens, the matches are verified again under it,
+the images are mapped again with that lens held fixed, and one more such adjustment of the second model gives
+the lens kept. The lens is never refined while a block grows: from the first image pair on, with zero
+distortion, that failed one mini replicate in five at 3 of 62 images, and from the adjusted lens it collapsed
+the focal length on zhlp at 60-60 (3,680 to 285 px; 4 of 91 images registered, 82 with the lens held).
+Dense stereo then works on images undistorted to the refined pinhole.
 
 The calibration error compares the refined camera with the true lens (flight/summary.json "lens"): every
 pixel of a 33 x 25 grid is turned into its ray by the true lens and projected back by the refined camera;

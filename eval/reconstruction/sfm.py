@@ -71,8 +71,9 @@ class SfMConfig:
                                                     "truth, which adds a per-sortie bias and drift: sim.georef)")
     camera_model: str = opt("PINHOLE", "the camera SfM solves for: PINHOLE holds the plan's camera fixed (exact only "
                             "for the simulator's --lens none); OPENCV starts from the plan's nominal camera without "
-                            "distortion and refines focal length, principal point and k1, k2, p1, p2 in a second mapping "
-                            "pass (eval.reconstruction.calibration; FULL_OPENCV, with k3-k6 free too, registered "
+                            "distortion, adjusts focal length, principal point and k1, k2, p1, p2 against the reported "
+                            "positions, maps again with that lens and adjusts it once more (self_calibrate; "
+                            "eval.reconstruction.calibration; FULL_OPENCV, with k3-k6 free too, registered "
                             "4 of mini's 63 images: not offered)", choices=("PINHOLE", "OPENCV"), flag="sfm-camera")
     seed: int = opt(0, "mapper's random seed")
     use_gcp: bool = opt(True, "move the aligned model onto the ground control points when the flight has them "
@@ -246,9 +247,12 @@ def self_calibrate(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logf
     """The second pass of a self-calibration: the model mapped with the nominal camera held fixed (`first`) gives
     the lens in one bundle adjustment (adjusted_with_lens); the database's camera takes it, the matches are
     verified again under it (the first verification, distortion-blind, dropped the matches of the frame's outer
-    part), and the images are mapped again with the camera refined from there. The model kept: the second
-    mapping's when it registers at least the first's images, else the first adjusted with the lens, or the first
-    as it was when that lens is implausible."""
+    part), the images are mapped again with that lens held fixed, and the lens is adjusted once more on the whole
+    second model. The lens is never refined while the block grows: from the initial pair on, with nothing yet to
+    hold it, the focal length collapsed (zhlp's box plan at 60-60: 3,680 px to 285, every other image then refused
+    as a bogus camera, 4 of 91 registered; held fixed, 82). The model kept: the second when it registers at least
+    the first's images (adjusted again when that lens is plausible), else the first adjusted, or the first as it
+    was when its lens is implausible."""
     import pycolmap
 
     adjusted = adjusted_with_lens(first, db, logfile)
@@ -266,20 +270,20 @@ def self_calibrate(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logf
             database.close()
         pycolmap.geometric_verification(db)
     log.info("self-calibration: lens from the fixed-camera model %s; matches verified again", cam.params.round(4))
-    second = map_images(db, image_dir, sparse, cfg, logfile, refine=True)
+    second = map_images(db, image_dir, sparse, cfg, logfile)
     if second is not None and second.num_reg_images() >= first.num_reg_images():
-        return second
+        return adjusted_with_lens(second, db, logfile) or second
     log.warning("self-calibration: the second mapping registered %s of the first's %d images; the first is kept, "
                 "with the lens from its adjustment", "none" if second is None else second.num_reg_images(),
                 first.num_reg_images())
     return adjusted
 
 
-def _incremental(pycolmap, cfg: SfMConfig, refine: bool):
+def _incremental(pycolmap, cfg: SfMConfig):
     popt = pycolmap.IncrementalPipelineOptions()
     popt.num_threads = cfg.num_threads
     popt.use_prior_position = True
-    popt.ba_refine_focal_length = popt.ba_refine_principal_point = popt.ba_refine_extra_params = refine
+    popt.ba_refine_focal_length = popt.ba_refine_principal_point = popt.ba_refine_extra_params = False
     popt.random_seed = cfg.seed
     popt.multiple_models = False
     popt.ba_global_frames_ratio = cfg.ba_global_ratio
@@ -287,13 +291,13 @@ def _incremental(pycolmap, cfg: SfMConfig, refine: bool):
     return pycolmap.incremental_mapping, popt
 
 
-def _global(pycolmap, cfg: SfMConfig, refine: bool):
+def _global(pycolmap, cfg: SfMConfig):
     popt = pycolmap.GlobalPipelineOptions()
     popt.num_threads = popt.mapper.num_threads = cfg.num_threads
     popt.random_seed = popt.mapper.random_seed = cfg.seed
     popt.multiple_models = False
     ba = popt.mapper.bundle_adjustment
-    ba.refine_focal_length = ba.refine_principal_point = ba.refine_extra_params = refine
+    ba.refine_focal_length = ba.refine_principal_point = ba.refine_extra_params = False
     ba.ceres.use_gpu = popt.mapper.global_positioning.use_gpu = False
     if cfg.global_tracks_per_view:
         popt.mapper.track_required_tracks_per_view = cfg.global_tracks_per_view
@@ -303,12 +307,12 @@ def _global(pycolmap, cfg: SfMConfig, refine: bool):
 MAPPERS = {"incremental": _incremental, "global": _global}
 
 
-def map_images(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logfile: Path, refine: bool = False):
-    """The largest model of the configured mapper (incremental or global), the camera held fixed unless refine, or
-    None."""
+def map_images(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logfile: Path):
+    """The largest model of the configured mapper (incremental or global), the camera held fixed (a lens is
+    adjusted on a whole model: self_calibrate), or None."""
     import pycolmap
 
-    mapping, popt = MAPPERS[cfg.mapper](pycolmap, cfg, refine)
+    mapping, popt = MAPPERS[cfg.mapper](pycolmap, cfg)
     try:
         with colmap_log(logfile):
             models = mapping(db, image_dir, sparse, popt)
