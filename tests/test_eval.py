@@ -336,10 +336,10 @@ def test_stereo_scale_halves_only_what_stays_at_or_below_the_limit():
     assert [stereo_scale(cfg, g) for g in (0.05, 0.03, 0.022, 0.02, 0.01, 0.013)] == [1.0, 1.0, 0.5, 0.5, 0.25, 0.5]
     assert stereo_scale(DenseConfig(), 0.01) == 1.0 and stereo_scale(cfg, None) == 1.0 and stereo_scale(cfg, float("nan")) == 1.0
     assert fusion_voxel(cfg, 0.02) == pytest.approx(0.04) and fusion_voxel(DenseConfig(), 0.02) == pytest.approx(0.02)
-    # the size rule: the real P4RTK's 4864 px halved once to 2432, an 8192 px frame twice; the _sim cameras kept
-    assert [stereo_scale(DenseConfig(), 0.02, w) for w in (1024, 2432, 4864, 8192)] == [1.0, 1.0, 0.5, 0.25]
+    # the size rule: the real P4RTK's 4864 px halved twice to 1216, an 8192 px frame three times; the _sim cameras kept
+    assert [stereo_scale(DenseConfig(), 0.02, w) for w in (1024, 2432, 4864, 8192)] == [1.0, 0.5, 0.25, 0.125]
     assert stereo_scale(cfg, 0.011, 4864) == 0.25 and stereo_scale(DenseConfig(max_image_px=0), 0.02, 8192) == 1.0
-    assert fusion_voxel(DenseConfig(), 0.02, 4864) == pytest.approx(0.04)
+    assert fusion_voxel(DenseConfig(), 0.02, 4864) == pytest.approx(0.08)
     K = np.array([[800.0, 0, 512], [0, 800, 384], [0, 0, 1]])
     # a pixel's continuous coordinate scales with the image: the centre of the image stays its centre
     assert np.allclose(scaled_K(K, 0.5) @ [0, 0, 1], [256, 192, 1]) and np.allclose(scaled_K(K, 0.5)[0, 0], 400)

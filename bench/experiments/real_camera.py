@@ -28,7 +28,8 @@ from bench.common import write
 BASE = ["--scene", "mini", "--gsd", "0.02", "--camera", "p4rtk", "--lens", "p4rtk_2018", "--sfm-camera", "OPENCV"]
 CONFIGS = {
     "sift1280_dense_full": ["--set", "reconstruct.sfm.max_image_size=1280", "--set", "reconstruct.dense.max_image_px=0"],
-    "sift2432_dense_half": [],          # the defaults since this benchmark (sfm.max_image_size, dense.max_image_px)
+    # the defaults this benchmark led to (sfm.max_image_size; dense.max_image_px since halved again, to 1216)
+    "sift2432_dense_half": ["--set", "reconstruct.dense.max_image_px=2432"],
 }
 CHILD = ("import resource, sys, time\n"
          "from eval.cli import main\n"

@@ -5,9 +5,10 @@ N a greedy subset in which every cell of the sparse model is seen by N reference
 For every reference image up to `n_neighbours` (4) neighbours are chosen from the sparse
 model (most shared 3D points, a parallax of `min_parallax_deg`..`max_parallax_deg`, optical axes
 within `max_axis_angle_deg`, a mostly sideways baseline). At the planner's 53% overlap two
-neighbours on opposite sides see disjoint halves of the reference, so four are taken. Each pair is rectified from the SfM poses (cv2.stereoRectify) and
-matched with semi-global block matching (cv2.StereoSGBM) over the disparity range the pair's
-sparse points span. Low-texture pixels (local grey-level standard deviation under
+neighbours on opposite sides see disjoint halves of the reference, so four are taken. Each pair is
+rectified from the SfM poses at the images' focal length onto the part of the reference the neighbour can match,
+and matched with semi-global block matching (cv2.StereoSGBM) over the disparity range the pair's sparse points
+span (eval.reconstruction.pair_stereo). Low-texture pixels (local grey-level standard deviation under
 `min_texture`) are masked, as SGBM invents depth on flat colour. Each disparity map is turned into
 depth in the reference camera; a pixel is kept only where at least `min_agree` (2) of the
 neighbours' depths agree within `consistency` of the depth (multi-view consistency), and takes
@@ -32,6 +33,7 @@ import numpy as np
 from scipy import sparse
 
 from eval.reconstruction.dense_refs import select_references
+from eval.reconstruction.pair_stereo import pair_depth
 from eval.reconstruction.voxels import VoxelFusion
 from sgpg.errors import InputError
 from sgpg.geometry.camera import opencv_K
@@ -47,9 +49,6 @@ from sgpg.reconstructability.pairs import (
 )
 
 log = logging.getLogger(__name__)
-
-SGBM_MODES = {"sgbm": cv2.STEREO_SGBM_MODE_SGBM, "3way": cv2.STEREO_SGBM_MODE_SGBM_3WAY, "hh": cv2.STEREO_SGBM_MODE_HH}
-
 
 @dataclass(frozen=True)
 class DenseConfig:
@@ -71,15 +70,19 @@ class DenseConfig:
     sgbm_mode: str = opt("3way", "OpenCV SGBM mode: 3way (fastest; mini F 95.2% as with sgbm's 95.0%), sgbm (5 "
                          "directions), hh (8 directions, slowest)",
                          choices=("sgbm", "3way", "hh"))
-    max_disparities: int = opt(512, "SGBM's largest disparity range, px")
+    max_disparities: int = opt(2048, "SGBM's largest disparity range, px (beyond it a pair's near end is cut; the "
+                               "real P4RTK's pairs at 53% overlap span up to 2,200 px at half size, 1,100 at a "
+                               "quarter)")
     threads: int = opt(2, "OpenCV threads")
     max_gsd_m: float = opt(0.0, "stereo on images downscaled by the largest power of two that keeps the model's GSD at "
                            "or below this, m (0: full size, the default; 0.05, the evaluation's voxel: zhlp's 520 "
                            "images at 2 cm run dense in 56 s instead of 269 s, F at 0.1 m 92.7% instead of 95.4%, "
                            "bench/micro/speed_steps.py)")
-    max_image_px: int = opt(2432, "stereo on images halved until their longer side is at most this, px (0: full "
-                            "size): the real P4RTK's 4864 x 3648 at 2 cm on mini ran dense in 597 s at half size "
-                            "instead of 1,243 s at full, bench/results/real_camera.json; the _sim cameras are below it")
+    max_image_px: int = opt(1216, "stereo on images halved until their longer side is at most this, px (0: full "
+                            "size): the real P4RTK's 4864 x 3648 at a quarter. On zhlp's box plan at 53-53 (clean, "
+                            "seed 0, one SfM model) a quarter scored F 82.6% at 0.1 m against half size's 82.1% in a "
+                            "quarter of the time (455 s against 1,887 s, shared machine), and 17.6% at 0.02 m against "
+                            "46.2%: set 2432 for fine thresholds. The _sim cameras are below it")
     reference_cover: int = opt(0, "reference images: 0 takes every registered image with stereo neighbours; N takes "
                                "a greedy subset in which every cell of the sparse model is seen by N references "
                                "(or by all that see it; eval.reconstruction.dense_refs)")
@@ -98,6 +101,8 @@ class DenseConfig:
             raise InputError(f"dense.max_gsd_m must be in [0, 1] m, got {self.max_gsd_m}")
         if self.max_image_px < 0 or 0 < self.max_image_px < 256:
             raise InputError(f"dense.max_image_px must be 0 (full size) or at least 256, got {self.max_image_px}")
+        if self.max_disparities < 16 or self.max_disparities % 16:
+            raise InputError(f"dense.max_disparities must be a multiple of 16 from 16, got {self.max_disparities}")
         if self.reference_cover < 0:
             raise InputError(f"dense.reference_cover must be 0 (all) or more, got {self.reference_cover}")
         if not self.reference_cell_gsd > 0:
@@ -167,78 +172,11 @@ def seen_points(rec, i: int) -> np.ndarray:
     return np.array([rec.points3D[k].xyz for k in ids]).reshape(-1, 3)
 
 
-def _depth_from_pair(rec, i: int, j: int, img_i, img_j, K, cfg: DenseConfig, X: np.ndarray) -> np.ndarray:
-    """Depth map (h, w) in reference camera i from the rectified pair (i, j); NaN where unknown.
-    K is in OpenCV's pixel convention (see opencv_K); pixel (u, v) of the result is at index [v, u].
-    X: seen_points(rec, i), gathered once by the caller for all of the reference's pairs."""
-    h, w = img_i.shape[:2]
-    Pi, Pj = rec.images[i].cam_from_world().matrix(), rec.images[j].cam_from_world().matrix()
-    Ri, ti, Rj, tj = Pi[:, :3], Pi[:, 3], Pj[:, :3], Pj[:, 3]
-    R = Rj @ Ri.T                       # cam j from cam i
-    T = (tj - R @ ti).reshape(3, 1)
-    D = np.zeros(5)
-    R1, R2, P1, P2, Q, _, _ = cv2.stereoRectify(K, D, K, D, (w, h), R, T, alpha=1, flags=cv2.CALIB_ZERO_DISPARITY)
-    f = P1[0, 0]
-    if not (np.isfinite(f) and K[0, 0] / 3 < f < 3 * K[0, 0]):
-        return np.full((h, w), np.nan, np.float32)       # rectification too distorted for this pair
-    # stereoRectify makes the epipolar lines horizontal or vertical, whichever the baseline is closer to;
-    # a vertical pair is matched on transposed images so that SGBM always searches along rows
-    vertical = abs(P2[1, 3]) > abs(P2[0, 3])
-    tx = P2[1, 3] if vertical else P2[0, 3]
-    B = abs(tx / f)
-    m1 = cv2.initUndistortRectifyMap(K, D, R1, P1, (w, h), cv2.CV_32FC1)
-    m2 = cv2.initUndistortRectifyMap(K, D, R2, P2, (w, h), cv2.CV_32FC1)
-    gi = cv2.cvtColor(img_i, cv2.COLOR_BGR2GRAY)
-    gj = cv2.cvtColor(img_j, cv2.COLOR_BGR2GRAY)
-    ri = cv2.remap(gi, *m1, cv2.INTER_LINEAR)
-    rj = cv2.remap(gj, *m2, cv2.INTER_LINEAR)
-    if vertical:
-        ri, rj = np.ascontiguousarray(ri.T), np.ascontiguousarray(rj.T)
-    # disparity range from the sparse points the reference image sees
-    z = ((X @ Ri.T + ti) @ R1.T)[:, 2]
-    z = z[z > 0]
-    if len(z) < 20 or B < 1e-6:
-        return np.full((h, w), np.nan, np.float32)
-    dmin = max(0.0, f * B / np.percentile(z, 99) * 0.8)
-    dmax = f * B / np.percentile(z, 1) * 1.2
-    swapped = tx > 0                    # camera j before i along the rectified axis: match the other way
-    if swapped:
-        ri, rj = cv2.flip(ri, 1), cv2.flip(rj, 1)
-    width = ri.shape[1]
-    lo = int(np.floor(dmin))
-    n = int(np.ceil((dmax - lo) / 16.0)) * 16
-    n = max(16, min(n, cfg.max_disparities))
-    if lo + n > width - cfg.block:
-        return np.full((h, w), np.nan, np.float32)
-    sgbm = cv2.StereoSGBM_create(minDisparity=lo, numDisparities=n, blockSize=cfg.block,
-                                 P1=8 * cfg.block ** 2, P2=32 * cfg.block ** 2, disp12MaxDiff=1,
-                                 uniquenessRatio=10, speckleWindowSize=100, speckleRange=2,
-                                 mode=SGBM_MODES[cfg.sgbm_mode])
-    disp = sgbm.compute(ri, rj).astype(np.float32) / 16.0
-    if swapped:
-        disp = cv2.flip(disp, 1)
-        ri = cv2.flip(ri, 1)
-    mean = cv2.blur(ri.astype(np.float32), (7, 7))
-    var = cv2.blur(ri.astype(np.float32) ** 2, (7, 7)) - mean ** 2
-    valid = (disp > lo) & (np.sqrt(np.maximum(var, 0)) >= cfg.min_texture) & (ri > 0)
-    if vertical:
-        disp, valid = disp.T, valid.T
-    depth_rect = np.where(valid, f * B / np.maximum(disp, 1e-6), np.nan)
-    # back to the original reference camera: rectified ray (u, v, 1) * depth -> R1^T -> project with K
-    vv, uu = np.nonzero(valid)
-    zr = depth_rect[vv, uu]
-    Xr = np.stack([(uu - P1[0, 2]) / f * zr, (vv - P1[1, 2]) / P1[1, 1] * zr, zr], axis=1)
-    Xc = Xr @ R1                        # R1 maps original camera to rectified: X_orig = R1^T X_rect
-    ok = Xc[:, 2] > 0
-    Xc = Xc[ok]
-    u = K[0, 0] * Xc[:, 0] / Xc[:, 2] + K[0, 2]
-    v = K[1, 1] * Xc[:, 1] / Xc[:, 2] + K[1, 2]
-    ui, vi = np.rint(u).astype(int), np.rint(v).astype(int)
-    inside = (ui >= 0) & (ui < w) & (vi >= 0) & (vi < h)
-    depth = np.full(h * w, np.inf, np.float32)
-    np.minimum.at(depth, vi[inside] * w + ui[inside], Xc[inside, 2].astype(np.float32))
-    depth[~np.isfinite(depth)] = np.nan
-    return depth.reshape(h, w)
+def _depth_from_pair(rec, i: int, j: int, gray_i, gray_j, K, cfg: DenseConfig, X: np.ndarray) -> np.ndarray:
+    """Depth map (h, w) in reference camera i from the pair (i, j) of grey images (eval.reconstruction.pair_stereo);
+    K in OpenCV's pixel convention (see opencv_K); X: seen_points(rec, i), gathered once for all its pairs."""
+    return pair_depth(rec.images[i].cam_from_world().matrix(), rec.images[j].cam_from_world().matrix(), gray_i,
+                      gray_j, K, cfg, X)
 
 
 def _masked_median(maps: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -351,9 +289,10 @@ def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseCon
     points = {i: seen_points(rec, i) for i in pairs}
     refs = select_references(points, cfg.reference_cover, cfg.reference_cell_gsd * _gsd_or(gsd_m, 0.05))
     refs = refs[: cfg.max_images] if cfg.max_images else refs
-    cache: dict[int, np.ndarray] = {}
+    cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     def image(k):
+        """Image k as stereo takes it (undistorted, resized), in colour and in grey."""
         if k not in cache:
             img = cv2.imread(str(Path(image_dir) / rec.images[k].name), cv2.IMREAD_COLOR)
             if img is None:
@@ -363,15 +302,15 @@ def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseCon
             if scale != 1.0:
                 h, w = img.shape[:2]
                 img = cv2.resize(img, (round(w * scale), round(h * scale)), interpolation=cv2.INTER_AREA)
-            cache[k] = img
+            cache[k] = img, cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
             if len(cache) > 8:
                 cache.pop(next(iter(cache)))
         return cache[k]
 
     fusion = VoxelFusion(fusion_voxel(cfg, gsd_m, long_side))
     for n, i in enumerate(refs):
-        ref = image(i)
-        maps = np.stack([_depth_from_pair(rec, i, j, ref, image(j), Kcv, cfg, points[i]) for j in pairs[i]])  # (k, h, w)
+        ref, grey = image(i)
+        maps = np.stack([_depth_from_pair(rec, i, j, grey, image(j)[1], Kcv, cfg, points[i]) for j in pairs[i]])
         z, agree = consistent_depth(maps, cfg.consistency, cfg.min_agree)
         if cfg.pixel_step > 1:                 # every pixel_step-th row and column: overlapping views fill in
             keep = np.zeros_like(agree)
