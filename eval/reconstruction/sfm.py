@@ -212,8 +212,8 @@ def plausible(nominal: np.ndarray, refined: np.ndarray, width: int) -> bool:
 
 
 def adjusted_with_lens(first, db: Path, logfile: Path):
-    """A copy of `first` bundle-adjusted with focal length, principal point and distortion free and the reported
-    positions as priors, or None when the lens it gives is implausible (`first` is left as it was). The priors
+    """A copy of the model `first` bundle-adjusted with focal length, principal point and distortion free and the
+    reported positions as priors, or None when the lens it gives is implausible (`first` is left as it was). The priors
     hold the scale: without them the adjustment trades the focal length against the flying height (on zhlp's
     box plan at 53-53, seed 1, fx +9.5% and fy +14%, rejected; with them 0.2% from the true lens)."""
     import pycolmap
@@ -238,7 +238,7 @@ def adjusted_with_lens(first, db: Path, logfile: Path):
     if plausible(nominal, p, cam.width):
         return trial
     log.warning("self-calibration: the lens the first model gives is implausible (%s: focal or centre moved by over "
-                "%.0f%%, or |k| > %g; views too alike, e.g. all nadir over flat ground); the nominal camera is kept",
+                "%.0f%%, or |k| > %g; views too alike, e.g. all nadir over flat ground); the model's camera is kept",
                 p.round(4), 100 * PLAUSIBLE_SHIFT, PLAUSIBLE_K)
     return None
 
