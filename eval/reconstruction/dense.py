@@ -33,7 +33,7 @@ import numpy as np
 from scipy import sparse
 
 from eval.reconstruction.dense_refs import select_references
-from eval.reconstruction.pair_stereo import pair_depth
+from eval.reconstruction.pair_stereo import SGBM_MODES, pair_depth
 from eval.reconstruction.voxels import VoxelFusion
 from sgpg.errors import InputError
 from sgpg.geometry.camera import opencv_K
@@ -69,7 +69,7 @@ class DenseConfig:
     block: int = opt(5, "SGBM block size, px")
     sgbm_mode: str = opt("3way", "OpenCV SGBM mode: 3way (fastest; mini F 95.2% as with sgbm's 95.0%), sgbm (5 "
                          "directions), hh (8 directions, slowest)",
-                         choices=("sgbm", "3way", "hh"))
+                         choices=tuple(SGBM_MODES))
     max_disparities: int = opt(2048, "SGBM's largest disparity range, px (beyond it a pair's near end is cut; the "
                                "real P4RTK's pairs at 53% overlap span up to 2,200 px at half size, 1,100 at a "
                                "quarter)")
