@@ -33,3 +33,13 @@ def test_a_loss_under_ten_points_is_not_a_failure_and_a_missing_overlap_gives_no
     assert by["default"]["paper_failures_reproduced"] == {"45-45": [False]}
     assert by["default"]["spearman_with_paper"] is None
     assert by["clean"]["paper_failures_reproduced"] == {"45-45": [False]}      # no 53-53 of its own to fall from
+
+
+def test_keeping_stored_rows_replaces_only_the_runs_given_again():
+    from bench.experiments.paper_real import merged
+
+    stored = {"note": "at an older commit", "rows": [{"run": "a", "fscore_0.1": 0.3}, {"run": "b", "fscore_0.1": 0.6},
+                                                     {"run": "c", "fscore_0.1": 0.7, "note": "older still"}]}
+    rows = merged(stored, [{"run": "b", "fscore_0.1": 0.65}, {"run": "d", "fscore_0.1": 0.1}], "now")
+    assert [(r["run"], r["fscore_0.1"], r["note"]) for r in rows] == [
+        ("a", 0.3, "at an older commit"), ("c", 0.7, "older still"), ("b", 0.65, "now"), ("d", 0.1, "now")]

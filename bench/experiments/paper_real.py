@@ -4,14 +4,15 @@ a surface profile; what each stage costs per photograph, and the score beside th
 
     sgpg run --out RUNS/real_45-45 --scene zhlp --planner sgpg-v1 --gsd 0.02 --overlap 45-45 --camera p4rtk \\
         --lens p4rtk_2018 --sfm-camera OPENCV --surfaces default
-    python -m bench.experiments.paper_real RUNS/real_45-45 [RUNS/real_66-66 ...]
+    python -m bench.experiments.paper_real RUNS/real_45-45 [RUNS/real_66-66 ...] [--keep]
 
 Reads the run folders (stages.json, flight/summary.json, recon/summary.json, metrics.json); measures nothing
 itself. Writes bench/results/paper_real.json: a row per run (its cost per photograph and stage, its score), and
 per geometry and surface profile (proxy, GSD, surfaces) the calibration check of item 3 over the seeds given:
 per overlap the seeds' F and whether each fails as the paper's did (aerial triangulation failed, or F at least
 10 points below 53-53's of the same seed), and, once all seven overlaps have a run, the rank correlation of the
-mean F with the paper's (its failed runs ranked lowest, as F 0).
+mean F with the paper's (its failed runs ranked lowest, as F 0). `--keep` keeps the stored rows of runs not given
+again (each with the note it was measured under): a study can grow run by run when earlier run folders are gone.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import json
 from collections import defaultdict
 from pathlib import Path
 
-from bench.common import write, yes
+from bench.common import RESULTS, write, yes
 from bench.experiments.table2 import OVERLAPS, TABLE2
 
 PAPER = {ov: (images, pr) for ov, (images, _, pr) in TABLE2.items()}   # images, (precision, recall) or None
@@ -105,14 +106,28 @@ def calibration(rows: list[dict]) -> list[dict]:
     return out
 
 
+def merged(stored: dict, rows: list[dict], note: str) -> list[dict]:
+    """The new rows (each with `note`) after the stored ones of runs not among them (each keeping the note of
+    the file it was stored in, when it had none of its own)."""
+    new = {r["run"] for r in rows}
+    kept = [{**r, "note": r.get("note") or stored.get("note", "")} for r in stored.get("rows", [])
+            if r["run"] not in new]
+    return kept + [{**r, "note": note} for r in rows]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", type=Path)
     ap.add_argument("--note", default="", help="how the runs were made (the code they were reconstructed with)")
+    ap.add_argument("--keep", action="store_true", help="keep the stored rows of runs not given again")
     a = ap.parse_args()
     rows = [row(r) for r in a.runs]
-    write("paper_real", {"runs": [str(r) for r in a.runs], "note": a.note, "rows": rows,
-                         "calibration": calibration(rows)})
+    runs = [str(r) for r in a.runs]
+    if a.keep:
+        stored = _json(RESULTS / "paper_real.json")
+        rows = merged(stored, rows, a.note)
+        runs = [r for r in stored.get("runs", []) if Path(r).name not in {x.name for x in a.runs}] + runs
+    write("paper_real", {"runs": runs, "note": a.note, "rows": rows, "calibration": calibration(rows)})
 
 
 def _run_score(r: dict) -> str:
