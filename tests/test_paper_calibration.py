@@ -43,3 +43,32 @@ def test_keeping_stored_rows_replaces_only_the_runs_given_again():
     rows = merged(stored, [{"run": "b", "fscore_0.1": 0.65}, {"run": "d", "fscore_0.1": 0.1}], "now")
     assert [(r["run"], r["fscore_0.1"], r["note"]) for r in rows] == [
         ("a", 0.3, "at an older commit"), ("c", 0.7, "older still"), ("b", 0.65, "now"), ("d", 0.1, "now")]
+
+
+def _run(tmp_path, name, side, views, scene="s1", flown=True):
+    import json
+
+    run = tmp_path / name
+    run.mkdir()
+    (run / "plan.json").write_text(json.dumps({"overlap": {"forward": 0.66, "side": side}, "viewpoints": views,
+                                               "gsd_m": 0.015, "proxy": "box"}))
+    (run / "stages.json").write_text(json.dumps({"stages": {"scene": {"outputs": {"scene": scene},
+                                                                      "settings": {"seed": 0}}}}))
+    if flown:
+        (run / "metrics.json").write_text(json.dumps({"status": "ok", "fscore": {"0.1": 0.7}, "n_images": 2}))
+    return run
+
+
+def test_a_plan_only_run_takes_the_flight_of_the_run_with_the_same_views_and_scene_only(tmp_path):
+    from bench.experiments.paper_real import row
+
+    views = [{"position": [0, 0, 30]}, {"position": [10, 0, 30]}]
+    flown = _run(tmp_path, "f66-8", 0.08, views)
+    same = _run(tmp_path, "p66-33", 0.33, views, flown=False)
+    moved = _run(tmp_path, "p66-20", 0.20, views[:1], flown=False)
+    other_scene = _run(tmp_path, "q66-33", 0.33, views, scene="s2", flown=False)
+    runs = [flown, same, moved, other_scene]
+    r = row(same, runs)
+    assert (r["flown_as"], r["overlap"], r["fscore_0.1"], r["paper_images"]) == ("f66-8", "66-33", 0.7, 80)
+    assert "flown_as" not in row(moved, runs) and row(moved, runs)["fscore_0.1"] is None
+    assert "flown_as" not in row(other_scene, runs)

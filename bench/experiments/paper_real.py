@@ -13,6 +13,9 @@ per overlap the seeds' F and whether each fails as the paper's did (aerial trian
 10 points below 53-53's of the same seed), and, once all seven overlaps have a run, the rank correlation of the
 mean F with the paper's (its failed runs ranked lowest, as F 0). `--keep` keeps the stored rows of runs not given
 again (each with the note it was measured under): a study can grow run by run when earlier run folders are gone.
+A run folder that holds only a plan (`sgpg plan`) whose flight would be another given run's (the same scene and
+the same plan but for the overlap asked: on zhlp's box proxy at the real P4RTK, 66-33 and 66-8 give the same 88
+views) takes that run's measurements, marked `flown_as`, instead of being flown again.
 """
 
 from __future__ import annotations
@@ -47,7 +50,32 @@ def _overlap(plan: dict) -> str:
     return f"{f}-{s}"
 
 
-def row(run: Path) -> dict:
+def _flight_inputs(run: Path) -> tuple | None:
+    """What a run's flight depends on: its scene's outputs and its plan without the overlap asked (the views,
+    route, legs and sorties the overlap gave); None without a plan."""
+    plan = _json(run / "plan.json")
+    if not plan:
+        return None
+    plan.pop("overlap", None)
+    scene = _json(run / "stages.json").get("stages", {}).get("scene", {}).get("outputs")
+    return scene, json.dumps(plan, sort_keys=True)
+
+
+def flown_as(run: Path, flown: list[Path]) -> Path | None:
+    """The flown run among `flown` whose flight this plan-only run would repeat, or None."""
+    if (run / "metrics.json").is_file():
+        return None
+    key = _flight_inputs(run)
+    return next((f for f in flown if f != run and key is not None and (f / "metrics.json").is_file()
+                 and _flight_inputs(f) == key), None)
+
+
+def row(run: Path, flown: list[Path] = ()) -> dict:
+    same = flown_as(run, list(flown))
+    if same is not None:
+        ov = _overlap(_json(run / "plan.json"))
+        return {**row(same), "run": run.name, "overlap": ov, "flown_as": same.name,
+                "paper_images": PAPER.get(ov, (None, None))[0], "paper_precision_recall": PAPER.get(ov, (None, None))[1]}
     stages = _json(run / "stages.json").get("stages", {})
     flight, recon, m = _json(run / "flight" / "summary.json"), _json(run / "recon" / "summary.json"), \
         _json(run / "metrics.json")
@@ -121,7 +149,7 @@ def main() -> None:
     ap.add_argument("--note", default="", help="how the runs were made (the code they were reconstructed with)")
     ap.add_argument("--keep", action="store_true", help="keep the stored rows of runs not given again")
     a = ap.parse_args()
-    rows = [row(r) for r in a.runs]
+    rows = [row(r, a.runs) for r in a.runs]
     runs = [str(r) for r in a.runs]
     if a.keep:
         stored = _json(RESULTS / "paper_real.json")
@@ -134,7 +162,8 @@ def _run_score(r: dict) -> str:
     if r.get("status") not in (None, "ok"):
         return f"{r['n_registered']}/{r['n_images']} registered, {r['status']}"
     by = ", ".join(f"{k} {100 * v:.0f}" for k, v in r["recall_by_class_0.1"].items() if v is not None)
-    return (f"{r['n_registered']}/{r['n_images']} registered, F {100 * r['fscore_0.1']:.1f}% (P "
+    same = f"the flight of {r['flown_as']} (the same views): " if r.get("flown_as") else ""
+    return (same + f"{r['n_registered']}/{r['n_images']} registered, F {100 * r['fscore_0.1']:.1f}% (P "
             f"{100 * r['precision_0.1']:.1f}, R {100 * r['recall_0.1']:.1f}; recall {by}; {r['n_dense_references']} "
             "stereo references)")
 
