@@ -87,7 +87,8 @@ def test_a_baseline_along_the_optical_axis_is_refused():
     assert rectifying_rotation(_pose((0.0, 0.0, 40.0)), _pose((0.5, 0.0, 30.0))) is None
 
 
-@pytest.mark.parametrize("field, value", [("max_disparities", 500), ("max_disparities", 0)])
+@pytest.mark.parametrize("field, value", [("max_disparities", 500), ("max_disparities", 0), ("span_margin", -0.1),
+                                          ("span_margin", 1.0)])
 def test_bad_disparity_ranges_are_refused(field, value):
     with pytest.raises(InputError, match=field):
         DenseConfig(**{field: value})
@@ -111,3 +112,4 @@ def test_a_wide_span_is_searched_whole_and_the_canvas_edge_is_matched():
     assert good(whole)[:, first:].mean() > 0.9
     assert good(whole)[:, first:first + 20].mean() > 0.8
     assert good(cut).mean() < 0.01
+

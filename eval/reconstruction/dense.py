@@ -73,6 +73,10 @@ class DenseConfig:
     max_disparities: int = opt(2048, "SGBM's largest disparity range, px (beyond it a pair's near end is cut; the "
                                "real P4RTK's pairs at 53% overlap span up to 2,200 px at half size, 1,100 at a "
                                "quarter)")
+    span_margin: float = opt(0.2, "the disparity search runs from the depth of the pair's 99th-percentile sparse point "
+                             "/ (1 - m) to its 1st-percentile one / (1 + m). 0.05 on the demo's SfM model: dense 124 s "
+                             "instead of 146 s (SGBM is three quarters of dense), F at 0.1 m 97.17% instead of 97.42% "
+                             "(precision 95.3% instead of 95.8%: a pixel beyond the span takes a wrong disparity in it)")
     threads: int = opt(2, "OpenCV threads")
     max_gsd_m: float = opt(0.0, "stereo on images downscaled by the largest power of two that keeps the model's GSD at "
                            "or below this, m (0: full size, the default; 0.05, the evaluation's voxel: zhlp's 520 "
@@ -103,6 +107,8 @@ class DenseConfig:
             raise InputError(f"dense.max_image_px must be 0 (full size) or at least 256, got {self.max_image_px}")
         if self.max_disparities < 16 or self.max_disparities % 16:
             raise InputError(f"dense.max_disparities must be a multiple of 16 from 16, got {self.max_disparities}")
+        if not 0.0 <= self.span_margin < 1.0:
+            raise InputError(f"dense.span_margin must be in [0, 1), got {self.span_margin}")
         if self.reference_cover < 0:
             raise InputError(f"dense.reference_cover must be 0 (all) or more, got {self.reference_cover}")
         if not self.reference_cell_gsd > 0:

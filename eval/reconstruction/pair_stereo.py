@@ -145,7 +145,8 @@ def pair_depth(P_i: np.ndarray, P_j: np.ndarray, gray_i: np.ndarray, gray_j: np.
     z = z[z > 0]
     if len(z) < 20:
         return blank
-    got = rectify(rot, P_i, P_j, K, w, h, np.percentile(z, 1) / 1.2, np.percentile(z, 99) / 0.8)
+    m = cfg.span_margin
+    got = rectify(rot, P_i, P_j, K, w, h, np.percentile(z, 1) / (1 + m), np.percentile(z, 99) / (1 - m))
     if got is None:
         return blank
     rect, dmin, dmax = got
