@@ -233,6 +233,35 @@ def test_resume_skips_finished_stages(tmp_path):
     assert r5.skipped == ["scene"]
 
 
+def test_a_stage_records_its_code_and_a_resume_under_other_code_warns_but_keeps_it(tmp_path, caplog):
+    from eval.pipeline.provenance import code_version
+
+    cfg = _cfg(scene="mini", gsd=0.05, proxy="box")
+    run_all(tmp_path / "run", cfg, until="plan")
+    ledger = tmp_path / "run" / "stages.json"
+    doc = json.loads(ledger.read_text())
+    assert {e["code"] for e in doc["stages"].values()} == {code_version()} and code_version().startswith("0.")
+    doc["stages"]["scene"]["code"] = "0.0.1+gdeadbeef"
+    ledger.write_text(json.dumps(doc))
+    with caplog.at_level("WARNING"):
+        r = run_all(tmp_path / "run", cfg, until="plan")
+    assert r.skipped == ["scene", "plan"]
+    said = [m.getMessage() for m in caplog.records if "was made by" in m.getMessage()]
+    assert len(said) == 1 and "stage scene was made by sgpg 0.0.1+gdeadbeef" in said[0]
+
+
+def test_the_code_version_outside_a_git_checkout_is_the_package_version(tmp_path, monkeypatch):
+    import sgpg
+    from eval.pipeline import provenance
+
+    monkeypatch.setattr(provenance, "ROOT", tmp_path)
+    provenance.code_version.cache_clear()
+    try:
+        assert provenance.code_version() == sgpg.__version__
+    finally:
+        provenance.code_version.cache_clear()
+
+
 def test_failed_stage_keeps_earlier_outputs(tmp_path):
     cfg = _cfg(scene="mini", gsd=0.5)          # 386 m shooting distance: over the altitude limit
     with pytest.raises(SgpgError, match="altitude limit"):

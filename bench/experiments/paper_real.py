@@ -87,7 +87,8 @@ def row(run: Path, flown: list[Path] = ()) -> dict:
     ov = _overlap(plan)
     cal = sfm.get("calibration") or {}
     return {"run": run.name, "status": m.get("status"), "alignment_error_m": m.get("alignment_error_m"),
-            "reconstructed": stages.get("reconstruct", {}).get("finished"), "scene_seed": (stages.get("scene", {}).get("settings") or {}).get("seed"), "overlap": ov, "camera": plan.get("camera", {}).get("name"), "gsd_m": plan.get("gsd_m"),
+            "reconstructed": stages.get("reconstruct", {}).get("finished"),
+            "code": stages.get("reconstruct", {}).get("code"), "scene_seed": (stages.get("scene", {}).get("settings") or {}).get("seed"), "overlap": ov, "camera": plan.get("camera", {}).get("name"), "gsd_m": plan.get("gsd_m"),
             "proxy": plan.get("proxy"),
             "surfaces": (stages.get("scene", {}).get("settings") or {}).get("surfaces"),
             "n_images": m.get("n_images", n), "n_registered": m.get("n_registered"),

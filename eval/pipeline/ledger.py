@@ -6,7 +6,8 @@ three still match; an output that is missing or whose bytes changed (a killed pr
 makes it stale, so it is re-run, never trusted. plan.json holds no wall-clock time (those are in
 planning/timings.json), so planning again with the same result leaves the flight up to date. The ledger is
 written atomically, and a stage's entry is dropped before its outputs are replaced and written back
-only after they all are.
+only after they all are. Each entry also records the code version it was made with (eval.pipeline.provenance),
+which does not decide whether it is up to date.
 """
 
 from __future__ import annotations
@@ -99,13 +100,17 @@ class Ledger:
         recorded = e.get("outputs", {})
         return set(recorded) == set(outputs) and all(path_hash(p) == recorded[k] for k, p in outputs.items())
 
+    def code(self, stage: str) -> str | None:
+        """The code version the stage was recorded with (eval.pipeline.provenance), None when not recorded."""
+        return (self.entries.get(stage) or {}).get("code")
+
     def drop(self, stage: str) -> None:
         if self.entries.pop(stage, None) is not None:
             self._save()
 
     def complete(self, stage: str, cfg_hash: str, in_hash: str, outputs: dict[str, Path], seconds: float,
-                 settings: dict | None = None, inputs: list[Path] = ()) -> None:
-        self.entries[stage] = {"config": cfg_hash, "inputs": in_hash,
+                 settings: dict | None = None, inputs: list[Path] = (), code: str | None = None) -> None:
+        self.entries[stage] = {"config": cfg_hash, "inputs": in_hash, "code": code,
                                "input_files": {str(p): path_hash(p) for p in inputs},
                                "outputs": {k: path_hash(p) for k, p in outputs.items()},
                                "seconds": seconds, "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),

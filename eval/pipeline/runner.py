@@ -21,6 +21,7 @@ from typing import Callable
 from eval.config import RunConfig
 from eval.pipeline import lock
 from eval.pipeline.ledger import Ledger, config_hash, inputs_hash, settings
+from eval.pipeline.provenance import code_version
 from eval.pipeline.stage import Stage, StageFailed
 from eval.stages import STAGES
 from sgpg.contract.paths import RunPaths
@@ -116,6 +117,10 @@ class Runner:
         """Run one stage unless it is up to date; True if it ran."""
         if not force and self.up_to_date(stage):
             log.info("stage %s is up to date: skipped", stage.name)
+            made_by = self.ledger.code(stage.name)
+            if made_by and made_by != code_version():
+                log.warning("stage %s was made by sgpg %s, this is %s: kept, as its settings and inputs match "
+                            "(--overwrite redoes it)", stage.name, made_by, code_version())
             self.skipped.append(stage.name)
             return False
         self.lock()
@@ -159,7 +164,7 @@ class Runner:
         self.timings[stage.name] = time.perf_counter() - t0
         section = getattr(self.cfg, stage.section)
         self.ledger.complete(stage.name, *self.hashes(stage), self._outputs(stage, self.paths), self.timings[stage.name],
-                             settings(section), stage.inputs(self.paths, self.cfg))
+                             settings(section), stage.inputs(self.paths, self.cfg), code_version())
 
     def run(self, names: list[str], force: bool = False, on_failure=None) -> None:
         """Run the named stages in registry order; `on_failure(stage, exc)` before re-raising."""
