@@ -47,6 +47,21 @@ def test_calibration_error_is_zero_for_the_truth_and_large_for_the_nominal_pinho
     assert calibration_error(nominal, None)["truth"].startswith("the plan's pinhole")
 
 
+def test_the_factory_camera_is_the_lens_the_photographs_carry_and_the_others_start_from_the_nominal_one():
+    from eval.reconstruction.calibration import initial_camera
+
+    truth = P4.to_dict(CAM)
+    model, params = initial_camera(CAM, "FACTORY", truth)
+    p = [float(v) for v in params.split(",")]
+    assert model == "FULL_OPENCV" and len(p) == 12 and p[9:] == [0.0, 0.0, 0.0]
+    est = {"model": model, "fx": p[0], "fy": p[1], "cx": p[2], "cy": p[3], "k": p[4:], "width": CAM.width,
+           "height": CAM.height}
+    assert calibration_error(est, truth)["reprojection_max_px"] < 1e-3
+    assert initial_camera(CAM, "FACTORY", None) == ("PINHOLE", f"{CAM.fx},{CAM.fy},{CAM.cx},{CAM.cy}")
+    model, params = initial_camera(CAM, "OPENCV", truth)
+    assert model == "OPENCV" and [float(v) for v in params.split(",")] == [CAM.fx, CAM.fy, CAM.cx, CAM.cy, 0, 0, 0, 0]
+
+
 def test_undistorting_with_the_true_lens_undoes_the_simulated_one():
     """A checkerboard rendered through the lens and undistorted with the truth is the pinhole image again."""
     import cv2
@@ -71,7 +86,7 @@ def test_undistorting_with_the_true_lens_undoes_the_simulated_one():
 def test_sfm_self_calibrates_the_lens_from_the_nominal_camera(mini_scene, tmp_path):
     """24 views around mini's block photographed through the P4RTK lens (four sides, two tilts): OPENCV, started
     from the nominal camera, registers them all and lands every pixel's ray within 2 px RMS of where the lens
-    puts it."""
+    puts it; FACTORY, the lens given, registers them all and keeps it."""
     import cv2
 
     from eval.reconstruction.calibration import estimated
@@ -108,6 +123,11 @@ def test_sfm_self_calibrates_the_lens_from_the_nominal_camera(mini_scene, tmp_pa
     assert res.status == "ok" and res.n_registered == len(caps)
     err = calibration_error(estimated(res.reconstruction), P4.to_dict(CAM))
     assert err["reprojection_rms_px"] < 2.0 and abs(err["focal_error_pct"]) < 1.0
+    # the factory calibration, held fixed: the model keeps the lens exactly
+    res = run_sfm(caps, folder, CAM, tmp_path / "factory", SfMConfig(camera_model="FACTORY", max_num_features=2048),
+                  lens=P4.to_dict(CAM))
+    assert res.status == "ok" and res.n_registered == len(caps) and res.camera["model"] == "FULL_OPENCV"
+    assert calibration_error(res.camera, P4.to_dict(CAM))["reprojection_max_px"] < 1e-3
 
 
 def test_a_diverged_self_calibration_is_recognised():

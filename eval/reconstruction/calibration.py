@@ -10,7 +10,10 @@ the images are mapped again with that lens held fixed, and one more such adjustm
 the lens kept. The lens is never refined while a block grows: from the first image pair on, with zero
 distortion, that failed one mini replicate in five at 3 of 62 images, and from the adjusted lens it collapsed
 the focal length on zhlp at 60-60 (3,680 to 285 px; 4 of 91 images registered, 82 with the lens held).
-Dense stereo then works on images undistorted to the refined pinhole.
+Dense stereo then works on images undistorted to the refined pinhole. FACTORY holds the lens the photographs
+carry fixed from the start (a P4RTK writes its factory calibration into every photograph's XMP DewarpData; the
+simulator's is its true lens, which a real factory calibration only approximates), in COLMAP's FULL_OPENCV with
+k4-k6 at 0: OPENCV has no k3, and its best fit to the P4RTK lens is 1.4 px RMS off (13.7 px in the corners).
 
 The calibration error compares the refined camera with the true lens (flight/summary.json "lens"): every
 pixel of a 33 x 25 grid is turned into its ray by the true lens and projected back by the refined camera;
@@ -27,6 +30,18 @@ EXTRA = {"PINHOLE": 0, "OPENCV": 4, "FULL_OPENCV": 8}    # distortion parameters
 def initial_params(camera, model: str) -> str:
     """COLMAP camera parameters of the nominal camera in `model`, with no distortion."""
     return ",".join(str(v) for v in [camera.fx, camera.fy, camera.cx, camera.cy] + [0.0] * EXTRA[model])
+
+
+def initial_camera(camera, model: str, lens: dict | None = None) -> tuple[str, str]:
+    """The COLMAP camera model and parameters SfM starts from: the nominal camera without distortion, or for
+    FACTORY the lens the photographs carry (fx, fy, cx, cy, k1, k2, p1, p2, k3 in COLMAP's pixel convention, as
+    sim.lens.Lens.to_dict gives it) as FULL_OPENCV with k4-k6 at 0, the nominal pinhole when there is none."""
+    if model != "FACTORY":
+        return model, initial_params(camera, model)
+    if lens is None:
+        return "PINHOLE", initial_params(camera, "PINHOLE")
+    k = list(lens["k"]) + [0.0] * (5 - len(lens["k"]))
+    return "FULL_OPENCV", ",".join(str(float(v)) for v in [lens["fx"], lens["fy"], lens["cx"], lens["cy"], *k, 0, 0, 0])
 
 
 def estimated(rec) -> dict:

@@ -7,8 +7,8 @@ as pose priors), `match` (spatial matching in 3D, `ignore_z=False`, between imag
 (eval.reconstruction.pairs), or exhaustive for small sets), `map_images` (incremental mapping that uses
 the position priors) and `align` (a Sim3 alignment of the model to the reported positions,
 "positions imported" as in the paper). The camera is the plan's pinhole held fixed (`camera_model`
-PINHOLE: exact only when the photographs have no lens of their own), or self-calibrated from it
-(eval.reconstruction.calibration).
+PINHOLE: exact only when the photographs have no lens of their own), self-calibrated from it (OPENCV), or the
+lens the photographs carry held fixed (FACTORY) (eval.reconstruction.calibration).
 
 When mapping fails, registers fewer than `min_registered_fraction` of the images, or gives a block that does
 not hold the reported positions (aligned centres on average more than `max_alignment_sigmas` times the
@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from eval.reconstruction.calibration import estimated, initial_params
+from eval.reconstruction.calibration import estimated, initial_camera
 from sgpg.contract.files import redirect_fd
 from sgpg.contract.paths import ReconFiles
 from sgpg.contract.records import CaptureRecord
@@ -74,7 +74,11 @@ class SfMConfig:
                             "distortion, adjusts focal length, principal point and k1, k2, p1, p2 against the reported "
                             "positions, maps again with that lens and adjusts it once more (self_calibrate; "
                             "eval.reconstruction.calibration; FULL_OPENCV, with k3-k6 free too, registered "
-                            "4 of mini's 63 images: not offered)", choices=("PINHOLE", "OPENCV"), flag="sfm-camera")
+                            "4 of mini's 63 images: not offered); FACTORY holds the lens the photographs carry fixed (a "
+                            "P4RTK's factory calibration in its XMP DewarpData; here the flight's true lens, an "
+                            "idealisation: a unit's factory values drift from its in-flight ones) as FULL_OPENCV, k1, k2, "
+                            "p1, p2, k3 with k4-k6 at 0 (the plan's pinhole for a flight without a lens)",
+                            choices=("PINHOLE", "OPENCV", "FACTORY"), flag="sfm-camera")
     seed: int = opt(0, "mapper's random seed")
     use_gcp: bool = opt(True, "move the aligned model onto the ground control points when the flight has them "
                         "(flight/gcp.json, laid with --gcp N; eval.reconstruction.gcp)")
@@ -123,12 +127,12 @@ def colmap_log(path: Path):
     return redirect_fd(2, path)
 
 
-def extract(db: Path, image_dir: Path, names: list[str], camera: Camera, cfg: SfMConfig, logfile: Path) -> None:
+def extract(db: Path, image_dir: Path, names: list[str], camera: Camera, cfg: SfMConfig, logfile: Path,
+            lens: dict | None = None) -> None:
     import pycolmap
 
     reader = pycolmap.ImageReaderOptions()
-    reader.camera_model = cfg.camera_model
-    reader.camera_params = initial_params(camera, cfg.camera_model)
+    reader.camera_model, reader.camera_params = initial_camera(camera, cfg.camera_model, lens)
     ext = pycolmap.FeatureExtractionOptions()
     ext.num_threads = cfg.num_threads
     ext.max_image_size = cfg.max_image_size
@@ -348,10 +352,12 @@ def off_positions(error_m: float, cfg: SfMConfig) -> str | None:
 
 
 def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir: Path, config: SfMConfig = SfMConfig(),
-            progress=None, targets: dict[int, np.ndarray] | None = None, gcps: dict | None = None) -> SfMResult:
+            progress=None, targets: dict[int, np.ndarray] | None = None, gcps: dict | None = None,
+            lens: dict | None = None) -> SfMResult:
     """Reconstruct the captures; writes out_dir/{database.db, sparse/, colmap.log} (out_dir fresh).
     targets: the plan's target per viewpoint id (for footprint pairing); gcps: ground control
-    (eval.reconstruction.gcp.read_gcps) the aligned model is moved onto."""
+    (eval.reconstruction.gcp.read_gcps) the aligned model is moved onto; lens: the lens the photographs carry
+    (sim.lens.Lens.to_dict), which camera_model FACTORY holds fixed."""
     out_dir = Path(out_dir)
     files = ReconFiles(out_dir)
     sparse = files.sparse
@@ -371,10 +377,10 @@ def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir:
         t[f"{STEPS[k]}_s"] = t.get(f"{STEPS[k]}_s", 0.0) + time.perf_counter() - t0
         return out
 
-    step(0, lambda: (extract(db, image_dir, list(by_name), camera, config, logfile), priors(db, by_name, config)))
+    step(0, lambda: (extract(db, image_dir, list(by_name), camera, config, logfile, lens), priors(db, by_name, config)))
     step(1, lambda: match(db, caps, config, logfile, camera, targets))
     rec = step(2, lambda: map_images(db, image_dir, sparse, config, logfile))
-    if rec is not None and config.camera_model != "PINHOLE":
+    if rec is not None and config.camera_model == "OPENCV":
         first = rec
         rec = step(2, lambda: self_calibrate(db, image_dir, sparse, config, logfile, first))
     if rec is None:

@@ -63,11 +63,12 @@ def run(src: RunPaths, out: RunPaths, cfg, progress) -> None:
         from eval.reconstruction.gcp import read_gcps
 
         gcps = read_gcps(src.gcp_json)
-    sfm = run_sfm(caps, src.images, camera, out.recon, rc.sfm, progress=progress, targets=targets, gcps=gcps)
+    lens = _true_lens(src)
+    sfm = run_sfm(caps, src.images, camera, out.recon, rc.sfm, progress=progress, targets=targets, gcps=gcps, lens=lens)
     summary = ReconSummary(status=sfm.status, sfm=sfm.to_dict())
     if Outcome.of(sfm.status) is Outcome.OK:
         est = sfm.camera
-        summary.sfm["calibration"] = calibration_error(est, _true_lens(src))
+        summary.sfm["calibration"] = calibration_error(est, lens)
         dense = run_dense(sfm.reconstruction, src.images, camera_of(est).K, out.dense_ply, rc.dense, progress=progress,
                           sparse_dir=out.sparse, gsd_m=sfm.mean_gsd_m, undistort=undistorter(est))
         summary.dense = dense.__dict__ | {"path": out.recon_files.rel(out.dense_ply) if dense.path else None}
