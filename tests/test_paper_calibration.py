@@ -72,3 +72,15 @@ def test_a_plan_only_run_takes_the_flight_of_the_run_with_the_same_views_and_sce
     assert (r["flown_as"], r["overlap"], r["fscore_0.1"], r["paper_images"]) == ("f66-8", "66-33", 0.7, 80)
     assert "flown_as" not in row(moved, runs) and row(moved, runs)["fscore_0.1"] is None
     assert "flown_as" not in row(other_scene, runs)
+
+
+def test_the_study_wall_clock_runs_from_the_first_start_to_the_last_end_and_needs_every_time():
+    from bench.experiments.paper_real import _span, study_wall_s
+
+    a = _span({"scene": {"finished": "2026-12-24T10:00:10", "seconds": 10.0},
+               "evaluate": {"finished": "2026-12-24T10:30:00", "seconds": 5.0}})
+    b = _span({"scene": {"finished": "2026-12-24T10:05:00", "seconds": 20.0},
+               "evaluate": {"finished": "2026-12-24T11:00:00", "seconds": 5.0}})
+    assert a == {"started": "2026-12-24T10:00:00", "ended": "2026-12-24T10:30:00"}
+    assert study_wall_s([a, b]) == 3600.0
+    assert study_wall_s([a, {"started": None, "ended": None}]) is None and study_wall_s([]) is None

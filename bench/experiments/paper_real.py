@@ -70,6 +70,28 @@ def flown_as(run: Path, flown: list[Path]) -> Path | None:
                  and _flight_inputs(f) == key), None)
 
 
+def _span(stages: dict) -> dict:
+    """When the run began (its first stage's end less its seconds) and ended (its last stage's end), ISO times."""
+    from datetime import datetime, timedelta
+
+    done = [(datetime.fromisoformat(e["finished"]), e.get("seconds") or 0.0) for e in stages.values() if e.get("finished")]
+    if not done:
+        return {"started": None, "ended": None}
+    first = min(done)
+    return {"started": (first[0] - timedelta(seconds=first[1])).isoformat(timespec="seconds"),
+            "ended": max(done)[0].isoformat(timespec="seconds")}
+
+
+def study_wall_s(rows: list[dict]) -> float | None:
+    """Wall-clock seconds from the first run's start to the last one's end, None without times."""
+    from datetime import datetime
+
+    if not rows or any(r.get("started") is None or r.get("ended") is None for r in rows):
+        return None
+    return (max(datetime.fromisoformat(r["ended"]) for r in rows)
+            - min(datetime.fromisoformat(r["started"]) for r in rows)).total_seconds()
+
+
 def row(run: Path, flown: list[Path] = ()) -> dict:
     same = flown_as(run, list(flown))
     if same is not None:
@@ -87,10 +109,12 @@ def row(run: Path, flown: list[Path] = ()) -> dict:
     ov = _overlap(plan)
     cal = sfm.get("calibration") or {}
     return {"run": run.name, "status": m.get("status"), "alignment_error_m": m.get("alignment_error_m"),
-            "reconstructed": stages.get("reconstruct", {}).get("finished"),
+            "reconstructed": stages.get("reconstruct", {}).get("finished"), **_span(stages),
             "code": stages.get("reconstruct", {}).get("code"), "scene_seed": (stages.get("scene", {}).get("settings") or {}).get("seed"), "overlap": ov, "camera": plan.get("camera", {}).get("name"), "gsd_m": plan.get("gsd_m"),
             "proxy": plan.get("proxy"),
             "surfaces": (stages.get("scene", {}).get("settings") or {}).get("surfaces"),
+            "lens": (stages.get("fly", {}).get("settings") or {}).get("lens"),
+            "sfm_camera": ((stages.get("reconstruct", {}).get("settings") or {}).get("sfm") or {}).get("camera_model"),
             "n_images": m.get("n_images", n), "n_registered": m.get("n_registered"),
             **{f"{k}_0.1": (m.get(k) or {}).get("0.1") for k in ("precision", "recall", "fscore")},
             "fscore_buildings_0.1": ((m.get("without_ground") or {}).get("fscore") or {}).get("0.1"),
@@ -108,15 +132,15 @@ def _score(r: dict) -> float:
 
 
 def calibration(rows: list[dict]) -> list[dict]:
-    """Item 3's check per (proxy, GSD, surfaces): per overlap the seeds' F and failures, and the rank correlation
+    """Item 3's check per (proxy, GSD, surfaces, lens, SfM camera): per overlap the seeds' F and failures, and the rank correlation
     of the mean F with the paper's when every overlap has a run."""
     from scipy.stats import spearmanr
 
     groups = defaultdict(list)
     for r in rows:
-        groups[(r["proxy"], r["gsd_m"], r["surfaces"])].append(r)
+        groups[(r["proxy"], r["gsd_m"], r["surfaces"], r.get("lens"), r.get("sfm_camera"))].append(r)
     out = []
-    for (proxy, gsd, surfaces), rs in sorted(groups.items(), key=lambda kv: str(kv[0])):
+    for (proxy, gsd, surfaces, lens, sfm_camera), rs in sorted(groups.items(), key=lambda kv: str(kv[0])):
         ref = {r["scene_seed"]: _score(r) for r in rs if r["overlap"] == "53-53"}
         per = {}
         for ov in OVERLAPS:
@@ -130,7 +154,8 @@ def calibration(rows: list[dict]) -> list[dict]:
         full = len(per) == len(OVERLAPS)
         rho = float(spearmanr([per[o]["mean_fscore"] for o in OVERLAPS], [paper_f(o) for o in OVERLAPS]).statistic) \
             if full else None
-        out.append({"proxy": proxy, "gsd_m": gsd, "surfaces": surfaces, "overlaps": per, "spearman_with_paper": rho,
+        out.append({"proxy": proxy, "gsd_m": gsd, "surfaces": surfaces, "lens": lens, "sfm_camera": sfm_camera,
+                    "overlaps": per, "spearman_with_paper": rho,
                     "paper_failures_reproduced": {o: per[o]["failed"] for o in FAILS if o in per}})
     return out
 
@@ -159,16 +184,6 @@ def main() -> None:
     write("paper_real", {"runs": runs, "note": a.note, "rows": rows, "calibration": calibration(rows)})
 
 
-def _run_score(r: dict) -> str:
-    if r.get("status") not in (None, "ok"):
-        return f"{r['n_registered']}/{r['n_images']} registered, {r['status']}"
-    by = ", ".join(f"{k} {100 * v:.0f}" for k, v in r["recall_by_class_0.1"].items() if v is not None)
-    same = f"the flight of {r['flown_as']} (the same views): " if r.get("flown_as") else ""
-    return (same + f"{r['n_registered']}/{r['n_images']} registered, F {100 * r['fscore_0.1']:.1f}% (P "
-            f"{100 * r['precision_0.1']:.1f}, R {100 * r['recall_0.1']:.1f}; recall {by}; {r['n_dense_references']} "
-            "stereo references)")
-
-
 def _calibration_row(c: dict) -> tuple[str, str, str, str, str]:
     per = c["overlaps"]
     cells = "; ".join(f"{o} " + "/".join(f"{100 * f:.1f}{'*' if x else ''}" for f, x in zip(v["fscore"], v["failed"]))
@@ -176,28 +191,45 @@ def _calibration_row(c: dict) -> tuple[str, str, str, str, str]:
     rho = c["spearman_with_paper"]
     fails = all(all(v) for v in c["paper_failures_reproduced"].values()) and \
         len(c["paper_failures_reproduced"]) == len(FAILS)
-    return ("paper_real", f"calibration: zhlp {100 * c['gsd_m']:.1f} cm, {c['proxy']} proxy, {c['surfaces']} surfaces: "
-            "F % per overlap and seed (* fails as the paper's: AT failed or 10 points below 53-53)",
+    return ("paper_real", f"calibration: {_group(c)}: F % per overlap and seed (* fails as the paper's: AT failed "
+            "or 10 points below 53-53)",
             f"{' and '.join(FAILS)} fail, rank correlation >= {RHO_TARGET}",
             cells + (f"; rank correlation {rho:+.2f}" if rho is not None else f"; {len(per)} of {len(OVERLAPS)} "
                      "overlaps run"),
             yes(None if rho is None else fails and rho >= RHO_TARGET))
 
 
+def _speed_row(c: dict, rows: list[dict]) -> tuple[str, str, str, str, str] | None:
+    """The seven-run study's wall clock (issue 30 item 4), when the group has every overlap, each run once."""
+    mine = [r for r in rows if (r["proxy"], r["gsd_m"], r["surfaces"], r.get("lens"), r.get("sfm_camera")) ==
+            (c["proxy"], c["gsd_m"], c["surfaces"], c.get("lens"), c.get("sfm_camera")) and not r.get("flown_as")]
+    wall = study_wall_s(mine)
+    if len(mine) != len(OVERLAPS) or {r["overlap"] for r in mine} != set(OVERLAPS) or wall is None:
+        return None
+    n = sum(r["n_images"] for r in mine)
+    stage = {k: sum(r["stage_s"].get(k) or 0.0 for r in mine) / n for k in ("fly", "reconstruct", "evaluate")}
+    return ("paper_real", f"the seven-run study end to end, {_group(c)}: wall clock, 2 workers", "<= 2 h",
+            f"{wall / 3600:.2f} h for {n} photographs ({wall / n:.1f} s a photograph; a worker's seconds a photograph: "
+            + ", ".join(f"{k} {v:.1f}" for k, v in stage.items()) + ")", yes(wall <= 7200))
+
+
+def _group(c: dict) -> str:
+    return (f"zhlp {100 * c['gsd_m']:.1f} cm, {c['proxy']} proxy, {c['surfaces']} surfaces, lens {c.get('lens')}, SfM "
+            f"camera {c.get('sfm_camera')}")
+
+
 def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
+    """The calibration check and the study's wall clock per group; the runs themselves are on the results page."""
     d = load("paper_real")
     if not d:
         return []
     out = []
-    for r in d["rows"]:
-        per, paper = r["stage_s_per_image"], r["paper_precision_recall"]
-        said = f"P {paper[0]}, R {paper[1]})" if paper else "AT failed)"
-        out.append(("paper_real", f"zhlp {100 * r['gsd_m']:.1f} cm {r['overlap']} ({r['proxy']} proxy), P4RTK 4864 x "
-                    f"3648 through its lens, {r['surfaces']} surfaces, seed {r['scene_seed']} "
-                    f"(paper: {r['paper_images']} images, " + said,
-                    "-", f"{_run_score(r)}; seconds a photograph: " + ", ".join(f"{k} {v:.1f}" for k, v in per.items()),
-                    "-"))
-    return out + [_calibration_row(c) for c in d.get("calibration", [])]
+    for c in d.get("calibration", []):
+        out.append(_calibration_row(c))
+        speed = _speed_row(c, d["rows"])
+        if speed:
+            out.append(speed)
+    return out
 
 
 if __name__ == "__main__":
