@@ -90,7 +90,7 @@ def test_sfm_self_calibrates_the_lens_from_the_nominal_camera(mini_scene, tmp_pa
     import cv2
 
     from eval.reconstruction.calibration import estimated
-    from eval.reconstruction.sfm import SfMConfig, run_sfm
+    from eval.reconstruction.sfm import SfMConfig, five_term, run_sfm
     from sgpg.contract.records import CaptureRecord
     from sgpg.geometry.orientation import cam_from_world
     from sim.camera import render
@@ -123,6 +123,10 @@ def test_sfm_self_calibrates_the_lens_from_the_nominal_camera(mini_scene, tmp_pa
     assert res.status == "ok" and res.n_registered == len(caps)
     err = calibration_error(estimated(res.reconstruction), P4.to_dict(CAM))
     assert err["reprojection_rms_px"] < 2.0 and abs(err["focal_error_pct"]) < 1.0
+    # the five-term lens on that model (BROWN): closer to the true lens
+    five = five_term(res.reconstruction, tmp_path / "recon" / "database.db", tmp_path / "recon" / "colmap.log")
+    err5 = calibration_error(estimated(five), P4.to_dict(CAM))
+    assert err5["reprojection_rms_px"] < 0.95 * err["reprojection_rms_px"], (err5, err)     # 0.94 against 1.07 px
     # the factory calibration, held fixed: the model keeps the lens exactly
     res = run_sfm(caps, folder, CAM, tmp_path / "factory", SfMConfig(camera_model="FACTORY", max_num_features=2048),
                   lens=P4.to_dict(CAM))
@@ -203,3 +207,33 @@ def test_the_mappers_hold_the_camera_fixed(mapper):
         ba = popt.mapper.bundle_adjustment
         flags = (ba.refine_focal_length, ba.refine_principal_point, ba.refine_extra_params)
     assert not any(flags)
+
+
+def test_the_five_term_fit_recovers_k3_that_opencv_lacks(tmp_path):
+    """A synthesized block whose true camera has k3 (FULL_OPENCV, k4-k6 0), its camera given as the OPENCV terms
+    without k3: the five-term refinement lands on the true lens, and the given model is left as it was."""
+    import pycolmap
+
+    from eval.reconstruction.brown import folds, frame_shift_px, with_k3
+    from eval.reconstruction.sfm import pose_priors
+
+    truth = [800.0, 800.0, 512.0, 384.0, -0.25, 0.1, 0.0005, -0.0003, -0.04, 0.0, 0.0, 0.0]
+    o = pycolmap.SyntheticDatasetOptions()
+    o.num_rigs, o.num_frames_per_rig, o.num_points3D = 1, 12, 400
+    o.camera_model_id = pycolmap.CameraModelId.FULL_OPENCV
+    o.camera_params = truth
+    o.prior_position = True
+    db = pycolmap.Database.open(tmp_path / "database.db")
+    try:
+        rec = pycolmap.synthesize_dataset(o, db)
+    finally:
+        db.close()
+    cid, cam = next(iter(rec.cameras.items()))
+    given = [805.0, 798.0, 510.0, 386.0, -0.27, 0.13, 0.0, 0.0]
+    rec.cameras[cid] = pycolmap.Camera(model="OPENCV", width=cam.width, height=cam.height, params=given, camera_id=cid)
+    out = with_k3(rec, pose_priors(tmp_path / "database.db"))
+    assert out is not rec and out.cameras[cid].model.name == "FULL_OPENCV"
+    got = np.asarray(out.cameras[cid].params)
+    assert frame_shift_px(cam.width, cam.height, np.r_[truth[:9]], np.r_[got[:9]]) < 0.1 and not got[9:].any()
+    np.testing.assert_array_equal(rec.cameras[cid].params, given)
+    assert not folds(1024, 768, np.r_[truth[:9]]) and folds(1024, 768, np.r_[800.0, 800, 512, 384, -0.6, 0, 0, 0, 0])

@@ -77,8 +77,10 @@ class SfMConfig:
                             "4 of mini's 63 images: not offered); FACTORY holds the lens the photographs carry fixed (a "
                             "P4RTK's factory calibration in its XMP DewarpData; here the flight's true lens, an "
                             "idealisation: a unit's factory values drift from its in-flight ones) as FULL_OPENCV, k1, k2, "
-                            "p1, p2, k3 with k4-k6 at 0 (the plan's pinhole for a flight without a lens)",
-                            choices=("PINHOLE", "OPENCV", "FACTORY"), flag="sfm-camera")
+                            "p1, p2, k3 with k4-k6 at 0 (the plan's pinhole for a flight without a lens); BROWN "
+                            "self-calibrates as OPENCV, then fits the five-term lens (k3 too, which OPENCV lacks: "
+                            "eval.reconstruction.brown)",
+                            choices=("PINHOLE", "OPENCV", "BROWN", "FACTORY"), flag="sfm-camera")
     seed: int = opt(0, "mapper's random seed")
     use_gcp: bool = opt(True, "move the aligned model onto the ground control points when the flight has them "
                         "(flight/gcp.json, laid with --gcp N; eval.reconstruction.gcp)")
@@ -215,6 +217,25 @@ def plausible(nominal: np.ndarray, refined: np.ndarray, width: int) -> bool:
     return bool(focal <= PLAUSIBLE_SHIFT and centre <= PLAUSIBLE_SHIFT and np.abs(refined[4:]).max(initial=0) <= PLAUSIBLE_K)
 
 
+def pose_priors(db: Path):
+    """The reported positions as the database holds them (pycolmap PosePrior list)."""
+    import pycolmap
+
+    database = pycolmap.Database.open(db)
+    try:
+        return database.read_all_pose_priors()
+    finally:
+        database.close()
+
+
+def five_term(rec, db: Path, logfile: Path):
+    """The self-calibrated model with its camera as the five-term lens (eval.reconstruction.brown)."""
+    from eval.reconstruction.brown import with_k3
+
+    with colmap_log(logfile):
+        return with_k3(rec, pose_priors(db))
+
+
 def adjusted_with_lens(first, db: Path, logfile: Path):
     """A copy of the model `first` bundle-adjusted with focal length, principal point and distortion free and the
     reported positions as priors, or None when the lens it gives is implausible (`first` is left as it was). The priors
@@ -230,14 +251,9 @@ def adjusted_with_lens(first, db: Path, logfile: Path):
     config = pycolmap.BundleAdjustmentConfig()
     for image_id in trial.reg_image_ids():
         config.add_image(image_id)
-    database = pycolmap.Database.open(db)
-    try:
-        pose_priors = database.read_all_pose_priors()
-    finally:
-        database.close()
     with colmap_log(logfile):
         pycolmap.create_pose_prior_bundle_adjuster(opts, pycolmap.PosePriorBundleAdjustmentOptions(), config,
-                                                   pose_priors, trial).solve()
+                                                   pose_priors(db), trial).solve()
     p = np.asarray(trial.cameras[cid].params, float)
     if plausible(nominal, p, cam.width):
         return trial
@@ -380,9 +396,12 @@ def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir:
     step(0, lambda: (extract(db, image_dir, list(by_name), camera, config, logfile, lens), priors(db, by_name, config)))
     step(1, lambda: match(db, caps, config, logfile, camera, targets))
     rec = step(2, lambda: map_images(db, image_dir, sparse, config, logfile))
-    if rec is not None and config.camera_model == "OPENCV":
+    if rec is not None and config.camera_model in ("OPENCV", "BROWN"):
         first = rec
         rec = step(2, lambda: self_calibrate(db, image_dir, sparse, config, logfile, first))
+    if rec is not None and config.camera_model == "BROWN":
+        calibrated = rec
+        rec = step(2, lambda: five_term(calibrated, db, logfile))
     if rec is None:
         log.warning("%s: no model", FAILED)
         return res
