@@ -19,6 +19,7 @@ k4-k6 at 0 (the five-term model exactly). It stops when the camera moves no pixe
 from __future__ import annotations
 
 import logging
+from contextlib import nullcontext
 
 import numpy as np
 
@@ -89,7 +90,7 @@ def folds(width: int, height: int, q: np.ndarray) -> bool:
     return bool((np.diff(rd) <= 0).any())
 
 
-def _adjust_holding_camera(rec, pose_priors) -> None:
+def _adjust_holding_camera(rec, pose_priors, quiet) -> None:
     import pycolmap
 
     opts = pycolmap.BundleAdjustmentOptions()
@@ -97,14 +98,15 @@ def _adjust_holding_camera(rec, pose_priors) -> None:
     config = pycolmap.BundleAdjustmentConfig()
     for image_id in rec.reg_image_ids():
         config.add_image(image_id)
-    pycolmap.create_pose_prior_bundle_adjuster(opts, pycolmap.PosePriorBundleAdjustmentOptions(), config,
-                                               pose_priors, rec).solve()
+    with quiet():
+        pycolmap.create_pose_prior_bundle_adjuster(opts, pycolmap.PosePriorBundleAdjustmentOptions(), config,
+                                                   pose_priors, rec).solve()
 
 
-def with_k3(rec, pose_priors):
+def with_k3(rec, pose_priors, quiet=nullcontext):
     """A copy of the self-calibrated model `rec` (one OPENCV camera) with its camera as the five-term lens
     (FULL_OPENCV, k4-k6 at 0) and poses and points adjusted to it; `rec` itself when the lens folds the frame
-    or the model has no observations."""
+    or the model has no observations. quiet(): the context COLMAP's adjustments run in (its log's redirection)."""
     import pycolmap
 
     cid, cam = next(iter(rec.cameras.items()))
@@ -124,7 +126,7 @@ def with_k3(rec, pose_priors):
         moved, q = frame_shift_px(cam.width, cam.height, q, new), new
         out.cameras[cid] = pycolmap.Camera(model="FULL_OPENCV", width=cam.width, height=cam.height,
                                            params=[*q[:8], q[8], 0.0, 0.0, 0.0], camera_id=cid)
-        _adjust_holding_camera(out, pose_priors)
+        _adjust_holding_camera(out, pose_priors, quiet)
         xy, uv = observations(out)
         if moved < TOL_PX:
             break

@@ -232,8 +232,7 @@ def five_term(rec, db: Path, logfile: Path):
     """The self-calibrated model with its camera as the five-term lens (eval.reconstruction.brown)."""
     from eval.reconstruction.brown import with_k3
 
-    with colmap_log(logfile):
-        return with_k3(rec, pose_priors(db))
+    return with_k3(rec, pose_priors(db), quiet=lambda: colmap_log(logfile))
 
 
 def adjusted_with_lens(first, db: Path, logfile: Path):
