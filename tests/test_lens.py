@@ -144,21 +144,27 @@ def test_a_diverged_self_calibration_is_recognised():
     assert not plausible(nominal, np.array([775.0, 775.0, np.nan, 384.0, -0.2, 0.1, 0.0, 0.0]), 1024)
 
 
-def _synthetic_block(tmp_path, nominal):
-    """A pycolmap-synthesized block of 12 views (true camera OPENCV f 800 px, k1 -0.2, k2 0.05) with position priors
-    in its database, its camera reset to `nominal` as the first mapping pass holds it."""
+def _synthesized(tmp_path, model="OPENCV", params=(800.0, 800.0, 512.0, 384.0, -0.2, 0.05, 0.0, 0.0)):
+    """A pycolmap-synthesized block of 12 views through the true camera `model` `params`, with position priors in
+    its database."""
     import pycolmap
 
     o = pycolmap.SyntheticDatasetOptions()
     o.num_rigs, o.num_frames_per_rig, o.num_points3D = 1, 12, 400
-    o.camera_model_id = pycolmap.CameraModelId.OPENCV
-    o.camera_params = [800.0, 800.0, 512.0, 384.0, -0.2, 0.05, 0.0, 0.0]
+    o.camera_model_id = getattr(pycolmap.CameraModelId, model)
+    o.camera_params = list(params)
     o.prior_position = True
     db = pycolmap.Database.open(tmp_path / "database.db")
     try:
-        rec = pycolmap.synthesize_dataset(o, db)
+        return pycolmap.synthesize_dataset(o, db)
     finally:
         db.close()
+
+
+def _synthetic_block(tmp_path, nominal):
+    """The synthesized block (true camera OPENCV f 800 px, k1 -0.2, k2 0.05), its camera reset to `nominal` as the
+    first mapping pass holds it."""
+    rec = _synthesized(tmp_path)
     cid = next(iter(rec.cameras))
     cam = rec.cameras[cid]
     cam.params = nominal
@@ -218,16 +224,7 @@ def test_the_five_term_fit_recovers_k3_that_opencv_lacks(tmp_path):
     from eval.reconstruction.sfm import pose_priors
 
     truth = [800.0, 800.0, 512.0, 384.0, -0.25, 0.1, 0.0005, -0.0003, -0.04, 0.0, 0.0, 0.0]
-    o = pycolmap.SyntheticDatasetOptions()
-    o.num_rigs, o.num_frames_per_rig, o.num_points3D = 1, 12, 400
-    o.camera_model_id = pycolmap.CameraModelId.FULL_OPENCV
-    o.camera_params = truth
-    o.prior_position = True
-    db = pycolmap.Database.open(tmp_path / "database.db")
-    try:
-        rec = pycolmap.synthesize_dataset(o, db)
-    finally:
-        db.close()
+    rec = _synthesized(tmp_path, "FULL_OPENCV", truth)
     cid, cam = next(iter(rec.cameras.items()))
     given = [805.0, 798.0, 510.0, 386.0, -0.27, 0.13, 0.0, 0.0]
     rec.cameras[cid] = pycolmap.Camera(model="OPENCV", width=cam.width, height=cam.height, params=given, camera_id=cid)
