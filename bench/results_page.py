@@ -74,32 +74,34 @@ def paper_real_section() -> list[str]:
     if not p.is_file():
         return ["bench/results/paper_real.json is missing (`python -m bench.experiments.paper_real RUNS/*`)."]
     d = json.loads(p.read_text())
-    out = ["| overlap | seed | images | registered | F 0.1 m % | precision / recall % | recall ground / wall / roof % | "
-           "lens error px RMS | s a photograph: fly / reconstruct | paper: images / precision / recall |",
-           "| --- " * 10 + "|"]
+    out = ["| overlap | seed | SfM camera | images | registered | F 0.1 m % | precision / recall % | recall ground / wall / "
+           "roof % | lens error px RMS | s a photograph: fly / reconstruct | paper: images / precision / recall |",
+           "| --- " * 11 + "|"]
     for r in sorted(d["rows"], key=lambda r: (r["surfaces"], r["scene_seed"], list(PAPER_TABLE2).index(r["overlap"]))):
         n, _, prec, recall = PAPER_TABLE2.get(r["overlap"], (None, None, None, None))
         ok = r["status"] == "ok"
         by = r["recall_by_class_0.1"]
         per = r["stage_s_per_image"]
         cal = r.get("calibration_rms_px")
-        out.append(f"| {r['overlap']} | {r['scene_seed']} | {r['n_images']} | {r['n_registered']} | "
+        out.append(f"| {r['overlap']} | {r['scene_seed']} | {r.get('sfm_camera')} | {r['n_images']} | "
+                   f"{r['n_registered']} | "
                    f"{_pct(r['fscore_0.1']) if ok else r['status']} | {_pct(r['precision_0.1'])} / "
                    f"{_pct(r['recall_0.1'])} | {' / '.join(_pct(by.get(k)) for k in ('ground', 'wall', 'roof'))} | "
                    f"{'-' if cal is None else f'{cal:.1f}'} | {per.get('fly', 0):.1f} / {per.get('reconstruct', 0):.1f} | "
                    f"{n} / " + (f"{prec:.2f} / {recall:.2f}" if prec is not None else "AT failed") + " |")
-    cal = [c for c in d.get("calibration", [])]
     said = []
-    for c in cal:
+    for c in d.get("calibration", []):
         rho = c["spearman_with_paper"]
-        fails = {o: v for o, v in c["paper_failures_reproduced"].items()}
-        said.append(f"{c['surfaces']} surfaces: rank correlation of F with the paper's "
+        fails = c["paper_failures_reproduced"]
+        said.append(f"{c['surfaces']} surfaces, SfM camera {c.get('sfm_camera')}: rank correlation of F with the "
+                    "paper's "
                     + ("not computed (not every overlap has a run)" if rho is None else f"{rho:+.2f} (target +0.70)")
                     + "; the paper's failures reproduced: "
                     + ", ".join(f"{o} {'yes' if all(v) else 'no'}" for o, v in fails.items()))
-    return out + ["", f"zhlp, box proxy, 1.5 cm, sgpg-v1, the Phantom 4 RTK at 4864 x 3648 through its published lens "
-                  f"(p4rtk_2018), SfM self-calibrated (OPENCV) unless said; the spec bench/experiments/specs/"
-                  f"paper_real.toml. {d.get('note', '')}".rstrip(), "", *[f"- {x}" for x in said]]
+    return out + ["", "zhlp, box proxy, 1.5 cm, sgpg-v1, the Phantom 4 RTK at 4864 x 3648 through its published lens "
+                  "(p4rtk_2018), reconstructed with the SfM camera given (OPENCV self-calibrates, BROWN fits k3 too, "
+                  "FACTORY holds the true lens); the spec bench/experiments/specs/paper_real.toml. "
+                  f"{d.get('note', '')}".rstrip(), "", *[f"- {x}" for x in said]]
 
 
 def pareto_section(name: str = "pareto_town") -> list[str]:
