@@ -133,6 +133,10 @@ REPLICATED_EXTRA = {   # further replicated specs, each with its section once it
     "town_replicated": "sgpg-share and the oblique survey on town at 8 cm, replicated over five scene and flight seeds",
     "surfaces_replicated": "The surface profiles on mini at 5 cm (sgpg-share), replicated over three scene and flight "
                            "seeds (the profiles not yet calibrated)",
+    "georef_replicated": "A vertical RTK bias on every sortie (0, 5, 10 cm), mini at 5 cm, replicated over five scene and "
+                         "flight seeds",
+    "lever_arm_replicated": "An uncorrected camera-antenna lever arm (20 cm), mini at 5 cm, replicated over five scene "
+                            "and flight seeds",
 }
 
 

@@ -42,7 +42,8 @@ def spec_rows(load) -> list[tuple[str, str, str, str, str]]:
                     f"{100 * min(r['fscore']['0.1'] for r in rows):.1f}-{100 * max(r['fscore']['0.1'] for r in rows):.1f}%, "
                     f"{sum(r['n_registered'] for r in rows)} of {sum(r['n_images'] for r in rows)} images registered",
                     yes(len(rows) == 7 and worker_min / 2 < 90)))
-    for name in ("planners_replicated", "town_replicated", "surfaces_replicated"):
+    for name in ("planners_replicated", "town_replicated", "surfaces_replicated", "georef_replicated",
+                 "lever_arm_replicated"):
         rep = load(name)
         if not rep:
             continue

@@ -33,8 +33,8 @@ def initial_params(camera, model: str) -> str:
 
 
 def initial_camera(camera, model: str, lens: dict | None = None) -> tuple[str, str]:
-    """The COLMAP camera model and parameters SfM starts from: the nominal camera without distortion, or for
-    FACTORY the lens the photographs carry (fx, fy, cx, cy, k1, k2, p1, p2, k3 in COLMAP's pixel convention, as
+    """The COLMAP camera model and parameters SfM starts from: the nominal camera without distortion (BROWN as
+    OPENCV: its k3 comes after the self-calibration), or for FACTORY the lens the photographs carry (fx, fy, cx, cy, k1, k2, p1, p2, k3 in COLMAP's pixel convention, as
     sim.lens.Lens.to_dict gives it) as FULL_OPENCV with k4-k6 at 0, the nominal pinhole when there is none."""
     if model == "BROWN":                          # self-calibrated as OPENCV first
         return "OPENCV", initial_params(camera, "OPENCV")

@@ -7,8 +7,9 @@ as pose priors), `match` (spatial matching in 3D, `ignore_z=False`, between imag
 (eval.reconstruction.pairs), or exhaustive for small sets), `map_images` (incremental mapping that uses
 the position priors) and `align` (a Sim3 alignment of the model to the reported positions,
 "positions imported" as in the paper). The camera is the plan's pinhole held fixed (`camera_model`
-PINHOLE: exact only when the photographs have no lens of their own), self-calibrated from it (OPENCV), or the
-lens the photographs carry held fixed (FACTORY) (eval.reconstruction.calibration).
+PINHOLE: exact only when the photographs have no lens of their own), self-calibrated from it (OPENCV; BROWN
+then fits k3 too, eval.reconstruction.brown), or the lens the photographs carry held fixed (FACTORY)
+(eval.reconstruction.calibration).
 
 When mapping fails, registers fewer than `min_registered_fraction` of the images, or gives a block that does
 not hold the reported positions (aligned centres on average more than `max_alignment_sigmas` times the
