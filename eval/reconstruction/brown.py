@@ -127,9 +127,9 @@ def with_k3(rec, pose_priors, quiet=nullcontext):
         out.cameras[cid] = pycolmap.Camera(model="FULL_OPENCV", width=cam.width, height=cam.height,
                                            params=[*q[:8], q[8], 0.0, 0.0, 0.0], camera_id=cid)
         _adjust_holding_camera(out, pose_priors, quiet)
-        xy, uv = observations(out)
         if moved < TOL_PX:
             break
+        xy, uv = observations(out)
     log.info("five-term lens after %d rounds: k1 %.4f, k2 %.4f, k3 %.4f (last move %.3f px)", rounds, q[4], q[5],
              q[8], moved)
     return out
