@@ -65,20 +65,15 @@ def fit_camera(q: np.ndarray, xy: np.ndarray, uv: np.ndarray) -> np.ndarray:
     return least_squares(lambda p: (project(p, xy) - uv).ravel(), q, loss="huber", f_scale=1.0).x
 
 
-def _frame_rays(width: int, height: int, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pixels of the frame's grid and their rays through camera q (Newton steps on the distortion)."""
-    u, v = np.meshgrid(np.linspace(0.5, width - 0.5, GRID[0]), np.linspace(0.5, height - 0.5, GRID[1]))
-    uv = np.c_[u.ravel(), v.ravel()]
-    xy = (uv - q[2:4]) / q[:2]
-    for _ in range(30):                        # fixed point: xy_undistorted = xy_d - (distortion(xy) - xy)
-        xy = xy - (project(q, xy) - uv) / q[:2]
-    return uv, xy
-
-
 def frame_shift_px(width: int, height: int, a: np.ndarray, b: np.ndarray) -> float:
     """How far camera b puts the frame's pixels' rays (through camera a) from where a does: max over the grid."""
-    uv, xy = _frame_rays(width, height, a)
-    return float(np.abs(project(b, xy) - uv).max())
+    from sim.lens import undistorted_rays
+    from sgpg.geometry.camera import Camera
+
+    u, v = np.meshgrid(np.linspace(0.5, width - 0.5, GRID[0]), np.linspace(0.5, height - 0.5, GRID[1]))
+    uv = np.c_[u.ravel(), v.ravel()]
+    rays = undistorted_rays(Camera(width, height, *a[:4]), [*a[4:8], a[8]], uv)
+    return float(np.abs(project(b, rays) - uv).max())
 
 
 def folds(width: int, height: int, q: np.ndarray) -> bool:
