@@ -67,8 +67,8 @@ def fit_camera(q: np.ndarray, xy: np.ndarray, uv: np.ndarray) -> np.ndarray:
 
 def frame_shift_px(width: int, height: int, a: np.ndarray, b: np.ndarray) -> float:
     """How far camera b puts the frame's pixels' rays (through camera a) from where a does: max over the grid."""
-    from sim.lens import undistorted_rays
     from sgpg.geometry.camera import Camera
+    from sim.lens import undistorted_rays
 
     u, v = np.meshgrid(np.linspace(0.5, width - 0.5, GRID[0]), np.linspace(0.5, height - 0.5, GRID[1]))
     uv = np.c_[u.ravel(), v.ravel()]
