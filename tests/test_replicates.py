@@ -14,9 +14,9 @@ from sgpg.options import get_path
 
 def test_replicates_pair_the_seeds_across_configurations():
     runs = replicate([("a", RunConfig()), ("b", RunConfig())], 3, first_seed=5)
-    assert [n for n, _ in runs] == ["a_rep0", "a_rep1", "a_rep2", "b_rep0", "b_rep1", "b_rep2"]
+    assert [n for n, _ in runs] == ["a_rep0", "b_rep0", "a_rep1", "b_rep1", "a_rep2", "b_rep2"]
     seeds = [(get_path(c, "scene.seed"), get_path(c, "flight.seed")) for _, c in runs]
-    assert seeds[:3] == seeds[3:] == [(5, 5), (6, 6), (7, 7)]
+    assert seeds[0::2] == seeds[1::2] == [(5, 5), (6, 6), (7, 7)]
     with pytest.raises(InputError, match="at least 2"):
         replicate([("a", RunConfig())], 1)
 

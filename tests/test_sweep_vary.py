@@ -62,7 +62,7 @@ def test_every_experiment_spec_reads_and_expands(path):
     want = {"overlap_zhlp_2cm": 7, "town_fronts_grids": 3, "town_fronts_planners": 3, "share_default": 4, "share_lam": 3,
             "energy": 4, "sensitivity_ablated": 9, "sensitivity_again": 3, "global_views": 3, "stops": 4,
             "file_flights": 2, "planners_replicated": 20, "georef_bias": 4, "lens": 20, "lever_arm": 3, "georef_gcp": 4, "predictor_planners": 8, "predictor_overlaps": 4, "town_replicated": 10, "surfaces_replicated": 9, "georef_replicated": 15, "lever_arm_replicated": 10,
-            "paper_real": 7}
+            "paper_real": 7, "table7_real": 8}
     assert len(runs) == want[spec.name] and spec.description
 
 
@@ -95,3 +95,33 @@ def test_a_bench_runs_its_spec_through_the_sweep_machinery(tmp_path, mini_scene,
     got = common.run_spec("tiny", tmp_path / "out", workers=1)
     assert [r["plan.planner.route.iterations"] for _, _, r in got] == [2, 3]
     assert all((folder / "plan.json").is_file() and r["status"] == "ok (until plan)" for _, folder, r in got)
+
+
+def test_zipped_axes_pair_their_values_instead_of_crossing_them():
+    base = RunConfig()
+    lists = {"planner": parse_list("sgpg-share,oblique", "planner"), "gsd": parse_list("0.03,0.02", "gsd"),
+             "overlap": parse_list("53,60", "overlap")}
+    runs = expand(base, lists, zipped=("planner", "gsd"))
+    got = [(get_path(c, "plan.planner.planner"), get_path(c, "plan.planner.geometry.gsd_m"),
+            get_path(c, "plan.planner.geometry.forward")) for _, c in runs]
+    assert got == [("sgpg-share", 0.03, 0.53), ("sgpg-share", 0.03, 0.6), ("oblique", 0.02, 0.53), ("oblique", 0.02, 0.6)]
+    assert [n for n, _ in runs][0] == "sgpg-share_gsd0.03_ov53-53"
+    assert len(expand(base, lists)) == 8
+    with pytest.raises(InputError, match="as many values"):
+        expand(base, lists | {"gsd": [0.03]}, zipped=("planner", "gsd"))
+    with pytest.raises(InputError, match="two or more swept axes"):
+        expand(base, lists, zipped=("planner", "scene"))
+
+
+def test_a_spec_zips_its_axes_through_the_command_line(tmp_path, mini_scene):
+    from eval.cli import main
+
+    spec = tmp_path / "zipped.toml"
+    spec.write_text(f'name = "zipped"\nuntil = "plan"\nzip = ["planner", "gsd"]\n[sweep]\nscene = ["{mini_scene}"]\n'
+                    'planner = ["sgpg-v1", "nadir"]\nproxy = ["box"]\ngsd = [0.05, 0.08]\n')
+    out = tmp_path / "sweep"
+    assert main(["-q", "sweep", "--spec", str(spec), "--workers", "1", "--out", str(out)]) == 0
+    rows = list(csv.DictReader(open(out / "sweep.csv")))
+    assert [(r["planner"], float(r["gsd_m"])) for r in rows] == [("sgpg-v1", 0.05), ("nadir", 0.08)]
+    spec.write_text(spec.read_text().replace('zip = ["planner", "gsd"]', 'zip = "planner"'))
+    assert main(["-q", "sweep", "--spec", str(spec), "--out", str(out)]) == 2

@@ -324,6 +324,8 @@ def _with_spec(args) -> None:
         args.until = spec.until
     if not args.replicates:
         args.replicates, args.first_seed = spec.replicates, spec.first_seed
+    if spec.zipped and args.zip is None:
+        args.zip = ",".join(spec.zipped)
     print(f"experiment {spec.name}: {spec.description}".rstrip(": "))
 
 
@@ -341,7 +343,7 @@ def cmd_sweep(args) -> int:
     varies = [parse_vary(v, cfg) for v in args.vary or []]
     if len({p for p, _ in varies}) != len(varies):
         raise InputError("--vary: a path is given twice; list all its values in one --vary")
-    runs = expand(cfg, lists, varies)
+    runs = expand(cfg, lists, varies, tuple(k.strip() for k in (args.zip or "").split(",") if k.strip()))
     if args.replicates:
         from eval.experiments.replicates import replicate
 

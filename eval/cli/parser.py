@@ -104,6 +104,8 @@ def _sweep(sub, common) -> None:
     sw.add_argument("--vary", action="append", metavar="PATH=V1,V2,...",
                     help="sweep any config field (paths as for --set; V1;V2 for values with commas); repeatable: the "
                          "product")
+    sw.add_argument("--zip", metavar="AXIS,AXIS", help="take these swept axes together, value by value, instead of "
+                    "their product, e.g. --planner sgpg-share,oblique --gsd 0.03,0.02 --zip planner,gsd")
     sw.add_argument("--replicates", type=int, metavar="N", help="run every configuration over N scene and flight seeds "
                     "(0..N-1, the same for all, so that they pair) and write replicates.md/.csv/.json: means, 95%% "
                     "intervals and paired differences")

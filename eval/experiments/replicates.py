@@ -30,14 +30,14 @@ CONFIDENCE = 0.95
 
 
 def replicate(runs: list[tuple[str, RunConfig]], n: int, first_seed: int = 0) -> list[tuple[str, RunConfig]]:
-    """Each run n times: replicate k with scene seed and flight seed first_seed + k, named NAME_repK."""
+    """Each run n times: replicate k with scene seed and flight seed first_seed + k, named NAME_repK; seed by
+    seed, so that a sweep cut short has whole pairs."""
     if n < 2:
         raise InputError(f"--replicates needs at least 2 (an interval needs two values), got {n}")
     out = []
-    for name, cfg in runs:
-        for k in range(n):
-            seed = first_seed + k
-            out.append((f"{name}_rep{k}", set_path(set_path(cfg, "scene.seed", seed), "flight.seed", seed)))
+    for k in range(n):
+        seed = first_seed + k
+        out += [(f"{name}_rep{k}", set_path(set_path(cfg, "scene.seed", seed), "flight.seed", seed)) for name, cfg in runs]
     return out
 
 

@@ -100,9 +100,10 @@ class Spec:
     until: str = "evaluate"
     replicates: int = 0                       # each run over this many scene and flight seeds (0: once)
     first_seed: int = 0                       # ... from this seed on
+    zipped: tuple[str, ...] = ()              # axes expanded together, value by value, not crossed
 
 
-SPEC_KEYS = {"name", "description", "sweep", "vary", "set", "until", "replicates", "first_seed"}
+SPEC_KEYS = {"name", "description", "sweep", "vary", "set", "until", "replicates", "first_seed", "zip"}
 
 
 def read_spec(path: Path) -> Spec:
@@ -129,10 +130,13 @@ def read_spec(path: Path) -> Spec:
         raise InputError(f"spec {path}: [vary] maps config paths to non-empty lists of values")
     if not isinstance(sets, dict):
         raise InputError(f"spec {path}: [set] maps config paths to values")
+    zipped = doc.get("zip", [])
+    if not isinstance(zipped, list) or not all(isinstance(k, str) for k in zipped):
+        raise InputError(f"spec {path}: zip is a list of [sweep] axes, e.g. [\"planner\", \"gsd\"]")
     return Spec(str(doc.get("name", path.stem)), str(doc.get("description", "")), text,
                 tuple((k, tuple(str(x) for x in v)) for k, v in vary.items()),
                 tuple(f"{k}={_toml_text(v)}" for k, v in sets.items()), str(doc.get("until", "evaluate")),
-                int(doc.get("replicates", 0)), int(doc.get("first_seed", 0)))
+                int(doc.get("replicates", 0)), int(doc.get("first_seed", 0)), tuple(zipped))
 
 
 def expand_spec(spec: Spec, extra_vary: list[tuple[str, list[str]]] = ()) -> list[tuple[str, RunConfig]]:
@@ -143,7 +147,7 @@ def expand_spec(spec: Spec, extra_vary: list[tuple[str, list[str]]] = ()) -> lis
         base = apply_set(base, assignment)
     lists = {k: parse_list(spec.axes.get(k), k) for k in SWEPT}
     varies = [parse_vary(f"{p}=" + ";".join(v), base) for p, v in [*spec.vary, *extra_vary]]
-    runs = expand(base, lists, varies)
+    runs = expand(base, lists, varies, spec.zipped)
     return replicate(runs, spec.replicates, spec.first_seed) if spec.replicates else runs
 
 
@@ -161,15 +165,40 @@ def _name_part(path: str, text: str) -> str:
     return leaf + "".join(c if c.isalnum() or c in ".-" else "-" for c in text)
 
 
-def expand(base: RunConfig, lists: dict[str, list], varies: list[tuple[str, list[str]]] = ()) -> list[tuple[str, RunConfig]]:
-    """Cartesian product of the swept lists and the --vary values applied to `base`; names say what differs."""
+def zipped_axes(lists: dict[str, list], zipped: tuple[str, ...]) -> list[list[tuple]]:
+    """The swept axes as groups of values: each axis alone, the `zipped` ones (two or more swept axes with as
+    many values each) together, value by value."""
+    keys = [k for k in SWEPT if lists.get(k)]
+    if zipped:
+        if len(set(zipped)) != len(zipped) or len(zipped) < 2 or not set(zipped) <= set(keys):
+            raise InputError(f"zip names two or more swept axes once each (swept here: {', '.join(keys)}); "
+                             f"got {', '.join(zipped)}")
+        if len({len(lists[k]) for k in zipped}) != 1:
+            raise InputError("zip: the axes " + ", ".join(f"{k} ({len(lists[k])} values)" for k in zipped)
+                             + " must have as many values each")
+    groups = [[(v,) for v in lists[k]] for k in keys if k not in zipped]
+    if zipped:
+        groups.insert(min(keys.index(k) for k in zipped), list(zip(*[lists[k] for k in zipped])))
+    return groups
+
+
+def expand(base: RunConfig, lists: dict[str, list], varies: list[tuple[str, list[str]]] = (),
+           zipped: tuple[str, ...] = ()) -> list[tuple[str, RunConfig]]:
+    """Cartesian product of the swept lists (the `zipped` axes taken together, value by value) and the --vary
+    values applied to `base`; names say what differs."""
     keys = [k for k in SWEPT if lists.get(k)]
     fixed = set(PATHS[k] for k in keys if k in PATHS) | ({"plan.planner.geometry.forward"} if "overlap" in keys else set())
     clash = [p for p, _ in varies if p in fixed]
     if clash:
         raise InputError(f"--vary {clash[0]} is also swept by its own option; give it once")
+    groups = zipped_axes(lists, tuple(zipped))
+    order = [k for k in keys if k not in zipped]
+    if zipped:
+        order[min(keys.index(k) for k in zipped):min(keys.index(k) for k in zipped)] = list(zipped)
+    keys = order
     out = []
-    for combo in itertools.product(*[lists[k] for k in keys], *[vals for _, vals in varies]):
+    for combo in itertools.product(*groups, *[[(v,) for v in vals] for _, vals in varies]):
+        combo = [v for group in combo for v in group]
         fixed_combo, vary_combo = combo[:len(keys)], combo[len(keys):]
         cfg, parts = base, []
         for k, v in zip(keys, fixed_combo):
