@@ -104,6 +104,30 @@ def paper_real_section() -> list[str]:
                   f"{d.get('note', '')}".rstrip(), "", *[f"- {x}" for x in said]]
 
 
+def repeat_section(name: str = "paper_ray") -> list[str]:
+    """One sweep run twice (bench.experiments.sweep_repeat): per run, the same plan and photographs, and F each time."""
+    p = RESULTS / f"{name}.json"
+    if not p.is_file():
+        return []
+    d = json.loads(p.read_text())
+    out = ["| run | plan the same | photographs the same | registered: first / second | F 0.1 m %: first / second | "
+           "difference pt |", "| --- " * 6 + "|"]
+    for r in d["rows"]:
+        a, b, diff = r["first"], r["second"], r["fscore_difference"]
+        out.append(f"| {r['run']} | {'yes' if r['plan_identical'] else 'no'} | "
+                   f"{'yes' if r['photographs_identical'] else 'no'} | {a['n_registered']} / {b['n_registered']} | "
+                   f"{_pct(a['fscore'])} / {_pct(b['fscore'])} | {'-' if diff is None else f'{100 * diff:+.1f}'} |")
+    s, wall = d["fscore_difference_on_identical_photographs"], d["wall_s"]
+    said = [f"First `{d['first']}`, second `{d['second']}`. {d.get('note', '')}".rstrip()]
+    if s.get("n", 0) >= 2:
+        said.append(f"On the {s['n']} runs whose photographs are the same, the second's F less the first's: mean "
+                    f"{100 * s['mean']:+.2f} pt, sd {100 * s['sd']:.2f} pt, largest {100 * s['max_abs']:.2f} pt: the "
+                    f"reconstruction's own noise, about {100 * s['one_run_sd']:.2f} pt (sd) on one run.")
+    if wall.get("first") and wall.get("second"):
+        said.append(f"Wall clock: {wall['first'] / 60:.0f} min first, {wall['second'] / 60:.0f} min second.")
+    return [f"## {d.get('title', 'One sweep run twice')}", "", *out, "", " ".join(said), ""]
+
+
 def pareto_section(name: str = "pareto_town") -> list[str]:
     p = RESULTS / f"{name}.csv"
     if not p.is_file():
@@ -137,6 +161,8 @@ REPLICATED_EXTRA = {   # further replicated specs, each with its section once it
                          "flight seeds",
     "lever_arm_replicated": "An uncorrected camera-antenna lever arm (20 cm), mini at 5 cm, replicated over five scene "
                             "and flight seeds",
+    "table7_real": "The paper's Table 7 at the real camera: sgpg-share against the oblique survey on town at nearly "
+                   "equal images, replicated over four scene and flight seeds",
 }
 
 
@@ -158,6 +184,7 @@ def page() -> str:
              "## The paper's overlap study at the real camera, flown", "", *paper_real_section(), "",
              "## The four planners on mini at 5 cm, replicated over five scene and flight seeds", "",
              *replicated_section(), "",
+             *repeat_section(),
              *_replicated_extra(),
              "## Planners on town at 5 cm: F-score against images (Pareto fronts)", "", *pareto_section(),
              "", "Single runs (scene and flight seed 0). The oblique runs are of the grid's earlier layout, all five "

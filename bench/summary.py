@@ -22,7 +22,7 @@ SOURCES = ("bench.micro.geometry", "bench.micro.scaling", "bench.micro.heuristic
            "bench.experiments.share_floor", "bench.micro.speed_steps", "bench.micro.lens_memory", "bench.micro.lens_fit", "bench.micro.surfaces_view", "bench.experiments.georef_bias",
            "bench.experiments.lever_arm", "bench.experiments.lens", "bench.experiments.plan_predictor",
            "bench.experiments.real_camera", "bench.experiments.paper_geometry", "bench.micro.frame_cost",
-           "bench.experiments.paper_real")
+           "bench.experiments.paper_real", "bench.experiments.sweep_repeat")
 
 
 def _load(name: str) -> dict | None:
@@ -43,7 +43,7 @@ def spec_rows(load) -> list[tuple[str, str, str, str, str]]:
                     f"{sum(r['n_registered'] for r in rows)} of {sum(r['n_images'] for r in rows)} images registered",
                     yes(len(rows) == 7 and worker_min / 2 < 90)))
     for name in ("planners_replicated", "town_replicated", "surfaces_replicated", "georef_replicated",
-                 "lever_arm_replicated"):
+                 "lever_arm_replicated", "table7_real"):
         rep = load(name)
         if not rep:
             continue

@@ -84,3 +84,38 @@ def test_the_study_wall_clock_runs_from_the_first_start_to_the_last_end_and_need
     assert a == {"started": "2026-12-24T10:00:00", "ended": "2026-12-24T10:30:00"}
     assert study_wall_s([a, b]) == 3600.0
     assert study_wall_s([a, {"started": None, "ended": None}]) is None and study_wall_s([]) is None
+
+
+def _sweep_run(root, name, plan, photos, f, finished="2026-12-24T10:00:00"):
+    import json
+
+    run = root / name
+    (run / "flight" / "images").mkdir(parents=True)
+    (run / "plan.json").write_text(plan)
+    (run / "flight" / "captures.json").write_text("[]")
+    for k, data in enumerate(photos):
+        (run / "flight" / "images" / f"{k:04d}.png").write_bytes(data)
+    (run / "metrics.json").write_text(json.dumps({"status": "ok", "n_registered": len(photos),
+                                                  "fscore": {"0.1": f}, "precision": {"0.1": f}, "recall": {"0.1": f}}))
+    (run / "stages.json").write_text(json.dumps({"stages": {"fly": {"finished": finished, "seconds": 60.0}}}))
+
+
+def test_a_repeated_sweep_says_which_runs_are_the_same_and_how_far_their_scores_are(tmp_path):
+    from bench.experiments.sweep_repeat import compare, spread
+
+    a, b = tmp_path / "pool", tmp_path / "ray"
+    _sweep_run(a, "r1", "{}", [b"x", b"y"], 0.70)
+    _sweep_run(b, "r1", "{}", [b"x", b"y"], 0.72)
+    _sweep_run(a, "r2", "{}", [b"x", b"y"], 0.60)
+    _sweep_run(b, "r2", "{}", [b"x", b"z"], 0.60)                 # one photograph differs
+    _sweep_run(a, "r3", '{"a": 1}', [b"x"], 0.50)
+    _sweep_run(b, "r3", '{"a": 2}', [b"x"], 0.50)
+    same, other, replanned = (compare(a / n, b / n) for n in ("r1", "r2", "r3"))
+    assert same["plan_identical"] and same["photographs_identical"]
+    assert same["fscore_difference"] == pytest.approx(0.02)
+    assert other["plan_identical"] and not other["photographs_identical"]
+    assert not replanned["plan_identical"] and replanned["photographs_identical"]
+    s = spread([0.02, -0.02, 0.0])
+    assert s["mean"] == pytest.approx(0.0) and s["sd"] == pytest.approx(0.02)
+    assert s["one_run_sd"] == pytest.approx(0.02 / 2 ** 0.5) and s["max_abs"] == pytest.approx(0.02)
+    assert spread([0.01]) == {"n": 1}
