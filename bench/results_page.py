@@ -93,7 +93,8 @@ def paper_real_section() -> list[str]:
     for c in d.get("calibration", []):
         rho = c["spearman_with_paper"]
         fails = c["paper_failures_reproduced"]
-        said.append(f"{c['surfaces']} surfaces, SfM camera {c.get('sfm_camera')}: rank correlation of F with the "
+        paint = "" if c.get("paint_contrast") is None else f" (paint contrast {c['paint_contrast']:g})"
+        said.append(f"{c['surfaces']} surfaces{paint}, SfM camera {c.get('sfm_camera')}: rank correlation of F with the "
                     "paper's "
                     + ("not computed (not every overlap has a run)" if rho is None else f"{rho:+.2f} (target +0.70)")
                     + "; the paper's failures reproduced: "

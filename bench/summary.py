@@ -20,7 +20,7 @@ SOURCES = ("bench.micro.geometry", "bench.micro.scaling", "bench.micro.heuristic
            "bench.micro.route", "bench.micro.sim", "bench.micro.void_rays", "bench.micro.cut_site", "bench.experiments.stops", "bench.experiments.file_flights", "bench.experiments.recon", "bench.experiments.speed",
            "bench.experiments.sensitivity", "bench.experiments.global_views", "bench.experiments.share",
            "bench.experiments.share_floor", "bench.micro.speed_steps", "bench.micro.lens_memory", "bench.micro.lens_fit", "bench.micro.surfaces_view", "bench.experiments.georef_bias",
-           "bench.experiments.lever_arm", "bench.experiments.lens", "bench.experiments.plan_predictor",
+           "bench.experiments.lens", "bench.experiments.plan_predictor",
            "bench.experiments.real_camera", "bench.experiments.paper_geometry", "bench.micro.frame_cost",
            "bench.experiments.paper_real", "bench.experiments.sweep_repeat")
 

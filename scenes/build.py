@@ -18,6 +18,7 @@ from scenes.texture import MATERIALS, Material
 from sgpg.contract.files import atomic_dir
 from sgpg.contract.paths import SceneFiles
 from sgpg.contract.records import SCENE_FORMAT, SceneRecord
+from sgpg.errors import InputError
 
 log = logging.getLogger(__name__)
 
@@ -56,13 +57,18 @@ def gt_meshes(spec: SceneSpec) -> list[tuple[trimesh.Trimesh, Material]]:
     return meshes + [(m, _material(mat, spec.texture_scale)) for m, mat in ground]
 
 
-def _surfaces(spec: SceneSpec, meshes, surfaces: str, sun_time: str):
-    """(profile or None when clean, Sunlight or None, scene.json's "surfaces") of a scene."""
+def _surfaces(spec: SceneSpec, meshes, surfaces: str, sun_time: str, paint_contrast: float | None = None):
+    """(profile or None when clean, Sunlight or None, scene.json's "surfaces") of a scene; `paint_contrast`
+    replaces the profile's."""
     profile = get_profile(surfaces)
     if profile.clean:
+        if paint_contrast is not None:
+            raise InputError("--paint-contrast changes a surface profile; clean has none (give --surfaces default)")
         return None, None, {"profile": "clean"}
+    if paint_contrast is not None:
+        profile = replace(profile, paint_contrast=float(paint_contrast))
     sunlight = None
-    doc = {"profile": profile.name}
+    doc = {"profile": profile.name, "paint_contrast": profile.paint_contrast}
     if profile.sunlit:
         from scenes.shadows import Sunlight
 
@@ -73,14 +79,15 @@ def _surfaces(spec: SceneSpec, meshes, surfaces: str, sun_time: str):
 
 
 def write_scene(spec: SceneSpec, out: Path, overwrite: bool = False, progress=None,
-                atlas_px: int = 2048, surfaces: str = "clean", sun_time: str = "2023-05-15T10:30") -> SceneResult:
+                atlas_px: int = 2048, surfaces: str = "clean", sun_time: str = "2023-05-15T10:30",
+                paint_contrast: float | None = None) -> SceneResult:
     """Generate `spec` into folder `out` atomically (nothing is left behind on failure)."""
     out = Path(out)
     times = {}
     with atomic_dir(out, overwrite) as tmp:
         t0 = time.perf_counter()
         meshes = gt_meshes(spec)
-        profile, sunlight, surface_doc = _surfaces(spec, meshes, surfaces, sun_time)
+        profile, sunlight, surface_doc = _surfaces(spec, meshes, surfaces, sun_time, paint_contrast)
         textured = write_textured(meshes, tmp, spec.seed, atlas_px, progress, profile, sunlight)
         if sunlight is not None:
             dark, texels = sunlight.shadowed_share

@@ -48,6 +48,10 @@ class SceneConfig:
                         "shadows), hard (more so); own textures are kept (scenes/surfaces.py says what each "
                         "idealises; not yet calibrated, so clean stays the default)", flag="surfaces",
                         choices=tuple(PROFILES))
+    paint_contrast: float | None = opt(None, "the noise contrast of painted walls, concrete and metal as a share of "
+                                       "clean's (0-1; default: the profile's, 0.3 for default, 0.12 for hard): the "
+                                       "knob of the profiles' calibration against the paper (issue 30); not with "
+                                       "--surfaces clean", flag="paint-contrast", metavar="X")
     sun: str = opt("2023-05-15T10:30", "date and time of the survey for sun shading and shadows (profiles other than "
                    "clean): ISO 8601; without a UTC offset, local mean solar time at the scene's origin (default: a "
                    "mid-morning in May, an assumed survey slot)", flag="sun", metavar="ISO")
@@ -57,6 +61,8 @@ class SceneConfig:
     def __post_init__(self):
         if not 0.0 <= self.reach_m <= 5000.0:
             raise InputError(f"--reach takes 0..5000 m, got {self.reach_m:g}")
+        if self.paint_contrast is not None and not 0.0 <= self.paint_contrast <= 1.0:
+            raise InputError(f"--paint-contrast takes 0..1 (a share of clean's contrast), got {self.paint_contrast:g}")
 
 
 def scene_kind(source: str) -> str:
@@ -111,4 +117,4 @@ def build_scene(cfg: SceneConfig, out: Path, overwrite: bool = False, progress=N
     from scenes.build import write_scene
 
     return write_scene(scene_spec(cfg), Path(out), overwrite=overwrite, progress=progress, atlas_px=cfg.atlas_px,
-                       surfaces=cfg.surfaces, sun_time=cfg.sun)
+                       surfaces=cfg.surfaces, sun_time=cfg.sun, paint_contrast=cfg.paint_contrast)

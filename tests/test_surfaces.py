@@ -147,3 +147,27 @@ def test_scene_records_its_surfaces(tmp_path):
     doc = json.loads((tmp_path / "s/scene.json").read_text())["surfaces"]
     assert doc["profile"] == "hard" and doc["sun"]["azimuth_deg"] > 180          # afternoon: the sun in the west
     assert 0.02 < doc["unlit_texels"] < 0.6
+
+
+def test_paint_contrast_replaces_the_profiles_and_is_recorded(tmp_path):
+    from dataclasses import replace
+
+    from scenes.build import _surfaces
+    from scenes.catalog import get_spec
+    from scenes.config import SceneConfig
+
+    u, v = np.meshgrid(np.arange(0, 12, 0.03), np.arange(0, 9.6, 0.03))
+    m = MATERIALS["facade_plaster"]
+    module = module_tile(np.random.default_rng(1), m.texel_m)
+    wall = (np.mod(u, 3.0) < 0.6) & (v > 0.5)
+    spread = {c: _paint(m, replace(PROFILES["default"], paint_contrast=c), u, v, module).astype(float)[wall]
+              .mean(axis=1).std() for c in (0.3, 0.9)}
+    assert spread[0.9] > 2 * spread[0.3]
+    spec = get_spec("mini", 0)
+    profile, _, doc = _surfaces(spec, [], "default", "2023-05-15T10:30", 0.7)
+    assert profile.paint_contrast == 0.7 and profile.module_windows and doc["paint_contrast"] == 0.7
+    assert _surfaces(spec, [], "default", "2023-05-15T10:30")[2]["paint_contrast"] == 0.3
+    with pytest.raises(InputError, match="clean has none"):
+        _surfaces(spec, [], "clean", "2023-05-15T10:30", 0.7)
+    with pytest.raises(InputError, match="0..1"):
+        SceneConfig(paint_contrast=1.5)

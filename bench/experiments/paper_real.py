@@ -113,6 +113,7 @@ def row(run: Path, flown: list[Path] = ()) -> dict:
             "code": stages.get("reconstruct", {}).get("code"), "scene_seed": (stages.get("scene", {}).get("settings") or {}).get("seed"), "overlap": ov, "camera": plan.get("camera", {}).get("name"), "gsd_m": plan.get("gsd_m"),
             "proxy": plan.get("proxy"),
             "surfaces": (stages.get("scene", {}).get("settings") or {}).get("surfaces"),
+            "paint_contrast": (stages.get("scene", {}).get("settings") or {}).get("paint_contrast"),
             "lens": (stages.get("fly", {}).get("settings") or {}).get("lens"),
             "sfm_camera": ((stages.get("reconstruct", {}).get("settings") or {}).get("sfm") or {}).get("camera_model"),
             "n_images": m.get("n_images", n), "n_registered": m.get("n_registered"),
@@ -131,16 +132,22 @@ def _score(r: dict) -> float:
     return (r.get("fscore_0.1") or 0.0) if r.get("status") == "ok" else 0.0
 
 
+def group_key(r: dict) -> tuple:
+    """What a calibration group shares: proxy, GSD, surface profile and its paint contrast (None: the profile's
+    own), lens and SfM camera."""
+    return (r["proxy"], r["gsd_m"], r["surfaces"], r.get("paint_contrast"), r.get("lens"), r.get("sfm_camera"))
+
+
 def calibration(rows: list[dict]) -> list[dict]:
-    """Item 3's check per (proxy, GSD, surfaces, lens, SfM camera): per overlap the seeds' F and failures, and the rank correlation
+    """Item 3's check per group (group_key): per overlap the seeds' F and failures, and the rank correlation
     of the mean F with the paper's when every overlap has a run."""
     from scipy.stats import spearmanr
 
     groups = defaultdict(list)
     for r in rows:
-        groups[(r["proxy"], r["gsd_m"], r["surfaces"], r.get("lens"), r.get("sfm_camera"))].append(r)
+        groups[group_key(r)].append(r)
     out = []
-    for (proxy, gsd, surfaces, lens, sfm_camera), rs in sorted(groups.items(), key=lambda kv: str(kv[0])):
+    for (proxy, gsd, surfaces, paint, lens, sfm_camera), rs in sorted(groups.items(), key=lambda kv: str(kv[0])):
         ref = {r["scene_seed"]: _score(r) for r in rs if r["overlap"] == "53-53"}
         per = {}
         for ov in OVERLAPS:
@@ -154,7 +161,8 @@ def calibration(rows: list[dict]) -> list[dict]:
         full = len(per) == len(OVERLAPS)
         rho = float(spearmanr([per[o]["mean_fscore"] for o in OVERLAPS], [paper_f(o) for o in OVERLAPS]).statistic) \
             if full else None
-        out.append({"proxy": proxy, "gsd_m": gsd, "surfaces": surfaces, "lens": lens, "sfm_camera": sfm_camera,
+        out.append({"proxy": proxy, "gsd_m": gsd, "surfaces": surfaces, "paint_contrast": paint, "lens": lens,
+                    "sfm_camera": sfm_camera,
                     "overlaps": per, "spearman_with_paper": rho,
                     "paper_failures_reproduced": {o: per[o]["failed"] for o in FAILS if o in per}})
     return out
@@ -201,8 +209,7 @@ def _calibration_row(c: dict) -> tuple[str, str, str, str, str]:
 
 def _speed_row(c: dict, rows: list[dict]) -> tuple[str, str, str, str, str] | None:
     """The seven-run study's wall clock (issue 30 item 4), when the group has every overlap, each run once."""
-    mine = [r for r in rows if (r["proxy"], r["gsd_m"], r["surfaces"], r.get("lens"), r.get("sfm_camera")) ==
-            (c["proxy"], c["gsd_m"], c["surfaces"], c.get("lens"), c.get("sfm_camera")) and not r.get("flown_as")]
+    mine = [r for r in rows if group_key(r) == group_key(c) and not r.get("flown_as")]
     wall = study_wall_s(mine)
     if len(mine) != len(OVERLAPS) or {r["overlap"] for r in mine} != set(OVERLAPS) or wall is None:
         return None
@@ -214,8 +221,9 @@ def _speed_row(c: dict, rows: list[dict]) -> tuple[str, str, str, str, str] | No
 
 
 def _group(c: dict) -> str:
-    return (f"zhlp {100 * c['gsd_m']:.1f} cm, {c['proxy']} proxy, {c['surfaces']} surfaces, lens {c.get('lens')}, SfM "
-            f"camera {c.get('sfm_camera')}")
+    paint = "" if c.get("paint_contrast") is None else f" (paint contrast {c['paint_contrast']:g})"
+    return (f"zhlp {100 * c['gsd_m']:.1f} cm, {c['proxy']} proxy, {c['surfaces']} surfaces{paint}, lens {c.get('lens')}, "
+            f"SfM camera {c.get('sfm_camera')}")
 
 
 def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
