@@ -165,37 +165,35 @@ def _name_part(path: str, text: str) -> str:
     return leaf + "".join(c if c.isalnum() or c in ".-" else "-" for c in text)
 
 
-def zipped_axes(lists: dict[str, list], zipped: tuple[str, ...]) -> list[list[tuple]]:
-    """The swept axes as groups of values: each axis alone, the `zipped` ones (two or more swept axes with as
-    many values each) together, value by value."""
+def zipped_axes(lists: dict[str, list], zipped: tuple[str, ...] = ()) -> tuple[list[str], list[list[tuple]]]:
+    """The swept axes in the order their values are combined, and their values as groups: each axis alone, the
+    `zipped` ones (two or more swept axes with as many values each) together, value by value, where the first
+    of them stands."""
     keys = [k for k in SWEPT if lists.get(k)]
-    if zipped:
-        if len(set(zipped)) != len(zipped) or len(zipped) < 2 or not set(zipped) <= set(keys):
-            raise InputError(f"zip names two or more swept axes once each (swept here: {', '.join(keys)}); "
-                             f"got {', '.join(zipped)}")
-        if len({len(lists[k]) for k in zipped}) != 1:
-            raise InputError("zip: the axes " + ", ".join(f"{k} ({len(lists[k])} values)" for k in zipped)
-                             + " must have as many values each")
-    groups = [[(v,) for v in lists[k]] for k in keys if k not in zipped]
-    if zipped:
-        groups.insert(min(keys.index(k) for k in zipped), list(zip(*[lists[k] for k in zipped])))
-    return groups
+    if not zipped:
+        return keys, [[(v,) for v in lists[k]] for k in keys]
+    if len(set(zipped)) != len(zipped) or len(zipped) < 2 or not set(zipped) <= set(keys):
+        raise InputError(f"zip names two or more swept axes once each (swept here: {', '.join(keys)}); "
+                         f"got {', '.join(zipped)}")
+    if len({len(lists[k]) for k in zipped}) != 1:
+        raise InputError("zip: the axes " + ", ".join(f"{k} ({len(lists[k])} values)" for k in zipped)
+                         + " must have as many values each")
+    at = keys.index(min(zipped, key=keys.index))
+    alone = [k for k in keys if k not in zipped]
+    groups = [[(v,) for v in lists[k]] for k in alone]
+    groups.insert(at, list(zip(*[lists[k] for k in zipped])))
+    return alone[:at] + list(zipped) + alone[at:], groups
 
 
 def expand(base: RunConfig, lists: dict[str, list], varies: list[tuple[str, list[str]]] = (),
            zipped: tuple[str, ...] = ()) -> list[tuple[str, RunConfig]]:
     """Cartesian product of the swept lists (the `zipped` axes taken together, value by value) and the --vary
     values applied to `base`; names say what differs."""
-    keys = [k for k in SWEPT if lists.get(k)]
+    keys, groups = zipped_axes(lists, tuple(zipped))
     fixed = set(PATHS[k] for k in keys if k in PATHS) | ({"plan.planner.geometry.forward"} if "overlap" in keys else set())
     clash = [p for p, _ in varies if p in fixed]
     if clash:
         raise InputError(f"--vary {clash[0]} is also swept by its own option; give it once")
-    groups = zipped_axes(lists, tuple(zipped))
-    order = [k for k in keys if k not in zipped]
-    if zipped:
-        order[min(keys.index(k) for k in zipped):min(keys.index(k) for k in zipped)] = list(zipped)
-    keys = order
     out = []
     for combo in itertools.product(*groups, *[[(v,) for v in vals] for _, vals in varies]):
         combo = [v for group in combo for v in group]
