@@ -43,7 +43,7 @@ def spec_rows(load) -> list[tuple[str, str, str, str, str]]:
                     f"{sum(r['n_registered'] for r in rows)} of {sum(r['n_images'] for r in rows)} images registered",
                     yes(len(rows) == 7 and worker_min / 2 < 90)))
     for name in ("planners_replicated", "town_replicated", "surfaces_replicated", "georef_replicated",
-                 "lever_arm_replicated", "table7_real"):
+                 "lever_arm_replicated", "georef_gcp_replicated", "table7_real"):
         rep = load(name)
         if not rep:
             continue
