@@ -66,15 +66,22 @@ def test_every_experiment_spec_reads_and_expands(path):
     assert len(runs) == want[spec.name] and spec.description
 
 
+def _spec_sweep(tmp_path, text: str):
+    """A spec of `text` written and swept (one worker) into tmp_path/sweep: (spec path, out, sweep.csv rows)."""
+    from eval.cli import main
+
+    spec, out = tmp_path / "spec.toml", tmp_path / "sweep"
+    spec.write_text(text)
+    assert main(["-q", "sweep", "--spec", str(spec), "--workers", "1", "--out", str(out)]) == 0
+    return spec, out, list(csv.DictReader(open(out / "sweep.csv")))
+
+
 def test_a_spec_runs_through_the_command_line_and_refuses_what_it_does_not_know(tmp_path, mini_scene):
     from eval.cli import main
 
-    spec = tmp_path / "tiny.toml"
-    spec.write_text(f'name = "tiny"\nuntil = "plan"\n[sweep]\nscene = ["{mini_scene}"]\nplanner = ["sgpg-v1", "nadir"]\n'
-                    'proxy = ["box"]\ngsd = [0.05]\n[set]\n"plan.planner.route.iterations" = 3\n')
-    out = tmp_path / "sweep"
-    assert main(["-q", "sweep", "--spec", str(spec), "--workers", "1", "--out", str(out)]) == 0
-    rows = list(csv.DictReader(open(out / "sweep.csv")))
+    spec, out, rows = _spec_sweep(tmp_path, f'name = "tiny"\nuntil = "plan"\n[sweep]\nscene = ["{mini_scene}"]\n'
+                                  'planner = ["sgpg-v1", "nadir"]\nproxy = ["box"]\ngsd = [0.05]\n[set]\n'
+                                  '"plan.planner.route.iterations" = 3\n')
     assert [r["planner"] for r in rows] == ["sgpg-v1", "nadir"] and all(r["status"] == "ok (until plan)" for r in rows)
     assert main(["-q", "sweep", "--spec", str(spec), "--planner", "sgpg", "--out", str(out)]) == 2     # axis twice
     bad = tmp_path / "bad.toml"
@@ -116,12 +123,9 @@ def test_zipped_axes_pair_their_values_instead_of_crossing_them():
 def test_a_spec_zips_its_axes_through_the_command_line(tmp_path, mini_scene):
     from eval.cli import main
 
-    spec = tmp_path / "zipped.toml"
-    spec.write_text(f'name = "zipped"\nuntil = "plan"\nzip = ["planner", "gsd"]\n[sweep]\nscene = ["{mini_scene}"]\n'
-                    'planner = ["sgpg-v1", "nadir"]\nproxy = ["box"]\ngsd = [0.05, 0.08]\n')
-    out = tmp_path / "sweep"
-    assert main(["-q", "sweep", "--spec", str(spec), "--workers", "1", "--out", str(out)]) == 0
-    rows = list(csv.DictReader(open(out / "sweep.csv")))
+    spec, out, rows = _spec_sweep(tmp_path, f'name = "zipped"\nuntil = "plan"\nzip = ["planner", "gsd"]\n[sweep]\n'
+                                  f'scene = ["{mini_scene}"]\nplanner = ["sgpg-v1", "nadir"]\nproxy = ["box"]\n'
+                                  'gsd = [0.05, 0.08]\n')
     assert [(r["planner"], float(r["gsd_m"])) for r in rows] == [("sgpg-v1", 0.05), ("nadir", 0.08)]
     spec.write_text(spec.read_text().replace('zip = ["planner", "gsd"]', 'zip = "planner"'))
     assert main(["-q", "sweep", "--spec", str(spec), "--out", str(out)]) == 2
