@@ -8,7 +8,7 @@ far apart are the scores? Where the photographs are the same, the scores differ 
     sgpg sweep --spec bench/experiments/specs/paper_real.toml --out RUNS/ray --ray-address 127.0.0.1:6391
     python -m bench.experiments.sweep_repeat RUNS/pool RUNS/ray --name paper_ray --note "..."
 
-Reads the run folders only; writes bench/results/NAME.json.
+Reads the run folders only (the runs finished in both: with metrics.json); writes bench/results/NAME.json.
 """
 
 from __future__ import annotations
@@ -94,13 +94,15 @@ def main() -> None:
     ap.add_argument("--note", default="", help="how the two were run")
     ap.add_argument("--title", default="One sweep run twice", help="the results page's heading for it")
     a = ap.parse_args()
-    names = sorted({p.name for p in a.first.iterdir() if (p / "stages.json").is_file()}
-                   & {p.name for p in a.second.iterdir() if (p / "stages.json").is_file()})
+    names = sorted({p.name for p in a.first.iterdir() if (p / "metrics.json").is_file()}
+                   & {p.name for p in a.second.iterdir() if (p / "metrics.json").is_file()})
     rows = [compare(a.first / n, a.second / n) for n in names]
+    asked = len({p.name for p in a.first.iterdir() if (p / "stages.json").is_file()})
     same = [r["fscore_difference"] for r in rows if r["photographs_identical"] and r["fscore_difference"] is not None]
     write(a.name, {"title": a.title, "first": str(a.first), "second": str(a.second), "note": a.note, "rows": rows,
                    "plans_identical": sum(r["plan_identical"] for r in rows),
                    "photographs_identical": sum(r["photographs_identical"] for r in rows), "n": len(rows),
+                   "n_runs_of_first": asked,
                    "fscore_difference_on_identical_photographs": spread(same),
                    "wall_s": {"first": _wall(a.first), "second": _wall(a.second)}})
 
@@ -116,8 +118,9 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
                  f"{100 * s['max_abs']:.2f}): one reconstruction's own sd {100 * s['one_run_sd']:.2f} pt"
                  if s.get("n", 0) >= 2 else "")
         hours = "" if wall["second"] is None else f"; {wall['second'] / 3600:.2f} h on Ray"
-        out.append((name, "the paper_real sweep again on a local Ray cluster (2 CPUs): plans and photographs the same "
-                    "byte for byte as in worker processes", f"{d['n']} of {d['n']}",
+        out.append((name, f"the paper_real sweep again on a local Ray cluster (2 CPUs), the {d['n']} of its "
+                    f"{d.get('n_runs_of_first', d['n'])} runs finished on both: plans and photographs the same byte for "
+                    "byte as in worker processes", f"{d['n']} of {d['n']}",
                     f"plans {d['plans_identical']}, photographs {d['photographs_identical']} of {d['n']}" + noise + hours,
                     yes(d["n"] > 0 and d["plans_identical"] == d["photographs_identical"] == d["n"])))
     return out
