@@ -165,7 +165,7 @@ REPLICATED_EXTRA = {   # further replicated specs, each with its section once it
     "georef_gcp_replicated": "Ground control against a 10 cm vertical RTK bias, mini at 5 cm, replicated over five "
                              "scene and flight seeds",
     "table7_real": "The paper's Table 7 at the real camera: sgpg-share against the oblique survey on town at nearly "
-                   "equal images, replicated over four scene and flight seeds",
+                   "equal images, replicated over three scene and flight seeds",
 }
 
 

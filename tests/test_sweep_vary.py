@@ -62,7 +62,7 @@ def test_every_experiment_spec_reads_and_expands(path):
     want = {"overlap_zhlp_2cm": 7, "town_fronts_grids": 3, "town_fronts_planners": 3, "share_default": 4, "share_lam": 3,
             "energy": 4, "sensitivity_ablated": 9, "sensitivity_again": 3, "global_views": 3, "stops": 4,
             "file_flights": 2, "planners_replicated": 20, "georef_bias": 4, "lens": 20, "lever_arm": 3, "georef_gcp": 4, "predictor_planners": 8, "predictor_overlaps": 4, "town_replicated": 10, "surfaces_replicated": 9, "georef_replicated": 15, "lever_arm_replicated": 10,
-            "paper_real": 7, "table7_real": 8, "georef_gcp_replicated": 20}
+            "paper_real": 7, "table7_real": 6, "georef_gcp_replicated": 20}
     assert len(runs) == want[spec.name] and spec.description
 
 
