@@ -74,16 +74,17 @@ def paper_real_section() -> list[str]:
     if not p.is_file():
         return ["bench/results/paper_real.json is missing (`python -m bench.experiments.paper_real RUNS/*`)."]
     d = json.loads(p.read_text())
-    out = ["| overlap | seed | SfM camera | images | registered | F 0.1 m % | precision / recall % | recall ground / wall / "
-           "roof % | lens error px RMS | s a photograph: fly / reconstruct | paper: images / precision / recall |",
-           "| --- " * 11 + "|"]
+    out = ["| overlap | seed | surfaces | SfM camera | images | registered | F 0.1 m % | precision / recall % | recall "
+           "ground / wall / roof % | lens error px RMS | s a photograph: fly / reconstruct | paper: images / precision / "
+           "recall |", "| --- " * 12 + "|"]
     for r in sorted(d["rows"], key=lambda r: (r["surfaces"], r["scene_seed"], list(PAPER_TABLE2).index(r["overlap"]))):
         n, _, prec, recall = PAPER_TABLE2.get(r["overlap"], (None, None, None, None))
         ok = r["status"] == "ok"
         by = r["recall_by_class_0.1"]
         per = r["stage_s_per_image"]
         cal = r.get("calibration_rms_px")
-        out.append(f"| {r['overlap']} | {r['scene_seed']} | {r.get('sfm_camera')} | {r['n_images']} | "
+        paint = "" if r.get("paint_contrast") is None else f", paint {r['paint_contrast']:g}"
+        out.append(f"| {r['overlap']} | {r['scene_seed']} | {r['surfaces']}{paint} | {r.get('sfm_camera')} | {r['n_images']} | "
                    f"{r['n_registered']} | "
                    f"{_pct(r['fscore_0.1']) if ok else r['status']} | {_pct(r['precision_0.1'])} / "
                    f"{_pct(r['recall_0.1'])} | {' / '.join(_pct(by.get(k)) for k in ('ground', 'wall', 'roof'))} | "
@@ -100,7 +101,7 @@ def paper_real_section() -> list[str]:
                     + "; the paper's failures reproduced: "
                     + ", ".join(f"{o} {'yes' if all(v) else 'no'}" for o, v in fails.items()))
     return out + ["", "zhlp, box proxy, 1.5 cm, sgpg-v1, the Phantom 4 RTK at 4864 x 3648 through its published lens "
-                  "(p4rtk_2018), reconstructed with the SfM camera given (OPENCV self-calibrates, BROWN fits k3 too, "
+                  "(p4rtk_2018), on the surfaces given (paint: `--paint-contrast`), reconstructed with the SfM camera given (OPENCV self-calibrates, BROWN fits k3 too, "
                   "FACTORY holds the true lens); the spec bench/experiments/specs/paper_real.toml. "
                   f"{d.get('note', '')}".rstrip(), "", *[f"- {x}" for x in said]]
 
