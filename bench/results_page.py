@@ -103,7 +103,8 @@ def paper_real_section() -> list[str]:
     return out + ["", "zhlp, box proxy, 1.5 cm, sgpg-v1, the Phantom 4 RTK at 4864 x 3648 through its published lens "
                   "(p4rtk_2018), on the surfaces given (paint: `--paint-contrast`), reconstructed with the SfM camera given (OPENCV self-calibrates, BROWN fits k3 too, "
                   "FACTORY holds the true lens); the spec bench/experiments/specs/paper_real.toml. "
-                  f"{d.get('note', '')}".rstrip(), "", *[f"- {x}" for x in said]]
+                  + " ".join(dict.fromkeys(r.get("note") or d.get("note", "") for r in d["rows"])).strip(), "",
+                  *[f"- {x}" for x in said]]
 
 
 def repeat_section(name: str = "paper_ray") -> list[str]:
