@@ -152,8 +152,10 @@ def replicated_section(name: str = "planners_replicated") -> list[str]:
     d = json.loads(p.read_text())
     table = markdown(d).splitlines()[1:]                   # its own title line is this section's heading
     command = "planners_replicated" + ("" if name == "planners_replicated" else f" --spec {name}")
+    cut = (f" Cut short: {d['runs_finished']} of the spec's {d['runs_of_spec']} runs finished (`--finished`)."
+           if "runs_finished" in d else "")
     return [*table, "", f"Spec: `{d['spec']}` (`python -m bench.experiments.{command}`), run {d['date']}. Scene seed k is "
-            "flown with flight seed k; each configuration flies the same seeds, so the differences are paired."]
+            "flown with flight seed k; each configuration flies the same seeds, so the differences are paired." + cut]
 
 
 REPLICATED_EXTRA = {   # further replicated specs, each with its section once its result exists

@@ -50,6 +50,9 @@ def spec_rows(load) -> list[tuple[str, str, str, str, str]]:
         mine = [pr for pr in rep["pairs"] if "sgpg-share" in pr["a"] or "sgpg-share" in pr["b"]] or rep["pairs"]
         for pr in mine:
             f, fb, im = pr["fscore_0.1"], pr["fscore_buildings_0.1"], pr.get("n_images") or {}
+            if f.get("mean") is None or f["ci"][0] is None:        # fewer than two seeds finished: no interval
+                out.append(_one_seed_row(name, pr, rep))
+                continue
             images = (f"; images {im['mean']:+.1f} [{im['ci'][0]:+.1f}, {im['ci'][1]:+.1f}]" if im.get("mean") is not None
                       else "")
             out.append((name, f"{pr['b']} less {pr['a']}, F at 0.1 m, paired over {f['n']} scene and flight seeds "
@@ -60,6 +63,17 @@ def spec_rows(load) -> list[tuple[str, str, str, str, str]]:
         if name == "planners_replicated":
             out += _rule_rows(rep)
     return out
+
+
+def _one_seed_row(name: str, pr: dict, rep: dict) -> tuple[str, str, str, str, str]:
+    """A pair of a replicated spec cut short at one seed (or none): its difference, with no interval."""
+    f, fb, im = pr["fscore_0.1"], pr["fscore_buildings_0.1"], pr.get("n_images") or {}
+    done = f" ({rep['runs_finished']} of the spec's {rep['runs_of_spec']} runs finished)" if "runs_finished" in rep else ""
+    cell = ("no seed finished" if f.get("mean") is None else
+            f"{100 * f['mean']:+.2f} pt; buildings only {100 * fb['mean']:+.2f} pt"
+            + (f"; images {im['mean']:+.0f}" if im.get("mean") is not None else ""))
+    return (name, f"{pr['b']} less {pr['a']}, F at 0.1 m, one seed{done}", "does the interval exclude 0?", cell,
+            "no interval (one seed: decides nothing)")
 
 
 def _rule_rows(rep: dict) -> list[tuple[str, str, str, str, str]]:

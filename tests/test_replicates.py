@@ -52,3 +52,18 @@ def test_a_summary_pairs_by_replicate_and_drops_failed_ones():
     assert (p["a"], p["b"]) == ("sgpg", "share") and p["fscore_0.1"]["n"] == 3
     assert p["fscore_0.1"]["mean"] == pytest.approx(0.01) and p["fscore_0.1"]["excludes_zero"]
     assert "missing from n and from every pair they belong to: share: 1 of 4." in markdown(s)
+
+
+def test_a_replicated_result_cut_short_at_one_seed_gives_its_difference_and_no_interval():
+    from bench.summary import spec_rows
+
+    rows = [{"name": f"{cfg}_rep0", "status": "ok", "fscore_0.1": f, "precision_0.1": 0.9, "recall_0.1": 0.9,
+             "fscore_buildings_0.1": f - 0.1, "n_images": n} for cfg, f, n in (("town_sgpg-share", 0.42, 146),
+                                                                                ("town_oblique", 0.50, 150))]
+    s = summarise(rows) | {"runs_finished": 2, "runs_of_spec": 6}
+    assert s["pairs"][0]["fscore_0.1"]["ci"] == [None, None]
+    (row,) = spec_rows(lambda name: s if name == "table7_real" else None)
+    assert row[0] == "table7_real" and "one seed (2 of the spec's 6 runs finished)" in row[1]
+    assert row[3].startswith("+8.00 pt" if s["pairs"][0]["b"] == "town_oblique" else "-8.00 pt")
+    assert row[4].startswith("no interval")
+    assert "[-, -]" in markdown(s)                                  # the intervals shown as missing

@@ -3,24 +3,53 @@ scene and flight seeds 1-5, which sgpg-share's defaults were not tuned on) or an
 (--spec town_replicated: sgpg-share against the oblique survey on town), run by the sweep machinery and
 summarised by eval.experiments.replicates (means, 95% intervals, paired differences).
 
-    python -m bench.experiments.planners_replicated [--spec NAME] [--out DIR] [--workers 2]
+    python -m bench.experiments.planners_replicated [--spec NAME] [--out DIR] [--workers 2] [--finished]
 
-Writes bench/results/NAME.json.
+`--finished` runs nothing: it summarises the spec's runs already finished in --out (a sweep cut short; the
+result says how many of the spec's runs it holds). Writes bench/results/NAME.json.
 """
 
 from __future__ import annotations
 
-from bench.common import spec_main, write
+import argparse
+import tempfile
+from pathlib import Path
+
+from bench.common import run_spec, spec_runs, write
+
+
+def finished_rows(spec_name: str, out: Path) -> tuple[list[dict], int]:
+    """The sweep rows of the spec's runs finished in out (with metrics.json), and how many runs the spec has."""
+    from eval.experiments.sweep import flown, row
+    from eval.pipeline.harness import metrics
+    from sgpg.contract.paths import RunPaths
+    from sgpg.contract.records import read_plan_timings
+
+    _, runs = spec_runs(spec_name)
+    rows = [row(name, cfg, {**metrics(out / name), "flown": flown(out / name),
+                            "timings": read_plan_timings(RunPaths(out / name))})
+            for name, cfg in runs if RunPaths(out / name).metrics_json.is_file()]
+    return rows, len(runs)
 
 
 def main() -> None:
     from eval.experiments.replicates import summarise
 
-    args, runs = spec_main(__doc__, lambda a: a.spec,
-                           lambda ap: ap.add_argument("--spec", default="planners_replicated", help="a replicated spec"))
-    rows = [r for _, _, r in runs]
-    write(args.spec, {"spec": f"bench/experiments/specs/{args.spec}.toml"} | summarise(rows))
-
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--spec", default="planners_replicated", help="a replicated spec")
+    ap.add_argument("--out", type=Path, default=None, help="keep the runs here (resumable; default: a temporary folder)")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--finished", action="store_true", help="summarise the runs finished in --out, run none")
+    a = ap.parse_args()
+    if a.finished and a.out is None:
+        ap.error("--finished needs --out")
+    if a.finished:
+        rows, n = finished_rows(a.spec, a.out)
+        extra = {"runs_finished": len(rows), "runs_of_spec": n}
+    else:
+        root = a.out or Path(tempfile.mkdtemp(prefix=f"bench_{a.spec}_"))
+        rows, extra = [r for _, _, r in run_spec(a.spec, root, a.workers)], {}
+    write(a.spec, {"spec": f"bench/experiments/specs/{a.spec}.toml"} | extra | summarise(rows))
 
 if __name__ == "__main__":
     main()

@@ -118,9 +118,10 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
                  f"{100 * s['max_abs']:.2f}): one reconstruction's own sd {100 * s['one_run_sd']:.2f} pt"
                  if s.get("n", 0) >= 2 else "")
         hours = "" if wall["second"] is None else f"; {wall['second'] / 3600:.2f} h on Ray"
-        out.append((name, f"the paper_real sweep again on a local Ray cluster (2 CPUs), the {d['n']} of its "
-                    f"{d.get('n_runs_of_first', d['n'])} runs finished on both: plans and photographs the same byte for "
-                    "byte as in worker processes", f"{d['n']} of {d['n']}",
+        what = (f"the paper_real sweep again on a local Ray cluster (2 CPUs), the {d['n']} of its "
+                f"{d.get('n_runs_of_first', d['n'])} runs finished on both: plans and photographs the same byte for "
+                "byte as in worker processes")
+        out.append((name, what, f"{d['n']} of {d['n']}",
                     f"plans {d['plans_identical']}, photographs {d['photographs_identical']} of {d['n']}" + noise + hours,
                     yes(d["n"] > 0 and d["plans_identical"] == d["photographs_identical"] == d["n"])))
     return out

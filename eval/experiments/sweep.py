@@ -190,7 +190,7 @@ def expand(base: RunConfig, lists: dict[str, list], varies: list[tuple[str, list
     """Cartesian product of the swept lists (the `zipped` axes taken together, value by value) and the --vary
     values applied to `base`; names say what differs."""
     keys, groups = zipped_axes(lists, tuple(zipped))
-    fixed = set(PATHS[k] for k in keys if k in PATHS) | ({"plan.planner.geometry.forward"} if "overlap" in keys else set())
+    fixed = {PATHS[k] for k in keys if k in PATHS} | ({"plan.planner.geometry.forward"} if "overlap" in keys else set())
     clash = [p for p, _ in varies if p in fixed]
     if clash:
         raise InputError(f"--vary {clash[0]} is also swept by its own option; give it once")
