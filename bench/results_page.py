@@ -154,8 +154,15 @@ def replicated_section(name: str = "planners_replicated") -> list[str]:
     command = "planners_replicated" + ("" if name == "planners_replicated" else f" --spec {name}")
     cut = (f" Cut short: {d['runs_finished']} of the spec's {d['runs_of_spec']} runs finished (`--finished`)."
            if "runs_finished" in d else "")
-    return [*table, "", f"Spec: `{d['spec']}` (`python -m bench.experiments.{command}`), run {d['date']}. Scene seed k is "
-            "flown with flight seed k; each configuration flies the same seeds, so the differences are paired." + cut]
+    controls = ["", "| control run | SfM camera | status | images | registered | F 0.1 m % | precision / recall % | "
+                "lens error px RMS |", "| --- " * 8 + "|"] if d.get("controls") else []
+    for r in d.get("controls", []):
+        lens = "-" if r["lens_error_px"] is None else f"{r['lens_error_px']:.1f}"
+        controls.append(f"| {r['run']} | {r['sfm_camera']} | {r['status']} | {r['n_images']} | {r['n_registered']} | "
+                        f"{_pct(r['fscore_0.1'])} | {_pct(r['precision_0.1'])} / {_pct(r['recall_0.1'])} | {lens} |")
+    return [*table, *controls, "", f"Spec: `{d['spec']}` (`python -m bench.experiments.{command}`), run {d['date']}. Scene "
+            "seed k is flown with flight seed k; each configuration flies the same seeds, so the differences are paired."
+            + cut + (f" {d['note']}" if d.get("note") else "")]
 
 
 REPLICATED_EXTRA = {   # further replicated specs, each with its section once its result exists
@@ -169,7 +176,7 @@ REPLICATED_EXTRA = {   # further replicated specs, each with its section once it
     "georef_gcp_replicated": "Ground control against a 10 cm vertical RTK bias, mini at 5 cm, replicated over five "
                              "scene and flight seeds",
     "table7_real": "The paper's Table 7 at the real camera: sgpg-share against the oblique survey on town at nearly "
-                   "equal images, replicated over three scene and flight seeds",
+                   "equal images (the spec: three scene and flight seeds, paired)",
 }
 
 

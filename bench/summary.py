@@ -69,7 +69,9 @@ def _one_seed_row(name: str, pr: dict, rep: dict) -> tuple[str, str, str, str, s
     """A pair of a replicated spec cut short at one seed (or none): its difference, with no interval."""
     f, fb, im = pr["fscore_0.1"], pr["fscore_buildings_0.1"], pr.get("n_images") or {}
     done = f" ({rep['runs_finished']} of the spec's {rep['runs_of_spec']} runs finished)" if "runs_finished" in rep else ""
-    cell = ("no seed finished" if f.get("mean") is None else
+    failed = [f"{c} failed {rep['configs'][c]['failed']} of {rep['configs'][c]['replicates']}" for c in (pr["a"], pr["b"])
+              if rep.get("configs", {}).get(c, {}).get("failed")]
+    cell = ("no seed with both runs scored" + (f" ({', '.join(failed)})" if failed else "") if f.get("mean") is None else
             f"{100 * f['mean']:+.2f} pt; buildings only {100 * fb['mean']:+.2f} pt"
             + (f"; images {im['mean']:+.0f}" if im.get("mean") is not None else ""))
     return (name, f"{pr['b']} less {pr['a']}, F at 0.1 m, one seed{done}", "does the interval exclude 0?", cell,

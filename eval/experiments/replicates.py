@@ -114,7 +114,8 @@ def markdown(s: dict) -> str:
     for c, v in s["configs"].items():
         cells = [f"{_pct(v[m]['mean'])} [{_pct(v[m]['ci'][0])}, {_pct(v[m]['ci'][1])}]" for m in METRICS[:4]]
         im = v["n_images"]
-        cells.append("-" if im["mean"] is None else f"{im['mean']:.1f} [{im['ci'][0] or 0:.1f}, {im['ci'][1] or 0:.1f}]")
+        cells.append("-" if im["mean"] is None else f"{im['mean']:.1f} [" + ", ".join(
+            "-" if x is None else f"{x:.1f}" for x in im["ci"]) + "]")
         lines.append(f"| {c} | {v['fscore_0.1']['n']} of {v['replicates']} | " + " | ".join(cells) + " |")
     failed = [f"{c}: {v['failed']} of {v['replicates']}" for c, v in s["configs"].items() if v.get("failed")]
     if failed:
