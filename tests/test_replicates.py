@@ -67,3 +67,20 @@ def test_a_replicated_result_cut_short_at_one_seed_gives_its_difference_and_no_i
     assert row[3].startswith("+8.00 pt" if s["pairs"][0]["b"] == "town_oblique" else "-8.00 pt")
     assert row[4].startswith("no interval")
     assert "[-, -]" in markdown(s)                                  # the intervals shown as missing
+
+
+def test_a_control_run_is_a_row_with_its_sfm_camera_and_lens_error(tmp_path):
+    import json
+
+    from bench.experiments.planners_replicated import control_row
+
+    run = tmp_path / "again_FACTORY"
+    run.mkdir()
+    (run / "metrics.json").write_text(json.dumps({"status": "ok", "n_images": 146, "n_registered": 146,
+                                                  "fscore": {"0.1": 0.54}, "precision": {"0.1": 0.52},
+                                                  "recall": {"0.1": 0.56}, "calibration": None,
+                                                  "without_ground": {"fscore": {"0.1": 0.55}}}))
+    (run / "stages.json").write_text(json.dumps({"stages": {"reconstruct": {"settings": {"sfm": {"camera_model": "FACTORY"}}}}}))
+    r = control_row(run)
+    assert (r["run"], r["sfm_camera"], r["lens_error_px"], r["fscore_0.1"], r["fscore_buildings_0.1"]) == \
+        ("again_FACTORY", "FACTORY", None, 0.54, 0.55)
