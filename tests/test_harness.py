@@ -250,6 +250,23 @@ def test_a_stage_records_its_code_and_a_resume_under_other_code_warns_but_keeps_
     assert len(said) == 1 and "stage scene was made by sgpg 0.0.1+gdeadbeef" in said[0]
 
 
+def test_a_folder_made_before_an_option_existed_resumes_unless_the_option_is_set(tmp_path):
+    """An option added to the code later (its record lacks it) at its neutral None is no change; set, it is."""
+    cfg = _cfg(scene="mini", gsd=0.05, proxy="box")
+    run_all(tmp_path / "run", cfg, until="plan")
+    ledger = tmp_path / "run" / "stages.json"
+    doc = json.loads(ledger.read_text())
+    for entry in doc["stages"].values():           # as recorded by code without scene.paint_contrast
+        entry["config"] = "0" * 64
+    doc["stages"]["scene"]["settings"].pop("paint_contrast")
+    ledger.write_text(json.dumps(doc))
+    assert run_all(tmp_path / "run", cfg, until="plan").skipped == ["scene", "plan"]
+    doc["stages"]["scene"]["settings"]["surfaces"] = "hard"       # a setting that differs still redoes the stage
+    ledger.write_text(json.dumps(doc))
+    with pytest.raises(InputError, match="setting surfaces 'hard' -> 'clean'"):
+        run_all(tmp_path / "run", cfg, until="plan")
+
+
 def test_the_code_version_outside_a_git_checkout_is_the_package_version(tmp_path, monkeypatch):
     import sgpg
     from eval.pipeline import provenance

@@ -93,12 +93,22 @@ class Ledger:
     def _save(self) -> None:
         write_text_atomic(self.path, json.dumps({"format": LEDGER_FORMAT, "stages": self.entries}, indent=1) + "\n")
 
-    def up_to_date(self, stage: str, cfg_hash: str, in_hash: str, outputs: dict[str, Path]) -> bool:
+    def up_to_date(self, stage: str, cfg_hash: str, in_hash: str, outputs: dict[str, Path],
+                   settings_now: dict | None = None) -> bool:
         e = self.entries.get(stage)
-        if not e or e.get("config") != cfg_hash or e.get("inputs") != in_hash:
+        if not e or not self.same_settings(stage, cfg_hash, settings_now) or e.get("inputs") != in_hash:
             return False
         recorded = e.get("outputs", {})
         return set(recorded) == set(outputs) and all(path_hash(p) == recorded[k] for k, p in outputs.items())
+
+    def same_settings(self, stage: str, cfg_hash: str, settings_now: dict | None = None) -> bool:
+        """Whether the stage was recorded with these settings: the same hash, or (given settings_now) no setting
+        that differs, a setting added to the code since the record counting as the same when it is None (the
+        neutral default of an option added later), so that a folder made before it is not redone."""
+        e = self.entries.get(stage) or {}
+        if e.get("config") == cfg_hash:
+            return True
+        return settings_now is not None and e.get("settings") is not None and not differences(e["settings"], settings_now)
 
     def code(self, stage: str) -> str | None:
         """The code version the stage was recorded with (eval.pipeline.provenance), None when not recorded."""
@@ -125,7 +135,7 @@ class Ledger:
         if not e:
             return ["it has not finished in this folder"]
         out = []
-        if e.get("config") != cfg_hash:
+        if not self.same_settings(stage, cfg_hash, settings_now):
             diff = differences(e.get("settings") or {}, settings_now)
             out += [f"setting {d}" for d in diff] or ["its settings changed"]
         rel = lambda p: os.path.relpath(p, root)  # noqa: E731

@@ -99,7 +99,8 @@ class Runner:
         return config_hash(getattr(self.cfg, stage.section)), inputs_hash(stage.inputs(self.paths, self.cfg))
 
     def up_to_date(self, stage: Stage) -> bool:
-        return self.ledger.up_to_date(stage.name, *self.hashes(stage), self._outputs(stage, self.paths))
+        return self.ledger.up_to_date(stage.name, *self.hashes(stage), self._outputs(stage, self.paths),
+                                      settings(getattr(self.cfg, stage.section)))
 
     def why_stale(self, stage: Stage) -> list[str]:
         """Why the stage would run (a setting, an input file or an output that differs); empty if up to date."""
