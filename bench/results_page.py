@@ -118,7 +118,7 @@ def repeat_section(name: str = "paper_ray") -> list[str]:
     for r in d["rows"]:
         a, b, diff = r["first"], r["second"], r["fscore_difference"]
         out.append(f"| {r['run']} | {'yes' if r['plan_identical'] else 'no'} | "
-                   f"{'yes' if r['photographs_identical'] else 'no'} | {a['n_registered']} / {b['n_registered']} | "
+                   f"{'yes' if r['photographs_identical'] else 'no'} | {a['n_registered'] or '-'} / {b['n_registered'] or '-'} | "
                    f"{_pct(a['fscore'])} / {_pct(b['fscore'])} | {'-' if diff is None else f'{100 * diff:+.1f}'} |")
     s, wall = d["fscore_difference_on_identical_photographs"], d["wall_s"]
     said = [f"First `{d['first']}`, second `{d['second']}`. {d.get('note', '')}".rstrip()]
@@ -126,7 +126,8 @@ def repeat_section(name: str = "paper_ray") -> list[str]:
         said.append(f"On the {s['n']} runs whose photographs are the same, the second's F less the first's: mean "
                     f"{100 * s['mean']:+.2f} pt, sd {100 * s['sd']:.2f} pt, largest {100 * s['max_abs']:.2f} pt: the "
                     f"reconstruction's own noise, about {100 * s['one_run_sd']:.2f} pt (sd) on one run.")
-    if wall.get("first") and wall.get("second"):
+    complete = d["n"] == d.get("n_runs_of_first", d["n"]) and all(r["fscore_difference"] is not None for r in d["rows"])
+    if wall.get("first") and wall.get("second") and complete:
         said.append(f"Wall clock: {wall['first'] / 60:.0f} min first, {wall['second'] / 60:.0f} min second.")
     return [f"## {d.get('title', 'One sweep run twice')}", "", *out, "", " ".join(said), ""]
 

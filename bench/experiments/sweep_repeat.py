@@ -8,7 +8,8 @@ far apart are the scores? Where the photographs are the same, the scores differ 
     sgpg sweep --spec bench/experiments/specs/paper_real.toml --out RUNS/ray --ray-address 127.0.0.1:6391
     python -m bench.experiments.sweep_repeat RUNS/pool RUNS/ray --name paper_ray --note "..."
 
-Reads the run folders only (the runs finished in both: with metrics.json); writes bench/results/NAME.json.
+Reads the run folders only (the runs flown in both; their scores once both are evaluated); writes
+bench/results/NAME.json.
 """
 
 from __future__ import annotations
@@ -94,8 +95,8 @@ def main() -> None:
     ap.add_argument("--note", default="", help="how the two were run")
     ap.add_argument("--title", default="One sweep run twice", help="the results page's heading for it")
     a = ap.parse_args()
-    names = sorted({p.name for p in a.first.iterdir() if (p / "metrics.json").is_file()}
-                   & {p.name for p in a.second.iterdir() if (p / "metrics.json").is_file()})
+    names = sorted({p.name for p in a.first.iterdir() if (p / "flight" / "captures.json").is_file()}
+                   & {p.name for p in a.second.iterdir() if (p / "flight" / "captures.json").is_file()})
     rows = [compare(a.first / n, a.second / n) for n in names]
     asked = len({p.name for p in a.first.iterdir() if (p / "stages.json").is_file()})
     same = [r["fscore_difference"] for r in rows if r["photographs_identical"] and r["fscore_difference"] is not None]
@@ -117,10 +118,12 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
         noise = (f"; F on Ray less F in processes {100 * s['mean']:+.2f} pt (sd {100 * s['sd']:.2f}, largest "
                  f"{100 * s['max_abs']:.2f}): one reconstruction's own sd {100 * s['one_run_sd']:.2f} pt"
                  if s.get("n", 0) >= 2 else "")
-        hours = "" if wall["second"] is None else f"; {wall['second'] / 3600:.2f} h on Ray"
+        complete = d["n"] == d.get("n_runs_of_first", d["n"]) and all(r["fscore_difference"] is not None for r in d["rows"])
+        hours = "" if wall["second"] is None or not complete else f"; {wall['second'] / 3600:.2f} h on Ray"
+        scored = sum(r["fscore_difference"] is not None for r in d["rows"])
         what = (f"the paper_real sweep again on a local Ray cluster (2 CPUs), the {d['n']} of its "
-                f"{d.get('n_runs_of_first', d['n'])} runs finished on both: plans and photographs the same byte for "
-                "byte as in worker processes")
+                f"{d.get('n_runs_of_first', d['n'])} runs flown on both ({scored} scored on both): plans and "
+                "photographs the same byte for byte as in worker processes")
         out.append((name, what, f"{d['n']} of {d['n']}",
                     f"plans {d['plans_identical']}, photographs {d['photographs_identical']} of {d['n']}" + noise + hours,
                     yes(d["n"] > 0 and d["plans_identical"] == d["photographs_identical"] == d["n"])))
