@@ -70,5 +70,6 @@ def main() -> None:
         extra["controls"] = [control_row(r) for r in a.control]
     write(a.spec, {"spec": f"bench/experiments/specs/{a.spec}.toml", "note": a.note} | extra | summarise(rows))
 
+
 if __name__ == "__main__":
     main()
