@@ -12,6 +12,7 @@ import csv
 import json
 
 from bench import summary
+from bench.experiments import sweep_repeat
 from bench.common import RESULTS, ROOT
 
 PAGE = ROOT / "docs" / "RESULTS.md"
@@ -126,8 +127,7 @@ def repeat_section(name: str = "paper_ray") -> list[str]:
         said.append(f"On the {s['n']} runs whose photographs are the same, the second's F less the first's: mean "
                     f"{100 * s['mean']:+.2f} pt, sd {100 * s['sd']:.2f} pt, largest {100 * s['max_abs']:.2f} pt: the "
                     f"reconstruction's own noise, about {100 * s['one_run_sd']:.2f} pt (sd) on one run.")
-    complete = d["n"] == d.get("n_runs_of_first", d["n"]) and all(r["fscore_difference"] is not None for r in d["rows"])
-    if wall.get("first") and wall.get("second") and complete:
+    if wall.get("first") and wall.get("second") and sweep_repeat.complete(d):
         said.append(f"Wall clock: {wall['first'] / 60:.0f} min first, {wall['second'] / 60:.0f} min second.")
     return [f"## {d.get('title', 'One sweep run twice')}", "", *out, "", " ".join(said), ""]
 
