@@ -60,6 +60,20 @@ def test_the_factory_camera_is_the_lens_the_photographs_carry_and_the_others_sta
     assert initial_camera(CAM, "FACTORY", None) == ("PINHOLE", f"{CAM.fx},{CAM.fy},{CAM.cx},{CAM.cy}")
     model, params = initial_camera(CAM, "OPENCV", truth)
     assert model == "OPENCV" and [float(v) for v in params.split(",")] == [CAM.fx, CAM.fy, CAM.cx, CAM.cy, 0, 0, 0, 0]
+    # FACTORY_REFINED starts there too; a stated factory error moves focal length and centre (only)
+    assert initial_camera(CAM, "FACTORY_REFINED", truth) == initial_camera(CAM, "FACTORY", truth)
+    _, params = initial_camera(CAM, "FACTORY_REFINED", truth, (1.0, 4.0, -3.0))
+    q = [float(v) for v in params.split(",")]
+    assert q[:4] == pytest.approx([truth["fx"] * 1.01, truth["fy"] * 1.01, truth["cx"] + 4, truth["cy"] - 3])
+    assert q[4:] == p[4:]
+
+
+def test_the_factory_error_is_a_setting_unset_by_default():
+    from eval.config import RunConfig
+    from eval.overrides import apply_set
+
+    cfg = apply_set(RunConfig(), "reconstruct.sfm.factory_error=0.3,4,-3")
+    assert cfg.reconstruct.sfm.factory_error == (0.3, 4.0, -3.0) and RunConfig().reconstruct.sfm.factory_error is None
 
 
 def test_undistorting_with_the_true_lens_undoes_the_simulated_one():
@@ -89,7 +103,7 @@ def test_sfm_self_calibrates_the_lens_from_the_nominal_camera(mini_scene, tmp_pa
     puts it; FACTORY, the lens given, registers them all and keeps it."""
     import cv2
 
-    from eval.reconstruction.calibration import estimated
+    from eval.reconstruction.calibration import estimated, factory_lens
     from eval.reconstruction.sfm import SfMConfig, five_term, run_sfm
     from sgpg.contract.records import CaptureRecord
     from sgpg.geometry.orientation import cam_from_world
@@ -132,6 +146,13 @@ def test_sfm_self_calibrates_the_lens_from_the_nominal_camera(mini_scene, tmp_pa
                   lens=P4.to_dict(CAM))
     assert res.status == "ok" and res.n_registered == len(caps) and res.camera["model"] == "FULL_OPENCV"
     assert calibration_error(res.camera, P4.to_dict(CAM))["reprojection_max_px"] < 1e-3
+    # a factory calibration 0.5% and a few px off, refined on the model (FACTORY_REFINED): nearer the true lens
+    told = (0.5, 4.0, -3.0)
+    off = calibration_error(factory_lens(P4.to_dict(CAM), told), P4.to_dict(CAM))["reprojection_rms_px"]
+    res = run_sfm(caps, folder, CAM, tmp_path / "refined", SfMConfig(camera_model="FACTORY_REFINED", factory_error=told,
+                                                                     max_num_features=2048), lens=P4.to_dict(CAM))
+    assert res.status == "ok" and res.n_registered == len(caps)
+    assert calibration_error(res.camera, P4.to_dict(CAM))["reprojection_rms_px"] < 0.5 * off, off
 
 
 def test_a_diverged_self_calibration_is_recognised():
@@ -234,3 +255,26 @@ def test_the_five_term_fit_recovers_k3_that_opencv_lacks(tmp_path):
     assert frame_shift_px(cam.width, cam.height, np.r_[truth[:9]], np.r_[got[:9]]) < 0.1 and not got[9:].any()
     np.testing.assert_array_equal(rec.cameras[cid].params, given)
     assert not folds(1024, 768, np.r_[truth[:9]]) and folds(1024, 768, np.r_[800.0, 800, 512, 384, -0.6, 0, 0, 0, 0])
+
+
+def test_the_five_term_fit_refines_a_factory_lens_that_is_off(tmp_path):
+    """FACTORY_REFINED: the block's camera given as a factory calibration 0.5% off in focal length and 4 px off in
+    the centre (FULL_OPENCV, k3 kept): the refinement lands on the true lens."""
+    import pycolmap
+
+    from eval.reconstruction.brown import frame_shift_px, with_k3
+    from eval.reconstruction.calibration import factory_lens
+    from eval.reconstruction.sfm import pose_priors
+
+    truth = [800.0, 800.0, 512.0, 384.0, -0.25, 0.1, 0.0005, -0.0003, -0.04, 0.0, 0.0, 0.0]
+    rec = _synthesized(tmp_path, "FULL_OPENCV", truth)
+    cid, cam = next(iter(rec.cameras.items()))
+    told = factory_lens({"fx": 800.0, "fy": 800.0, "cx": 512.0, "cy": 384.0, "k": truth[4:9]}, (0.5, 4.0, -3.0))
+    given = [told["fx"], told["fy"], told["cx"], told["cy"], *told["k"], 0.0, 0.0, 0.0]
+    assert frame_shift_px(cam.width, cam.height, np.r_[truth[:9]], np.r_[given[:9]]) > 4.0
+    rec.cameras[cid] = pycolmap.Camera(model="FULL_OPENCV", width=cam.width, height=cam.height, params=given,
+                                       camera_id=cid)
+    out = with_k3(rec, pose_priors(tmp_path / "database.db"))
+    got = np.asarray(out.cameras[cid].params)
+    assert frame_shift_px(cam.width, cam.height, np.r_[truth[:9]], np.r_[got[:9]]) < 0.1 and not got[9:].any()
+

@@ -8,6 +8,7 @@ a P4RTK's factory calibration carries; OPENCV's best fit to that lens is 1.37 px
 (60 px in the corners: the corners' tie points, far off under the nominal camera, were dropped by the first
 mapping).
 
+The same refinement starts from a factory calibration (FULL_OPENCV with k4-k6 at 0: sfm FACTORY_REFINED).
 `with_k3` alternates two steps on a copy of the model: the camera's nine terms fitted to the model's observations
 with poses and points held (scipy least squares, Huber at 1 px: a problem of nine unknowns), then a bundle
 adjustment of poses and points with the reported positions as priors and the camera held, as FULL_OPENCV with
@@ -99,23 +100,24 @@ def _adjust_holding_camera(rec, pose_priors, quiet) -> None:
 
 
 def with_k3(rec, pose_priors, quiet=nullcontext):
-    """A copy of the self-calibrated model `rec` (one OPENCV camera) with its camera as the five-term lens
+    """A copy of the model `rec` (one OPENCV camera, self-calibrated, or FULL_OPENCV with k4-k6 at 0, a factory
+    lens) with its camera as the five-term lens
     (FULL_OPENCV, k4-k6 at 0) and poses and points adjusted to it; `rec` itself when the lens folds the frame
     or the model has no observations. quiet(): the context COLMAP's adjustments run in (its log's redirection)."""
     import pycolmap
 
     cid, cam = next(iter(rec.cameras.items()))
     p = np.asarray(cam.params, float)
-    q = np.r_[p[:8], 0.0]
+    q = p[:9].copy() if cam.model.name == "FULL_OPENCV" else np.r_[p[:8], 0.0]    # a factory start keeps its k3
     out = pycolmap.Reconstruction(rec)
     xy, uv = observations(out)
     if len(xy) < 100:
-        log.warning("five-term lens: %d observations, the OPENCV camera is kept", len(xy))
+        log.warning("five-term lens: %d observations, the camera is kept", len(xy))
         return rec
     for rounds in range(1, MAX_ROUNDS + 1):
         new = fit_camera(q, xy, uv)
         if folds(cam.width, cam.height, new):
-            log.warning("five-term lens: the fit folds the frame (k1 %.3f, k2 %.3f, k3 %.3f); the OPENCV camera is kept",
+            log.warning("five-term lens: the fit folds the frame (k1 %.3f, k2 %.3f, k3 %.3f); the camera is kept",
                         new[4], new[5], new[8])
             return rec
         moved, q = frame_shift_px(cam.width, cam.height, q, new), new

@@ -14,6 +14,11 @@ Dense stereo then works on images undistorted to the refined pinhole. FACTORY ho
 carry fixed from the start (a P4RTK writes its factory calibration into every photograph's XMP DewarpData; the
 simulator's is its true lens, which a real factory calibration only approximates), in COLMAP's FULL_OPENCV with
 k4-k6 at 0: OPENCV has no k3, and its best fit to the P4RTK lens is 1.4 px RMS off (13.7 px in the corners).
+FACTORY_REFINED starts from that factory lens, maps with it held, then refines the five-term lens on the whole
+model (eval.reconstruction.brown.with_k3), as a photogrammetry suite does with DewarpData as its initial values.
+Both are told the factory calibration: the true lens with `sfm.factory_error` added (focal length %, principal
+point px); unset, the factory values are the lens in flight exactly (an idealisation: a unit's factory
+calibration drifts with temperature, focus and knocks, by an amount no published figure here states).
 
 The calibration error compares the refined camera with the true lens (flight/summary.json "lens"): every
 pixel of a 33 x 25 grid is turned into its ray by the true lens and projected back by the refined camera;
@@ -32,16 +37,32 @@ def initial_params(camera, model: str) -> str:
     return ",".join(str(v) for v in [camera.fx, camera.fy, camera.cx, camera.cy] + [0.0] * EXTRA[model])
 
 
-def initial_camera(camera, model: str, lens: dict | None = None) -> tuple[str, str]:
+FROM_FACTORY = ("FACTORY", "FACTORY_REFINED")   # the models that start from the lens the photographs carry
+
+
+def factory_lens(lens: dict, error: tuple[float, float, float] | None) -> dict:
+    """The factory calibration the photographs carry: the lens in flight (sim.lens.Lens.to_dict) with `error`
+    (focal length %, principal point x and y px) added; the lens itself when error is None."""
+    if error is None:
+        return lens
+    scale = 1.0 + error[0] / 100.0
+    return lens | {"fx": lens["fx"] * scale, "fy": lens["fy"] * scale, "cx": lens["cx"] + error[1],
+                   "cy": lens["cy"] + error[2]}
+
+
+def initial_camera(camera, model: str, lens: dict | None = None,
+                   error: tuple[float, float, float] | None = None) -> tuple[str, str]:
     """The COLMAP camera model and parameters SfM starts from: the nominal camera without distortion (BROWN as
-    OPENCV: its k3 comes after the self-calibration), or for FACTORY the lens the photographs carry (fx, fy, cx, cy, k1, k2, p1, p2, k3 in COLMAP's pixel convention, as
-    sim.lens.Lens.to_dict gives it) as FULL_OPENCV with k4-k6 at 0, the nominal pinhole when there is none."""
+    OPENCV: its k3 comes after the self-calibration), or for FACTORY and FACTORY_REFINED the factory calibration
+    (factory_lens of the lens the photographs carry, fx, fy, cx, cy, k1, k2, p1, p2, k3 in COLMAP's pixel
+    convention, and `error`) as FULL_OPENCV with k4-k6 at 0, the nominal pinhole when there is no lens."""
     if model == "BROWN":                          # self-calibrated as OPENCV first
         return "OPENCV", initial_params(camera, "OPENCV")
-    if model != "FACTORY":
+    if model not in FROM_FACTORY:
         return model, initial_params(camera, model)
     if lens is None:
         return "PINHOLE", initial_params(camera, "PINHOLE")
+    lens = factory_lens(lens, error)
     k = list(lens["k"]) + [0.0] * (5 - len(lens["k"]))
     return "FULL_OPENCV", ",".join(str(float(v)) for v in [lens["fx"], lens["fy"], lens["cx"], lens["cy"], *k, 0, 0, 0])
 

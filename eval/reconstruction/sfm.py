@@ -8,8 +8,8 @@ as pose priors), `match` (spatial matching in 3D, `ignore_z=False`, between imag
 the position priors) and `align` (a Sim3 alignment of the model to the reported positions,
 "positions imported" as in the paper). The camera is the plan's pinhole held fixed (`camera_model`
 PINHOLE: exact only when the photographs have no lens of their own), self-calibrated from it (OPENCV; BROWN
-then fits k3 too, eval.reconstruction.brown), or the lens the photographs carry held fixed (FACTORY)
-(eval.reconstruction.calibration).
+then fits k3 too, eval.reconstruction.brown), the lens the photographs carry held fixed (FACTORY), or that
+lens refined on the mapped model (FACTORY_REFINED) (eval.reconstruction.calibration).
 
 When mapping fails, registers fewer than `min_registered_fraction` of the images, or gives a block that does
 not hold the reported positions (aligned centres on average more than `max_alignment_sigmas` times the
@@ -80,8 +80,14 @@ class SfMConfig:
                             "idealisation: a unit's factory values drift from its in-flight ones) as FULL_OPENCV, k1, k2, "
                             "p1, p2, k3 with k4-k6 at 0 (the plan's pinhole for a flight without a lens); BROWN "
                             "self-calibrates as OPENCV, then fits the five-term lens (k3 too, which OPENCV lacks: "
-                            "eval.reconstruction.brown)",
-                            choices=("PINHOLE", "OPENCV", "BROWN", "FACTORY"), flag="sfm-camera")
+                            "eval.reconstruction.brown); FACTORY_REFINED starts from the factory lens, maps with it held "
+                            "and refines the five-term lens on the whole model (what a suite does with DewarpData as its "
+                            "initial values)",
+                            choices=("PINHOLE", "OPENCV", "BROWN", "FACTORY", "FACTORY_REFINED"), flag="sfm-camera")
+    factory_error: tuple[float, float, float] | None = opt(
+        None, "FACTORY and FACTORY_REFINED: the factory calibration's error against the lens in flight, focal length %, "
+        "principal point x and y px (e.g. 0.3,4,-3); unset: none, an idealisation (a unit's factory values drift "
+        "with temperature, focus and knocks; no published figure for how far is to hand)")
     seed: int = opt(0, "mapper's random seed")
     use_gcp: bool = opt(True, "move the aligned model onto the ground control points when the flight has them "
                         "(flight/gcp.json, laid with --gcp N; eval.reconstruction.gcp)")
@@ -135,7 +141,7 @@ def extract(db: Path, image_dir: Path, names: list[str], camera: Camera, cfg: Sf
     import pycolmap
 
     reader = pycolmap.ImageReaderOptions()
-    reader.camera_model, reader.camera_params = initial_camera(camera, cfg.camera_model, lens)
+    reader.camera_model, reader.camera_params = initial_camera(camera, cfg.camera_model, lens, cfg.factory_error)
     ext = pycolmap.FeatureExtractionOptions()
     ext.num_threads = cfg.num_threads
     ext.max_image_size = cfg.max_image_size
@@ -399,7 +405,7 @@ def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir:
     if rec is not None and config.camera_model in ("OPENCV", "BROWN"):
         first = rec
         rec = step(2, lambda: self_calibrate(db, image_dir, sparse, config, logfile, first))
-    if rec is not None and config.camera_model == "BROWN":
+    if rec is not None and (config.camera_model == "BROWN" or config.camera_model == "FACTORY_REFINED" and lens):
         calibrated = rec
         rec = step(2, lambda: five_term(calibrated, db, logfile))
     if rec is None:
