@@ -76,6 +76,16 @@ def test_the_factory_error_is_a_setting_unset_by_default():
     assert cfg.reconstruct.sfm.factory_error == (0.3, 4.0, -3.0) and RunConfig().reconstruct.sfm.factory_error is None
 
 
+def test_a_runs_sfm_camera_names_the_factory_error_it_was_told():
+    from eval.reconstruction.calibration import camera_label
+
+    assert camera_label({"camera_model": "FACTORY_REFINED", "factory_error": [0.3, 10, -10]}) == \
+        "FACTORY_REFINED (factory +0.3%, +10, -10 px)"
+    assert camera_label({"camera_model": "FACTORY", "factory_error": None}) == "FACTORY"
+    assert camera_label({"camera_model": "OPENCV", "factory_error": [0.3, 10, -10]}) == "OPENCV"   # not used by it
+    assert camera_label({}) is None
+
+
 def test_undistorting_with_the_true_lens_undoes_the_simulated_one():
     """A checkerboard rendered through the lens and undistorted with the truth is the pinhole image again."""
     import cv2

@@ -27,6 +27,7 @@ from pathlib import Path
 
 from bench.common import RESULTS, write, yes
 from bench.experiments.table2 import OVERLAPS, TABLE2
+from eval.reconstruction.calibration import camera_label
 
 PAPER = {ov: (images, pr) for ov, (images, _, pr) in TABLE2.items()}   # images, (precision, recall) or None
 FAILS = tuple(ov for ov, (_, _, pr) in TABLE2.items() if pr is None)   # AT failed in the paper: 45-45, 66-8
@@ -115,7 +116,7 @@ def row(run: Path, flown: list[Path] = ()) -> dict:
             "surfaces": (stages.get("scene", {}).get("settings") or {}).get("surfaces"),
             "paint_contrast": (stages.get("scene", {}).get("settings") or {}).get("paint_contrast"),
             "lens": (stages.get("fly", {}).get("settings") or {}).get("lens"),
-            "sfm_camera": ((stages.get("reconstruct", {}).get("settings") or {}).get("sfm") or {}).get("camera_model"),
+            "sfm_camera": camera_label((stages.get("reconstruct", {}).get("settings") or {}).get("sfm") or {}),
             "n_images": m.get("n_images", n), "n_registered": m.get("n_registered"),
             **{f"{k}_0.1": (m.get(k) or {}).get("0.1") for k in ("precision", "recall", "fscore")},
             "fscore_buildings_0.1": ((m.get("without_ground") or {}).get("fscore") or {}).get("0.1"),

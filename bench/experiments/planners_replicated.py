@@ -18,6 +18,7 @@ import tempfile
 from pathlib import Path
 
 from bench.common import run_spec, spec_runs, write
+from eval.reconstruction.calibration import camera_label
 
 
 def finished_rows(spec_name: str, out: Path) -> tuple[list[dict], int]:
@@ -42,7 +43,7 @@ def control_row(run: Path) -> dict:
     stages = json.loads((run / "stages.json").read_text()).get("stages", {}) if (run / "stages.json").is_file() else {}
     sfm = ((stages.get("reconstruct", {}).get("settings") or {}).get("sfm") or {})
     return {"run": run.name, "status": m.get("status"), "n_images": m.get("n_images"), "n_registered": m.get("n_registered"),
-            "sfm_camera": sfm.get("camera_model"), "lens_error_px": (m.get("calibration") or {}).get("reprojection_rms_px"),
+            "sfm_camera": camera_label(sfm), "lens_error_px": (m.get("calibration") or {}).get("reprojection_rms_px"),
             **{f"{k}_0.1": (m.get(k) or {}).get("0.1") for k in ("precision", "recall", "fscore")},
             "fscore_buildings_0.1": ((m.get("without_ground") or {}).get("fscore") or {}).get("0.1")}
 

@@ -50,6 +50,15 @@ def factory_lens(lens: dict, error: tuple[float, float, float] | None) -> dict:
                    "cy": lens["cy"] + error[2]}
 
 
+def camera_label(sfm: dict) -> str | None:
+    """The SfM camera of a run's recorded sfm settings, with the factory calibration's stated error when it has one:
+    'FACTORY_REFINED (factory +0.3%, +10, -10 px)'."""
+    model, error = sfm.get("camera_model"), sfm.get("factory_error")
+    if model not in FROM_FACTORY or not error:
+        return model
+    return f"{model} (factory {error[0]:+g}%, {error[1]:+g}, {error[2]:+g} px)"
+
+
 def initial_camera(camera, model: str, lens: dict | None = None,
                    error: tuple[float, float, float] | None = None) -> tuple[str, str]:
     """The COLMAP camera model and parameters SfM starts from: the nominal camera without distortion (BROWN as
