@@ -86,6 +86,24 @@ def test_the_study_wall_clock_runs_from_the_first_start_to_the_last_end_and_need
     assert study_wall_s([a, {"started": None, "ended": None}]) is None and study_wall_s([]) is None
 
 
+def test_the_study_wall_clock_is_given_per_seed_that_has_every_overlap():
+    from bench.experiments.paper_real import _speed_rows, group_key
+
+    def r(ov, seed, start, end):
+        return {"proxy": "box", "gsd_m": 0.015, "surfaces": "default", "lens": "p4rtk_2018", "sfm_camera": "OPENCV",
+                "overlap": ov, "scene_seed": seed, "n_images": 10, "started": start, "ended": end,
+                "stage_s": {"fly": 20.0, "reconstruct": 40.0, "evaluate": 5.0}}
+
+    rows = [r(ov, 0, "2026-12-24T10:00:00", "2026-12-24T10:30:00") for ov in OVERLAPS]
+    rows += [r(ov, 1, "2026-12-24T11:00:00", "2026-12-24T13:30:00") for ov in OVERLAPS]
+    rows += [r(ov, 2, "2026-12-24T14:00:00", "2026-12-24T14:10:00") for ov in OVERLAPS[:3]]    # seed 2 unfinished
+    c = {"proxy": "box", "gsd_m": 0.015, "surfaces": "default", "lens": "p4rtk_2018", "sfm_camera": "OPENCV"}
+    assert group_key(rows[0]) == group_key(c)
+    got = _speed_rows(c, rows)
+    assert [g[1].split("seed ")[1].split(":")[0] for g in got] == ["0", "1"]
+    assert got[0][3].startswith("0.50 h for 70 photographs") and got[0][4] == "yes" and got[1][4] == "**no**"
+
+
 def _sweep_run(root, name, plan, photos, f, finished="2026-12-24T10:00:00"):
     import json
 

@@ -208,17 +208,25 @@ def _calibration_row(c: dict) -> tuple[str, str, str, str, str]:
             yes(None if rho is None else fails and rho >= RHO_TARGET))
 
 
-def _speed_row(c: dict, rows: list[dict]) -> tuple[str, str, str, str, str] | None:
-    """The seven-run study's wall clock (issue 30 item 4), when the group has every overlap, each run once."""
-    mine = [r for r in rows if group_key(r) == group_key(c) and not r.get("flown_as")]
-    wall = study_wall_s(mine)
-    if len(mine) != len(OVERLAPS) or {r["overlap"] for r in mine} != set(OVERLAPS) or wall is None:
-        return None
-    n = sum(r["n_images"] for r in mine)
-    stage = {k: sum(r["stage_s"].get(k) or 0.0 for r in mine) / n for k in ("fly", "reconstruct", "evaluate")}
-    return ("paper_real", f"the seven-run study end to end, {_group(c)}: wall clock, 2 workers", "<= 2 h",
-            f"{wall / 3600:.2f} h for {n} photographs ({wall / n:.1f} s a photograph; a worker's seconds a photograph: "
-            + ", ".join(f"{k} {v:.1f}" for k, v in stage.items()) + ")", yes(wall <= 7200))
+def _speed_rows(c: dict, rows: list[dict]) -> list[tuple[str, str, str, str, str]]:
+    """The seven-run study's wall clock (issue 30 item 4) for each seed of the group that has every overlap, each
+    run once."""
+    by_seed = defaultdict(list)
+    for r in rows:
+        if group_key(r) == group_key(c) and not r.get("flown_as"):
+            by_seed[r["scene_seed"]].append(r)
+    out = []
+    for seed, mine in sorted(by_seed.items(), key=lambda kv: str(kv[0])):
+        wall = study_wall_s(mine)
+        if len(mine) != len(OVERLAPS) or {r["overlap"] for r in mine} != set(OVERLAPS) or wall is None:
+            continue
+        n = sum(r["n_images"] for r in mine)
+        stage = {k: sum(r["stage_s"].get(k) or 0.0 for r in mine) / n for k in ("fly", "reconstruct", "evaluate")}
+        out.append(("paper_real", f"the seven-run study end to end, {_group(c)}, seed {seed}: wall clock, 2 workers",
+                    "<= 2 h", f"{wall / 3600:.2f} h for {n} photographs ({wall / n:.1f} s a photograph; a worker's "
+                    "seconds a photograph: " + ", ".join(f"{k} {v:.1f}" for k, v in stage.items()) + ")",
+                    yes(wall <= 7200)))
+    return out
 
 
 def _group(c: dict) -> str:
@@ -235,9 +243,7 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
     out = []
     for c in d.get("calibration", []):
         out.append(_calibration_row(c))
-        speed = _speed_row(c, d["rows"])
-        if speed:
-            out.append(speed)
+        out.extend(_speed_rows(c, d["rows"]))
     return out
 
 
