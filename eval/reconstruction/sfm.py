@@ -171,6 +171,16 @@ def priors(db_path: Path, by_name: dict[str, CaptureRecord], cfg: SfMConfig) -> 
         db.close()
 
 
+def verification(cfg: SfMConfig):
+    """The two-view geometry options of matching: its RANSAC seeded (`seed`; COLMAP's default, -1, draws a new seed
+    each run, so the same photographs gave other matches and another model)."""
+    import pycolmap
+
+    opts = pycolmap.TwoViewGeometryOptions()
+    opts.ransac.random_seed = cfg.seed
+    return opts
+
+
 def match(db: Path, caps: list[CaptureRecord], cfg: SfMConfig, logfile: Path, camera: Camera | None = None,
           targets: dict[int, np.ndarray] | None = None) -> None:
     """Exhaustive below `exhaustive_below` images; else footprint and spatial pairs (plan), one kind alone;
@@ -182,17 +192,20 @@ def match(db: Path, caps: list[CaptureRecord], cfg: SfMConfig, logfile: Path, ca
     mopt.use_gpu = False
     with colmap_log(logfile):
         if len(caps) < cfg.exhaustive_below:
-            pycolmap.match_exhaustive(db, matching_options=mopt, device=pycolmap.Device.cpu)
+            pycolmap.match_exhaustive(db, matching_options=mopt, verification_options=verification(cfg),
+                                      device=pycolmap.Device.cpu)
         elif cfg.pairing in ("plan", "footprint") and targets and camera is not None:
             pairing = pycolmap.ImportedPairingOptions()
             pairing.match_list_path = str(_plan_pairs(db.parent / "pairs.txt", caps, camera, cfg, targets))
-            pycolmap.match_image_pairs(db, matching_options=mopt, pairing_options=pairing, device=pycolmap.Device.cpu)
+            pycolmap.match_image_pairs(db, matching_options=mopt, pairing_options=pairing,
+                                       verification_options=verification(cfg), device=pycolmap.Device.cpu)
         else:
             pair = pycolmap.SpatialPairingOptions()
             pair.ignore_z = False
             pair.max_distance = cfg.max_pair_distance_m
             pair.max_num_neighbors = cfg.max_neighbours
-            pycolmap.match_spatial(db, matching_options=mopt, pairing_options=pair, device=pycolmap.Device.cpu)
+            pycolmap.match_spatial(db, matching_options=mopt, pairing_options=pair,
+                                   verification_options=verification(cfg), device=pycolmap.Device.cpu)
 
 
 def _plan_pairs(path: Path, caps: list[CaptureRecord], camera: Camera, cfg: SfMConfig,
@@ -294,7 +307,7 @@ def self_calibrate(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logf
             database.clear_two_view_geometries()
         finally:
             database.close()
-        pycolmap.geometric_verification(db)
+        pycolmap.geometric_verification(db, two_view_geometry_options=verification(cfg))
     log.info("self-calibration: lens from the fixed-camera model %s; matches verified again", cam.params.round(4))
     second = map_images(db, image_dir, sparse, cfg, logfile)
     if second is not None and second.num_reg_images() >= first.num_reg_images():
@@ -310,7 +323,8 @@ def _incremental(pycolmap, cfg: SfMConfig):
     popt.num_threads = cfg.num_threads
     popt.use_prior_position = True
     popt.ba_refine_focal_length = popt.ba_refine_principal_point = popt.ba_refine_extra_params = False
-    popt.random_seed = cfg.seed
+    popt.random_seed = popt.mapper.random_seed = popt.triangulation.random_seed = cfg.seed   # -1 in each: a new draw
+    popt.mapper.num_threads = cfg.num_threads
     popt.multiple_models = False
     popt.ba_global_frames_ratio = cfg.ba_global_ratio
     popt.ba_global_points_ratio = cfg.ba_global_ratio
