@@ -76,20 +76,21 @@ def paper_real_section() -> list[str]:
         return ["bench/results/paper_real.json is missing (`python -m bench.experiments.paper_real RUNS/*`)."]
     d = json.loads(p.read_text())
     out = ["| overlap | seed | surfaces | SfM camera | images | registered | F 0.1 m % | precision / recall % | recall "
-           "ground / wall / roof % | lens error px RMS | s a photograph: fly / reconstruct | paper: images / precision / "
+           "ground / wall / roof % | lens error px RMS (unrotated) | s a photograph: fly / reconstruct | paper: images / precision / "
            "recall |", "| --- " * 12 + "|"]
     for r in sorted(d["rows"], key=lambda r: (r["surfaces"], r["scene_seed"], list(PAPER_TABLE2).index(r["overlap"]))):
         n, _, prec, recall = PAPER_TABLE2.get(r["overlap"], (None, None, None, None))
         ok = r["status"] == "ok"
         by = r["recall_by_class_0.1"]
         per = r["stage_s_per_image"]
-        cal = r.get("calibration_rms_px")
+        cal, unrot = r.get("calibration_rms_px"), r.get("calibration_unrotated_rms_px")
+        cal = "-" if cal is None else f"{cal:.1f}" + ("" if unrot is None else f" ({unrot:.1f})")
         paint = "" if r.get("paint_contrast") is None else f", paint {r['paint_contrast']:g}"
         out.append(f"| {r['overlap']} | {r['scene_seed']} | {r['surfaces']}{paint} | {r.get('sfm_camera')} | {r['n_images']} | "
                    f"{r['n_registered']} | "
                    f"{_pct(r['fscore_0.1']) if ok else r['status']} | {_pct(r['precision_0.1'])} / "
                    f"{_pct(r['recall_0.1'])} | {' / '.join(_pct(by.get(k)) for k in ('ground', 'wall', 'roof'))} | "
-                   f"{'-' if cal is None else f'{cal:.1f}'} | {per.get('fly', 0):.1f} / {per.get('reconstruct', 0):.1f} | "
+                   f"{cal} | {per.get('fly', 0):.1f} / {per.get('reconstruct', 0):.1f} | "
                    f"{n} / " + (f"{prec:.2f} / {recall:.2f}" if prec is not None else "AT failed") + " |")
     said = []
     for c in d.get("calibration", []):

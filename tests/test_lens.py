@@ -47,6 +47,19 @@ def test_calibration_error_is_zero_for_the_truth_and_large_for_the_nominal_pinho
     assert calibration_error(nominal, None)["truth"].startswith("the plan's pinhole")
 
 
+def test_the_unrotated_error_leaves_out_what_the_attitude_absorbs():
+    """A principal point 14 px off is nearly a turned camera (under 1 px RMS left after the best rotation); a k1 5%
+    off is not (all of it left)."""
+    from eval.reconstruction.calibration import factory_lens
+
+    truth = P4.to_dict(CAM)
+    e = calibration_error(factory_lens(truth, (0.0, 10.0, -10.0)) | {"model": "FULL_OPENCV"}, truth)
+    assert e["reprojection_rms_px"] > 14.0 and e["unrotated_rms_px"] < 1.0
+    k1 = truth | {"model": "FULL_OPENCV", "k": [truth["k"][0] * 1.05, *truth["k"][1:]]}
+    e = calibration_error(k1, truth)
+    assert e["unrotated_rms_px"] > 2.5 and e["unrotated_rms_px"] == pytest.approx(e["reprojection_rms_px"], rel=0.02)
+
+
 def test_the_factory_camera_is_the_lens_the_photographs_carry_and_the_others_start_from_the_nominal_one():
     from eval.reconstruction.calibration import initial_camera
 
@@ -267,14 +280,15 @@ def test_the_five_term_fit_recovers_k3_that_opencv_lacks(tmp_path):
     assert not folds(1024, 768, np.r_[truth[:9]]) and folds(1024, 768, np.r_[800.0, 800, 512, 384, -0.6, 0, 0, 0, 0])
 
 
-def test_the_five_term_fit_refines_a_factory_lens_that_is_off(tmp_path):
-    """FACTORY_REFINED: the block's camera given as a factory calibration 0.5% off in focal length and 4 px off in
-    the centre (FULL_OPENCV, k3 kept): the refinement lands on the true lens."""
+def test_a_factory_lens_off_in_focal_length_and_centre_is_adjusted_onto_the_lens_its_distortion_kept(tmp_path):
+    """FACTORY_REFINED: the block's camera given as a factory calibration 0.5% off in focal length and (4, -3) px off
+    in the centre (FULL_OPENCV, k3 and the rest exact): focal length and principal point land on the true lens,
+    the distortion is not touched."""
     import pycolmap
 
-    from eval.reconstruction.brown import frame_shift_px, with_k3
+    from eval.reconstruction.brown import frame_shift_px
     from eval.reconstruction.calibration import factory_lens
-    from eval.reconstruction.sfm import pose_priors
+    from eval.reconstruction.sfm import adjusted_with_lens
 
     truth = [800.0, 800.0, 512.0, 384.0, -0.25, 0.1, 0.0005, -0.0003, -0.04, 0.0, 0.0, 0.0]
     rec = _synthesized(tmp_path, "FULL_OPENCV", truth)
@@ -284,7 +298,7 @@ def test_the_five_term_fit_refines_a_factory_lens_that_is_off(tmp_path):
     assert frame_shift_px(cam.width, cam.height, np.r_[truth[:9]], np.r_[given[:9]]) > 4.0
     rec.cameras[cid] = pycolmap.Camera(model="FULL_OPENCV", width=cam.width, height=cam.height, params=given,
                                        camera_id=cid)
-    out = with_k3(rec, pose_priors(tmp_path / "database.db"))
+    out = adjusted_with_lens(rec, tmp_path / "database.db", tmp_path / "colmap.log", distortion=False)
     got = np.asarray(out.cameras[cid].params)
-    assert frame_shift_px(cam.width, cam.height, np.r_[truth[:9]], np.r_[got[:9]]) < 0.1 and not got[9:].any()
-
+    np.testing.assert_allclose(got[:4], truth[:4], atol=0.05)
+    np.testing.assert_array_equal(got[4:], given[4:])

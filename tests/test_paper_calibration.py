@@ -59,6 +59,17 @@ def _run(tmp_path, name, side, views, scene="s1", flown=True):
     return run
 
 
+def test_rereading_takes_the_kept_runs_from_their_folders_where_they_still_exist(tmp_path):
+    from bench.experiments.paper_real import reread
+
+    here = _run(tmp_path, "f66-8", 0.08, [{"position": [0, 0, 30]}])
+    stored = {"note": "old", "runs": [str(here), str(tmp_path / "gone")],
+              "rows": [{"run": "f66-8", "fscore_0.1": 0.1, "note": "its own"}, {"run": "gone", "fscore_0.1": 0.2}]}
+    rows = reread(stored)["rows"]
+    assert (rows[0]["fscore_0.1"], rows[0]["note"], rows[0]["overlap"]) == (0.7, "its own", "66-8")
+    assert rows[1] == {"run": "gone", "fscore_0.1": 0.2}
+
+
 def test_a_plan_only_run_takes_the_flight_of_the_run_with_the_same_views_and_scene_only(tmp_path):
     from bench.experiments.paper_real import row
 

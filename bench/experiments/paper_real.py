@@ -27,7 +27,7 @@ from pathlib import Path
 
 from bench.common import RESULTS, write, yes
 from bench.experiments.table2 import OVERLAPS, TABLE2
-from eval.reconstruction.calibration import camera_label
+from eval.reconstruction.calibration import calibration_error, camera_label
 
 PAPER = {ov: (images, pr) for ov, (images, _, pr) in TABLE2.items()}   # images, (precision, recall) or None
 FAILS = tuple(ov for ov, (_, _, pr) in TABLE2.items() if pr is None)   # AT failed in the paper: 45-45, 66-8
@@ -109,6 +109,8 @@ def row(run: Path, flown: list[Path] = ()) -> dict:
     steps = {**(sfm.get("seconds") or {}), "dense_s": (recon.get("dense") or {}).get("seconds")}
     ov = _overlap(plan)
     cal = sfm.get("calibration") or {}
+    if sfm.get("camera") and flight.get("lens"):       # again from the stored cameras: runs from before a figure existed
+        cal = calibration_error(sfm["camera"], flight["lens"])
     return {"run": run.name, "status": m.get("status"), "alignment_error_m": m.get("alignment_error_m"),
             "reconstructed": stages.get("reconstruct", {}).get("finished"), **_span(stages),
             "code": stages.get("reconstruct", {}).get("code"), "scene_seed": (stages.get("scene", {}).get("settings") or {}).get("seed"), "overlap": ov, "camera": plan.get("camera", {}).get("name"), "gsd_m": plan.get("gsd_m"),
@@ -121,7 +123,7 @@ def row(run: Path, flown: list[Path] = ()) -> dict:
             **{f"{k}_0.1": (m.get(k) or {}).get("0.1") for k in ("precision", "recall", "fscore")},
             "fscore_buildings_0.1": ((m.get("without_ground") or {}).get("fscore") or {}).get("0.1"),
             "recall_by_class_0.1": {k: (v.get("recall") or {}).get("0.1") for k, v in (m.get("by_class") or {}).items()},
-            "calibration_rms_px": cal.get("reprojection_rms_px"),
+            "calibration_rms_px": cal.get("reprojection_rms_px"), "calibration_unrotated_rms_px": cal.get("unrotated_rms_px"),
             "n_dense_references": (recon.get("dense") or {}).get("n_references"), "stage_s": seconds,
             "stage_s_per_image": {k: v / n for k, v in seconds.items() if v is not None},
             "reconstruct_steps_s": steps, "paper_images": PAPER.get(ov, (None, None))[0],
@@ -178,16 +180,29 @@ def merged(stored: dict, rows: list[dict], note: str) -> list[dict]:
     return kept + [{**r, "note": note} for r in rows]
 
 
+def reread(stored: dict) -> dict:
+    """`stored` with each row whose run folder (in stored["runs"]) still exists read again from it, its note kept."""
+    folders = [Path(r) for r in stored.get("runs", [])]
+    by_name = {f.name: f for f in folders if (f / "stages.json").is_file()}
+    rows = [{**row(by_name[r["run"]], folders), "note": r.get("note") or stored.get("note", "")}
+            if r["run"] in by_name else r for r in stored.get("rows", [])]
+    return {**stored, "rows": rows}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", type=Path)
     ap.add_argument("--note", default="", help="how the runs were made (the code they were reconstructed with)")
     ap.add_argument("--keep", action="store_true", help="keep the stored rows of runs not given again")
+    ap.add_argument("--reread", action="store_true", help="with --keep: read the kept rows again from their run "
+                    "folders where these still exist (each keeping its note), for figures added since")
     a = ap.parse_args()
     rows = [row(r, a.runs) for r in a.runs]
     runs = [str(r) for r in a.runs]
     if a.keep:
         stored = _json(RESULTS / "paper_real.json")
+        if a.reread:
+            stored = reread(stored)
         rows = merged(stored, rows, a.note)
         runs = [r for r in stored.get("runs", []) if Path(r).name not in {x.name for x in a.runs}] + runs
     write("paper_real", {"runs": runs, "note": a.note, "rows": rows, "calibration": calibration(rows)})

@@ -8,7 +8,6 @@ a P4RTK's factory calibration carries; OPENCV's best fit to that lens is 1.37 px
 (60 px in the corners: the corners' tie points, far off under the nominal camera, were dropped by the first
 mapping).
 
-The same refinement starts from a factory calibration (FULL_OPENCV with k4-k6 at 0: sfm FACTORY_REFINED).
 `with_k3` alternates two steps on a copy of the model: the camera's nine terms fitted to the model's observations
 with poses and points held (scipy least squares, Huber at 1 px: a problem of nine unknowns), then a bundle
 adjustment of poses and points with the reported positions as priors and the camera held, as FULL_OPENCV with
@@ -100,15 +99,14 @@ def _adjust_holding_camera(rec, pose_priors, quiet) -> None:
 
 
 def with_k3(rec, pose_priors, quiet=nullcontext):
-    """A copy of the model `rec` (one OPENCV camera, self-calibrated, or FULL_OPENCV with k4-k6 at 0, a factory
-    lens) with its camera as the five-term lens
+    """A copy of the self-calibrated model `rec` (one OPENCV camera) with its camera as the five-term lens
     (FULL_OPENCV, k4-k6 at 0) and poses and points adjusted to it; `rec` itself when the lens folds the frame
     or the model has no observations. quiet(): the context COLMAP's adjustments run in (its log's redirection)."""
     import pycolmap
 
     cid, cam = next(iter(rec.cameras.items()))
     p = np.asarray(cam.params, float)
-    q = p[:9].copy() if cam.model.name == "FULL_OPENCV" else np.r_[p[:8], 0.0]    # a factory start keeps its k3
+    q = np.r_[p[:8], 0.0]
     out = pycolmap.Reconstruction(rec)
     xy, uv = observations(out)
     if len(xy) < 100:

@@ -14,15 +14,21 @@ Dense stereo then works on images undistorted to the refined pinhole. FACTORY ho
 carry fixed from the start (a P4RTK writes its factory calibration into every photograph's XMP DewarpData; the
 simulator's is its true lens, which a real factory calibration only approximates), in COLMAP's FULL_OPENCV with
 k4-k6 at 0: OPENCV has no k3, and its best fit to the P4RTK lens is 1.4 px RMS off (13.7 px in the corners).
-FACTORY_REFINED starts from that factory lens, maps with it held, then refines the five-term lens on the whole
-model (eval.reconstruction.brown.with_k3), as a photogrammetry suite does with DewarpData as its initial values.
+FACTORY_REFINED starts from that factory lens, maps with it held, then adjusts its focal length and principal
+point on the whole model with the reported positions as priors, its distortion held (what drifts in a unit is
+focus and temperature; the five-term alternation of BROWN, tried from the factory start, left a lens 0.3% and
+14 px off where it was: 15.3 px RMS before, 15.2 after, on zhlp's 53-53 flight).
 Both are told the factory calibration: the true lens with `sfm.factory_error` added (focal length %, principal
 point px); unset, the factory values are the lens in flight exactly (an idealisation: a unit's factory
 calibration drifts with temperature, focus and knocks, by an amount no published figure here states).
 
 The calibration error compares the refined camera with the true lens (flight/summary.json "lens"): every
 pixel of a 33 x 25 grid is turned into its ray by the true lens and projected back by the refined camera;
-the displacement's RMS and maximum (px) say how wrong the model is, where it matters, in pixels.
+the displacement's RMS and maximum (px) say how wrong the model is, where it matters, in pixels. Part of it
+a camera's attitude absorbs: a principal point moved by 10 px is the camera turned by 10 px's angle, which the
+poses take up without harm to the model (zhlp's 53-53 flight with its factory lens 0.3% and 14 px off, 15.3 px
+RMS: F 63.6% against 63.9% with the exact lens). `unrotated_rms_px` and `_max_px` are the displacement left after
+the one rotation of the rays that best removes it, the part of the error no pose can take up.
 """
 
 from __future__ import annotations
@@ -117,7 +123,21 @@ def calibration_error(est: dict, truth: dict | None) -> dict:
     rays = undistorted_rays(camera_of(truth), truth["k"], uv)
     back = distort(camera_of(est), est["k"], rays)
     d = np.linalg.norm(back - uv, axis=1)
+    r = np.linalg.norm(distort(camera_of(est), est["k"], _rotated_onto(rays, undistorted_rays(camera_of(est), est["k"], uv)))
+                       - uv, axis=1)
     return {"truth": truth.get("lens"), "model": est["model"],
             "focal_error_pct": 100.0 * ((est["fx"] + est["fy"]) / (truth["fx"] + truth["fy"]) - 1.0),
             "principal_point_error_px": float(np.hypot(est["cx"] - truth["cx"], est["cy"] - truth["cy"])),
-            "reprojection_rms_px": float(np.sqrt(np.mean(d ** 2))), "reprojection_max_px": float(d.max())}
+            "reprojection_rms_px": float(np.sqrt(np.mean(d ** 2))), "reprojection_max_px": float(d.max()),
+            "unrotated_rms_px": float(np.sqrt(np.mean(r ** 2))), "unrotated_max_px": float(r.max())}
+
+
+def _rotated_onto(rays: np.ndarray, onto: np.ndarray) -> np.ndarray:
+    """The normalised coordinates (n, 2) of the rays `rays` (n, 2, z 1) turned by the one rotation that best puts
+    them onto `onto` (scipy's Kabsch)."""
+    from scipy.spatial.transform import Rotation
+
+    a, b = (np.c_[x, np.ones(len(x))] for x in (rays, onto))
+    rot, _ = Rotation.align_vectors(b / np.linalg.norm(b, axis=1)[:, None], a / np.linalg.norm(a, axis=1)[:, None])
+    v = rot.apply(a)
+    return v[:, :2] / v[:, 2:]

@@ -9,7 +9,7 @@ the position priors) and `align` (a Sim3 alignment of the model to the reported 
 "positions imported" as in the paper). The camera is the plan's pinhole held fixed (`camera_model`
 PINHOLE: exact only when the photographs have no lens of their own), self-calibrated from it (OPENCV; BROWN
 then fits k3 too, eval.reconstruction.brown), the lens the photographs carry held fixed (FACTORY), or that
-lens refined on the mapped model (FACTORY_REFINED) (eval.reconstruction.calibration).
+lens's focal length and principal point adjusted on the mapped model (FACTORY_REFINED) (eval.reconstruction.calibration).
 
 When mapping fails, registers fewer than `min_registered_fraction` of the images, or gives a block that does
 not hold the reported positions (aligned centres on average more than `max_alignment_sigmas` times the
@@ -81,8 +81,8 @@ class SfMConfig:
                             "p1, p2, k3 with k4-k6 at 0 (the plan's pinhole for a flight without a lens); BROWN "
                             "self-calibrates as OPENCV, then fits the five-term lens (k3 too, which OPENCV lacks: "
                             "eval.reconstruction.brown); FACTORY_REFINED starts from the factory lens, maps with it held "
-                            "and refines the five-term lens on the whole model (what a suite does with DewarpData as its "
-                            "initial values)",
+                            "and adjusts its focal length and principal point on the whole model, its distortion kept "
+                            "(what drifts in a unit: temperature and focus; a suite starts so from DewarpData)",
                             choices=("PINHOLE", "OPENCV", "BROWN", "FACTORY", "FACTORY_REFINED"), flag="sfm-camera")
     factory_error: tuple[float, float, float] | None = opt(
         None, "FACTORY and FACTORY_REFINED: the factory calibration's error against the lens in flight, focal length %, "
@@ -255,18 +255,20 @@ def five_term(rec, db: Path, logfile: Path):
     return with_k3(rec, pose_priors(db), quiet=lambda: colmap_log(logfile))
 
 
-def adjusted_with_lens(first, db: Path, logfile: Path):
+def adjusted_with_lens(first, db: Path, logfile: Path, distortion: bool = True):
     """A copy of the model `first` bundle-adjusted with focal length, principal point and distortion free and the
     reported positions as priors, or None when the lens it gives is implausible (`first` is left as it was). The priors
     hold the scale: without them the adjustment trades the focal length against the flying height (on zhlp's
-    box plan at 53-53, seed 1, fx +9.5% and fy +14%, rejected; with them 0.2% from the true lens)."""
+    box plan at 53-53, seed 1, fx +9.5% and fy +14%, rejected; with them 0.2% from the true lens). distortion
+    False: focal length and principal point alone (a factory lens's distortion kept: FACTORY_REFINED)."""
     import pycolmap
 
     trial = pycolmap.Reconstruction(first)
     cid, cam = next(iter(trial.cameras.items()))
     nominal = np.array(cam.params, float)
     opts = pycolmap.BundleAdjustmentOptions()
-    opts.refine_focal_length = opts.refine_principal_point = opts.refine_extra_params = True
+    opts.refine_focal_length = opts.refine_principal_point = True
+    opts.refine_extra_params = distortion
     config = pycolmap.BundleAdjustmentConfig()
     for image_id in trial.reg_image_ids():
         config.add_image(image_id)
@@ -419,7 +421,10 @@ def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir:
     if rec is not None and config.camera_model in ("OPENCV", "BROWN"):
         first = rec
         rec = step(2, lambda: self_calibrate(db, image_dir, sparse, config, logfile, first))
-    if rec is not None and (config.camera_model == "BROWN" or config.camera_model == "FACTORY_REFINED" and lens):
+    if rec is not None and config.camera_model == "FACTORY_REFINED" and lens:
+        mapped = rec
+        rec = step(2, lambda: adjusted_with_lens(mapped, db, logfile, distortion=False) or mapped)
+    if rec is not None and config.camera_model == "BROWN":
         calibrated = rec
         rec = step(2, lambda: five_term(calibrated, db, logfile))
     if rec is None:

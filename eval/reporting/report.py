@@ -126,7 +126,8 @@ def _calibration(c: dict | None) -> list[str]:
     return [f"Camera: `{c['model']}` against the true lens `{c['truth']}`: focal length {c['focal_error_pct']:+.2f}%, "
             f"principal point {c['principal_point_error_px']:.1f} px off; a pixel's ray lands "
             f"{c['reprojection_rms_px']:.2f} px (RMS), at most {c['reprojection_max_px']:.2f} px, from where the lens "
-            f"puts it.", ""]
+            f"puts it" + (f"; {c['unrotated_rms_px']:.2f} px (RMS) after the rotation that best removes it (what the "
+                          "poses cannot absorb)" if "unrotated_rms_px" in c else "") + ".", ""]
 
 
 def _ground_control(g: dict | None) -> list[str]:
