@@ -104,7 +104,10 @@ def paper_real_section() -> list[str]:
                     + ", ".join(f"{o} {'yes' if all(v) else 'no'}" for o, v in fails.items()))
     return out + ["", "zhlp, box proxy, 1.5 cm, sgpg-v1, the Phantom 4 RTK at 4864 x 3648 through its published lens "
                   "(p4rtk_2018), on the surfaces given (paint: `--paint-contrast`), reconstructed with the SfM camera given (OPENCV self-calibrates, BROWN fits k3 too, "
-                  "FACTORY holds the true lens); the spec bench/experiments/specs/paper_real.toml. "
+                  "FACTORY holds the factory lens, the true one unless told it is off, FACTORY_REFINED adjusts its focal "
+                  "length and principal point on the model); lens error: how far a pixel's true ray lands from the pixel "
+                  "through the solved camera, RMS, in brackets what is left after the rotation that best removes it (a "
+                  "principal point off is mostly a turned camera, which the poses absorb); the spec bench/experiments/specs/paper_real.toml. "
                   + " ".join(dict.fromkeys(r.get("note") or d.get("note", "") for r in d["rows"])).strip(), "",
                   *[f"- {x}" for x in said]]
 

@@ -158,6 +158,10 @@ def test_sfm_self_calibrates_the_lens_from_the_nominal_camera(mini_scene, tmp_pa
         world.close()
     res = run_sfm(caps, folder, CAM, tmp_path / "recon", SfMConfig(camera_model="OPENCV", max_num_features=2048))
     assert res.status == "ok" and res.n_registered == len(caps)
+    again = run_sfm(caps, folder, CAM, tmp_path / "again", SfMConfig(camera_model="OPENCV", max_num_features=2048))
+    assert again.camera == res.camera                     # deterministic: the same photographs, the same model
+    assert np.array_equal(*(np.array([p.xyz for _, p in sorted(r.reconstruction.points3D.items())])
+                            for r in (res, again)))
     err = calibration_error(estimated(res.reconstruction), P4.to_dict(CAM))
     assert err["reprojection_rms_px"] < 2.0 and abs(err["focal_error_pct"]) < 1.0
     # the five-term lens on that model (BROWN): closer to the true lens
@@ -257,6 +261,10 @@ def test_the_mappers_hold_the_camera_fixed(mapper):
         ba = popt.mapper.bundle_adjustment
         flags = (ba.refine_focal_length, ba.refine_principal_point, ba.refine_extra_params)
     assert not any(flags)
+    det, free = (MAPPERS[mapper](pycolmap, SfMConfig(mapper=mapper, num_threads=2, deterministic=d, seed=7))[1]
+                 for d in (True, False))
+    assert (det.num_threads, det.mapper.num_threads, free.num_threads) == (1, 1, 2)
+    assert det.random_seed == det.mapper.random_seed == 7
 
 
 def test_the_five_term_fit_recovers_k3_that_opencv_lacks(tmp_path):

@@ -23,6 +23,8 @@ from contextlib import nullcontext
 
 import numpy as np
 
+from eval.reconstruction.adjust import adjust_with_priors
+
 log = logging.getLogger(__name__)
 
 MAX_ROUNDS = 20
@@ -85,23 +87,11 @@ def folds(width: int, height: int, q: np.ndarray) -> bool:
     return bool((np.diff(rd) <= 0).any())
 
 
-def _adjust_holding_camera(rec, pose_priors, quiet) -> None:
-    import pycolmap
-
-    opts = pycolmap.BundleAdjustmentOptions()
-    opts.refine_focal_length = opts.refine_principal_point = opts.refine_extra_params = False
-    config = pycolmap.BundleAdjustmentConfig()
-    for image_id in rec.reg_image_ids():
-        config.add_image(image_id)
-    with quiet():
-        pycolmap.create_pose_prior_bundle_adjuster(opts, pycolmap.PosePriorBundleAdjustmentOptions(), config,
-                                                   pose_priors, rec).solve()
-
-
-def with_k3(rec, pose_priors, quiet=nullcontext):
+def with_k3(rec, pose_priors, quiet=nullcontext, threads: int = 1, seed: int = 0):
     """A copy of the self-calibrated model `rec` (one OPENCV camera) with its camera as the five-term lens
     (FULL_OPENCV, k4-k6 at 0) and poses and points adjusted to it; `rec` itself when the lens folds the frame
-    or the model has no observations. quiet(): the context COLMAP's adjustments run in (its log's redirection)."""
+    or the model has no observations. quiet(): the context COLMAP's adjustments run in (its log's redirection);
+    threads and seed: theirs (eval.reconstruction.adjust)."""
     import pycolmap
 
     cid, cam = next(iter(rec.cameras.items()))
@@ -121,7 +111,7 @@ def with_k3(rec, pose_priors, quiet=nullcontext):
         moved, q = frame_shift_px(cam.width, cam.height, q, new), new
         out.cameras[cid] = pycolmap.Camera(model="FULL_OPENCV", width=cam.width, height=cam.height,
                                            params=[*q[:8], q[8], 0.0, 0.0, 0.0], camera_id=cid)
-        _adjust_holding_camera(out, pose_priors, quiet)
+        adjust_with_priors(out, pose_priors, quiet=quiet, threads=threads, seed=seed)
         if moved < TOL_PX:
             break
         xy, uv = observations(out)

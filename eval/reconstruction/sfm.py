@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from eval.reconstruction.adjust import adjust_with_priors
 from eval.reconstruction.calibration import estimated, initial_camera
 from sgpg.contract.files import redirect_fd
 from sgpg.contract.paths import ReconFiles
@@ -43,7 +44,7 @@ STEPS = ("features", "matching", "mapping", "alignment")
 
 @dataclass(frozen=True)
 class SfMConfig:
-    num_threads: int = opt(2, "threads of feature extraction, matching and mapping")
+    num_threads: int = opt(2, "threads of feature extraction, and of matching and mapping unless deterministic")
     max_image_size: int = opt(2432, "images are downscaled to this size (longer side) for SIFT, px: half the real "
                               "P4RTK's 4864; at 1,280 its 54 photographs of mini at 2 cm registered 38, at 2,432 all "
                               "54 (bench/results/real_camera.json); the _sim cameras are below it")
@@ -88,7 +89,12 @@ class SfMConfig:
         None, "FACTORY and FACTORY_REFINED: the factory calibration's error against the lens in flight, focal length %, "
         "principal point x and y px (e.g. 0.3,4,-3); unset: none, an idealisation (a unit's factory values drift "
         "with temperature, focus and knocks; no published figure for how far is to hand)")
-    seed: int = opt(0, "mapper's random seed")
+    seed: int = opt(0, "the random seed of matching's verification, mapping, triangulation and the lens adjustments")
+    deterministic: bool = opt(True, "match, map and adjust on one thread, so that the same photographs give the same "
+                              "model byte for byte (mini's demo flight twice: identical; on two threads the models "
+                              "differed, and identical photographs of zhlp scored 3.9 points of F apart); the "
+                              "threads then serve feature extraction alone. False: num_threads throughout, faster "
+                              "mapping for a single run on many cores")
     use_gcp: bool = opt(True, "move the aligned model onto the ground control points when the flight has them "
                         "(flight/gcp.json, laid with --gcp N; eval.reconstruction.gcp)")
     mapper: str = opt("incremental", "incremental (COLMAP's mapper with the reported positions as priors) or global "
@@ -149,6 +155,9 @@ def extract(db: Path, image_dir: Path, names: list[str], camera: Camera, cfg: Sf
     ext.sift.first_octave = cfg.sift_first_octave
     ext.use_gpu = False
     with colmap_log(logfile):
+        pycolmap.Database.open(db).close()        # the images entered in name order first: the extractor's threads
+        pycolmap.import_images(db, image_dir, camera_mode=pycolmap.CameraMode.SINGLE, image_names=names,
+                               options=reader)    # numbered them in the order they finished, the mapper then differed
         pycolmap.extract_features(db, image_dir, image_names=names, camera_mode=pycolmap.CameraMode.SINGLE,
                                   reader_options=reader, extraction_options=ext, device=pycolmap.Device.cpu)
 
@@ -171,6 +180,11 @@ def priors(db_path: Path, by_name: dict[str, CaptureRecord], cfg: SfMConfig) -> 
         db.close()
 
 
+def solver_threads(cfg: SfMConfig) -> int:
+    """Threads of matching, mapping and adjustment: one when deterministic."""
+    return 1 if cfg.deterministic else cfg.num_threads
+
+
 def verification(cfg: SfMConfig):
     """The two-view geometry options of matching: its RANSAC seeded (`seed`; COLMAP's default, -1, draws a new seed
     each run, so the same photographs gave other matches and another model)."""
@@ -188,7 +202,7 @@ def match(db: Path, caps: list[CaptureRecord], cfg: SfMConfig, logfile: Path, ca
     import pycolmap
 
     mopt = pycolmap.FeatureMatchingOptions()
-    mopt.num_threads = cfg.num_threads
+    mopt.num_threads = solver_threads(cfg)
     mopt.use_gpu = False
     with colmap_log(logfile):
         if len(caps) < cfg.exhaustive_below:
@@ -248,14 +262,15 @@ def pose_priors(db: Path):
         database.close()
 
 
-def five_term(rec, db: Path, logfile: Path):
+def five_term(rec, db: Path, logfile: Path, cfg: SfMConfig | None = None):
     """The self-calibrated model with its camera as the five-term lens (eval.reconstruction.brown)."""
     from eval.reconstruction.brown import with_k3
 
-    return with_k3(rec, pose_priors(db), quiet=lambda: colmap_log(logfile))
+    cfg = cfg or SfMConfig()
+    return with_k3(rec, pose_priors(db), quiet=lambda: colmap_log(logfile), threads=solver_threads(cfg), seed=cfg.seed)
 
 
-def adjusted_with_lens(first, db: Path, logfile: Path, distortion: bool = True):
+def adjusted_with_lens(first, db: Path, logfile: Path, distortion: bool = True, cfg: SfMConfig | None = None):
     """A copy of the model `first` bundle-adjusted with focal length, principal point and distortion free and the
     reported positions as priors, or None when the lens it gives is implausible (`first` is left as it was). The priors
     hold the scale: without them the adjustment trades the focal length against the flying height (on zhlp's
@@ -263,18 +278,12 @@ def adjusted_with_lens(first, db: Path, logfile: Path, distortion: bool = True):
     False: focal length and principal point alone (a factory lens's distortion kept: FACTORY_REFINED)."""
     import pycolmap
 
+    cfg = cfg or SfMConfig()
     trial = pycolmap.Reconstruction(first)
     cid, cam = next(iter(trial.cameras.items()))
     nominal = np.array(cam.params, float)
-    opts = pycolmap.BundleAdjustmentOptions()
-    opts.refine_focal_length = opts.refine_principal_point = True
-    opts.refine_extra_params = distortion
-    config = pycolmap.BundleAdjustmentConfig()
-    for image_id in trial.reg_image_ids():
-        config.add_image(image_id)
-    with colmap_log(logfile):
-        pycolmap.create_pose_prior_bundle_adjuster(opts, pycolmap.PosePriorBundleAdjustmentOptions(), config,
-                                                   pose_priors(db), trial).solve()
+    adjust_with_priors(trial, pose_priors(db), focal=True, centre=True, distortion=distortion,
+                       quiet=lambda: colmap_log(logfile), threads=solver_threads(cfg), seed=cfg.seed)
     p = np.asarray(trial.cameras[cid].params, float)
     if plausible(nominal, p, cam.width):
         return trial
@@ -296,7 +305,7 @@ def self_calibrate(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logf
     was when its lens is implausible."""
     import pycolmap
 
-    adjusted = adjusted_with_lens(first, db, logfile)
+    adjusted = adjusted_with_lens(first, db, logfile, cfg=cfg)
     if adjusted is None:
         return first
     cid, cam = next(iter(adjusted.cameras.items()))
@@ -309,11 +318,13 @@ def self_calibrate(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logf
             database.clear_two_view_geometries()
         finally:
             database.close()
-        pycolmap.geometric_verification(db, two_view_geometry_options=verification(cfg))
+        verifier = pycolmap.GeometricVerifierOptions()
+        verifier.num_threads = solver_threads(cfg)
+        pycolmap.geometric_verification(db, verifier_options=verifier, two_view_geometry_options=verification(cfg))
     log.info("self-calibration: lens from the fixed-camera model %s; matches verified again", cam.params.round(4))
     second = map_images(db, image_dir, sparse, cfg, logfile)
     if second is not None and second.num_reg_images() >= first.num_reg_images():
-        return adjusted_with_lens(second, db, logfile) or second
+        return adjusted_with_lens(second, db, logfile, cfg=cfg) or second
     log.warning("self-calibration: the second mapping registered %s of the first's %d images; the first is kept, "
                 "with the lens from its adjustment", "none" if second is None else second.num_reg_images(),
                 first.num_reg_images())
@@ -322,11 +333,11 @@ def self_calibrate(db: Path, image_dir: Path, sparse: Path, cfg: SfMConfig, logf
 
 def _incremental(pycolmap, cfg: SfMConfig):
     popt = pycolmap.IncrementalPipelineOptions()
-    popt.num_threads = cfg.num_threads
+    popt.num_threads = solver_threads(cfg)
     popt.use_prior_position = True
     popt.ba_refine_focal_length = popt.ba_refine_principal_point = popt.ba_refine_extra_params = False
     popt.random_seed = popt.mapper.random_seed = popt.triangulation.random_seed = cfg.seed   # -1 in each: a new draw
-    popt.mapper.num_threads = cfg.num_threads
+    popt.mapper.num_threads = solver_threads(cfg)
     popt.multiple_models = False
     popt.ba_global_frames_ratio = cfg.ba_global_ratio
     popt.ba_global_points_ratio = cfg.ba_global_ratio
@@ -335,7 +346,7 @@ def _incremental(pycolmap, cfg: SfMConfig):
 
 def _global(pycolmap, cfg: SfMConfig):
     popt = pycolmap.GlobalPipelineOptions()
-    popt.num_threads = popt.mapper.num_threads = cfg.num_threads
+    popt.num_threads = popt.mapper.num_threads = solver_threads(cfg)
     popt.random_seed = popt.mapper.random_seed = cfg.seed
     popt.multiple_models = False
     ba = popt.mapper.bundle_adjustment
@@ -423,10 +434,10 @@ def run_sfm(caps: list[CaptureRecord], image_dir: Path, camera: Camera, out_dir:
         rec = step(2, lambda: self_calibrate(db, image_dir, sparse, config, logfile, first))
     if rec is not None and config.camera_model == "FACTORY_REFINED" and lens:
         mapped = rec
-        rec = step(2, lambda: adjusted_with_lens(mapped, db, logfile, distortion=False) or mapped)
+        rec = step(2, lambda: adjusted_with_lens(mapped, db, logfile, distortion=False, cfg=config) or mapped)
     if rec is not None and config.camera_model == "BROWN":
         calibrated = rec
-        rec = step(2, lambda: five_term(calibrated, db, logfile))
+        rec = step(2, lambda: five_term(calibrated, db, logfile, config))
     if rec is None:
         log.warning("%s: no model", FAILED)
         return res
