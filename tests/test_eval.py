@@ -347,6 +347,19 @@ def test_stereo_scale_halves_only_what_stays_at_or_below_the_limit():
         DenseConfig(max_gsd_m=-0.1)
 
 
+def test_the_report_says_which_thresholds_the_stereo_scale_limits():
+    from eval.reconstruction.dense import _stereo_gsd
+    from eval.reporting.report import _stereo_scale
+
+    assert _stereo_gsd(0.026, 0.25) == pytest.approx(0.104) and _stereo_gsd(None, 0.25) is None
+    said = " ".join(_stereo_scale(0.09, 0.25, ["0.02", "0.05", "0.1", "0.2", "0.5"]))
+    assert "1/4 size" in said and "9.0 cm" in said and "0.02, 0.05, 0.1 m" in said and "0.2" not in said
+    said = " ".join(_stereo_scale(0.02, 1.0, ["0.02", "0.05", "0.1"]))
+    assert "full size" in said and "0.02 m" in said and "0.05" not in said
+    assert _stereo_scale(0.01, 1.0, ["0.02", "0.05"]) == ["Dense stereo ran at full size: a stereo pixel is 1.0 cm on the model.", ""]
+    assert _stereo_scale(None, None, ["0.1"]) == []
+
+
 @pytest.mark.slow
 @SHARED_MODEL
 def test_dense_on_half_size_images_lands_on_the_surface(small_run, mini_scene):

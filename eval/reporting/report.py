@@ -111,12 +111,27 @@ def markdown(paths: RunPaths, plan: PlanRecord, m: MetricsRecord) -> str:
     for d in m.precision:
         lines.append(f"| {d} | {_fmt(m.precision[d], True)} | {_fmt(m.recall[d], True)} | {_fmt(m.fscore[d], True)} |")
     lines += ["", f"90% distances: precision {_fmt(m.precision_90_m)} m, recall {_fmt(m.recall_90_m)} m.", ""]
+    lines += _stereo_scale(e.get("stereo_gsd_m"), e.get("stereo_scale"), list(m.precision))
     lines += _calibration(e.get("calibration"))
     lines += _ground_control(e.get("ground_control"))
     lines += _class_table(m.extra)
     lines += [
               "![route, viewpoints and GT coverage](report.png)", ""]
     return "\n".join(lines)
+
+
+def _stereo_scale(stereo_gsd_m: float | None, scale: float | None, thresholds: list[str]) -> list[str]:
+    """What the size dense stereo ran at does to the scores: thresholds under two stereo pixels measure it."""
+    if not stereo_gsd_m or not scale:
+        return []
+    limited = [t for t in thresholds if float(t) < 2.0 * stereo_gsd_m]
+    said = f"Dense stereo ran at {'full size' if scale == 1 else f'1/{round(1 / scale)} size'}: a stereo pixel is " \
+           f"{100 * stereo_gsd_m:.1f} cm on the model"
+    if not limited:
+        return [said + ".", ""]
+    what = "the photographs' GSD" if scale == 1 else "that size (`reconstruct.dense.max_image_px` sets it)"
+    return [said + f"; the scores at {', '.join(limited)} m (under two stereo pixels) measure {what} more than the "
+            "plan.", ""]
 
 
 def _calibration(c: dict | None) -> list[str]:

@@ -127,7 +127,8 @@ def evaluate(paths: RunPaths, cfg, progress=None) -> tuple[MetricsRecord, Distan
         status = f"{FAILED} ({n_reg} of {len(caps)} images registered)"
     extra = {"reprojection_error_px": sfm.get("reprojection_error_px"), "mean_gsd_m": sfm.get("mean_gsd_m"),
              "alignment_error_m": sfm.get("alignment_error_m"), "calibration": sfm.get("calibration"),
-             "ground_control": sfm.get("gcp"),
+             "ground_control": sfm.get("gcp"), "stereo_gsd_m": (summary.dense or {}).get("stereo_gsd_m"),
+             "stereo_scale": (summary.dense or {}).get("scale"),
              "n_dense_points": m["n_recon_points"],
              "n_gt_points": m["n_gt_points"], "reconstructable_fraction_flown": flown, "plan": plan.metrics,
              "by_class": m["by_class"], "without_ground": m["without_ground"], "n_dense_points_off_site": off_site,
