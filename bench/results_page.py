@@ -132,7 +132,8 @@ def repeat_section(name: str = "paper_ray") -> list[str]:
                     f"{100 * s['mean']:+.2f} pt, sd {100 * s['sd']:.2f} pt, largest {100 * s['max_abs']:.2f} pt: the "
                     f"reconstruction's own noise, about {100 * s['one_run_sd']:.2f} pt (sd) on one run.")
     if wall.get("first") and wall.get("second") and sweep_repeat.complete(d):
-        said.append(f"Wall clock: {wall['first'] / 60:.0f} min first, {wall['second'] / 60:.0f} min second.")
+        said.append(f"Wall clock: {wall['first'] / 60:.0f} min first, {wall['second'] / 60:.0f} min second"
+                    + ("." if d.get("wall_comparable", True) else " (shared machine: not a speed figure)."))
     return [f"## {d.get('title', 'One sweep run twice')}", "", *out, "", " ".join(said), ""]
 
 

@@ -94,6 +94,8 @@ def main() -> None:
     ap.add_argument("--name", default="sweep_repeat", help="the result's name (bench/results/NAME.json)")
     ap.add_argument("--note", default="", help="how the two were run")
     ap.add_argument("--title", default="One sweep run twice", help="the results page's heading for it")
+    ap.add_argument("--shared", action="store_true", help="the second ran beside other work or across sessions: "
+                    "its wall clock is kept but not shown as the sweep's time")
     a = ap.parse_args()
     names = sorted({p.name for p in a.first.iterdir() if (p / "flight" / "captures.json").is_file()}
                    & {p.name for p in a.second.iterdir() if (p / "flight" / "captures.json").is_file()})
@@ -105,7 +107,7 @@ def main() -> None:
                    "photographs_identical": sum(r["photographs_identical"] for r in rows), "n": len(rows),
                    "n_runs_of_first": asked,
                    "fscore_difference_on_identical_photographs": spread(same),
-                   "wall_s": {"first": _wall(a.first), "second": _wall(a.second)}})
+                   "wall_s": {"first": _wall(a.first), "second": _wall(a.second)}, "wall_comparable": not a.shared})
 
 
 def complete(d: dict) -> bool:
@@ -125,6 +127,7 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
                  f"{100 * s['max_abs']:.2f}): one reconstruction's own sd {100 * s['one_run_sd']:.2f} pt"
                  if s.get("n", 0) >= 2 else "")
         hours = "" if wall["second"] is None or not complete(d) else f"; {wall['second'] / 3600:.2f} h on Ray"
+        hours = hours if d.get("wall_comparable", True) else "; its wall clock not a speed figure (shared machine)"
         scored = sum(r["fscore_difference"] is not None for r in d["rows"])
         what = (f"the paper_real sweep again on a local Ray cluster (2 CPUs), the {d['n']} of its "
                 f"{d.get('n_runs_of_first', d['n'])} runs flown on both ({scored} scored on both): plans and "
