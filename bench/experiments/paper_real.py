@@ -109,7 +109,7 @@ def row(run: Path, flown: list[Path] = ()) -> dict:
     steps = {**(sfm.get("seconds") or {}), "dense_s": (recon.get("dense") or {}).get("seconds")}
     ov = _overlap(plan)
     cal = sfm.get("calibration") or {}
-    if sfm.get("camera") and flight.get("lens"):       # again from the stored cameras: runs from before a figure existed
+    if "unrotated_rms_px" not in cal and sfm.get("camera") and flight.get("lens"):   # a run from before that figure
         cal = calibration_error(sfm["camera"], flight["lens"])
     return {"run": run.name, "status": m.get("status"), "alignment_error_m": m.get("alignment_error_m"),
             "reconstructed": stages.get("reconstruct", {}).get("finished"), **_span(stages),

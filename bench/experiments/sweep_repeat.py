@@ -126,8 +126,10 @@ def summary_rows(load) -> list[tuple[str, str, str, str, str]]:
         noise = (f"; F on Ray less F in processes {100 * s['mean']:+.2f} pt (sd {100 * s['sd']:.2f}, largest "
                  f"{100 * s['max_abs']:.2f}): one reconstruction's own sd {100 * s['one_run_sd']:.2f} pt"
                  if s.get("n", 0) >= 2 else "")
-        hours = "" if wall["second"] is None or not complete(d) else f"; {wall['second'] / 3600:.2f} h on Ray"
-        hours = hours if d.get("wall_comparable", True) else "; its wall clock not a speed figure (shared machine)"
+        if not d.get("wall_comparable", True):
+            hours = "; its wall clock not a speed figure (shared machine)"
+        else:
+            hours = "" if wall["second"] is None or not complete(d) else f"; {wall['second'] / 3600:.2f} h on Ray"
         scored = sum(r["fscore_difference"] is not None for r in d["rows"])
         what = (f"the paper_real sweep again on a local Ray cluster (2 CPUs), the {d['n']} of its "
                 f"{d.get('n_runs_of_first', d['n'])} runs flown on both ({scored} scored on both): plans and "

@@ -336,14 +336,16 @@ def run_dense(rec, image_dir: Path, K: np.ndarray, out_path: Path, cfg: DenseCon
 
     points, colours = fusion.result()
     if len(points) == 0:
-        return DenseResult("no dense points", 0, len(refs), time.perf_counter() - t0, None, scale, _stereo_gsd(gsd_m, scale))
+        return DenseResult("no dense points", 0, len(refs), time.perf_counter() - t0, scale=scale,
+                           stereo_gsd_m=_stereo_gsd(gsd_m, scale))
     pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
     pc.colors = o3d.utility.Vector3dVector(colours)
     o3d.io.write_point_cloud(str(out_path), pc)
     dt = time.perf_counter() - t0
     log.info("dense: %d points from %d reference images of %d (scale %g) in %.1f s", len(pc.points), len(refs),
              len(pairs), scale, dt)
-    return DenseResult("ok", len(pc.points), len(refs), dt, str(out_path), scale, _stereo_gsd(gsd_m, scale))
+    return DenseResult("ok", len(pc.points), len(refs), dt, str(out_path), scale=scale,
+                       stereo_gsd_m=_stereo_gsd(gsd_m, scale))
 
 
 def _stereo_gsd(gsd_m: float | None, scale: float) -> float | None:
